@@ -1,0 +1,1 @@
+"""magfil: elastic filaments driven by magnetic torques in viscous fluid."""

@@ -1,0 +1,330 @@
+"""The mobility problem: applied loads -> link velocities, in two formulations.
+
+Given the link angles, the applied torque on each link ``tau (N,)`` (springs and magnets)
+and, optionally, a prescribed left-end velocity, find the left-end velocity ``v_1 (2,)``
+and the angular velocities ``omega (N,)`` such that every link is force- and torque-free
+(zero Reynolds number), with the RFT drag of :mod:`magfil.model.drag`.
+
+Two independent formulations solve it:
+
+* :func:`dense_velocities`, the reference. It assembles the ``(N + 2) x (N + 2)`` system
+  exactly as the seed writes it: the total force balance (eq. 5), the total torque balance
+  about ``x_1`` (eq. 6) and the torque balances of the sub-assemblies right of each joint
+  (eq. 7), with the velocity of every link written through the chain (eq. 2). It costs
+  ``O(N**2)`` to build and ``O(N**3)`` to solve and is kept plain on purpose.
+* :func:`fast_velocities` (and :func:`fast_jacobian`), the production path. With the
+  joint forces ``Lambda_i`` as extra unknowns the balance of each link is local and the
+  system is block-banded; eliminating it from the free right end toward the left end (an
+  articulated-body recursion with 2 x 2 blocks) costs ``O(N)``. Per link ``i`` and node
+  ``i`` (0-based; ``Lambda_i`` is the force link ``i-1`` exerts on link ``i``)::
+
+      F_i^h + Lambda_i - Lambda_{i+1} + f_i = 0                    force on link i
+      T_i^h + tau_i - l n_i . Lambda_{i+1} = 0                     torque about node i
+      v_{i+1} = v_i + l omega_i n_i + kappa_i                      chain (eq. 2)
+
+  with ``Lambda_N = 0`` (free right end) and ``Lambda_0 = 0`` for a free left end. Writing
+  ``Lambda_i = K_i v_i + c_i`` from the right, ``K_i`` (symmetric 2 x 2, the resistance of
+  the sub-chain right of node i) depends on the shape only, ``c_i`` on the loads. The extra
+  loads ``f`` and ``kappa`` are zero for the physical problem; they carry the partial
+  derivatives of the residual when :func:`fast_jacobian` differentiates the balance
+  exactly, one ``O(N)`` solve per state component instead of ``N + 2`` right-hand sides.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .geometry import normals, tangents
+
+
+# --------------------------------------------------------------------------- dense path
+def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None):
+    """Reference solve of seed eqs. 5-7, dense.
+
+    Parameters
+    ----------
+    theta : (N,) link angles.
+    xi_perp, xi_par : RFT coefficients.
+    tau : (N,) applied torque on each link (elastic + magnetic).
+    left_velocity : None for a free left end, else the prescribed ``(2,)`` velocity of
+        node 0; the force balance (eq. 5) is then replaced by this constraint.
+
+    Returns
+    -------
+    (v1, omega) : left-end velocity ``(2,)`` and link angular velocities ``(N,)``.
+    """
+    theta = np.asarray(theta, dtype=float)
+    n = theta.size
+    ell = 1.0 / n
+    m = n + 2  # unknowns u = (v1x, v1y, omega_1..omega_N)
+    t, nrm = tangents(theta), normals(theta)
+    x = np.zeros((n + 1, 2))
+    x[1:] = np.cumsum(ell * t, axis=0)
+
+    # Velocity of each link's left end as a linear map of u: E (N, 2, m) (eq. 2).
+    E = np.zeros((n, 2, m))
+    E[:, 0, 0] = 1.0
+    E[:, 1, 1] = 1.0
+    for i in range(1, n):
+        E[i] = E[i - 1]
+        E[i, :, 2 + i - 1] += ell * nrm[i - 1]
+    W = np.zeros((n, m))
+    W[np.arange(n), 2 + np.arange(n)] = 1.0
+
+    # RFT force (eq. 3) and torque about the link's left end (eq. 4) as maps of u.
+    R = xi_perp * nrm[:, :, None] * nrm[:, None, :] + xi_par * t[:, :, None] * t[:, None, :]
+    F = -ell * np.einsum("iab,ibm->iam", R, E) - 0.5 * ell**2 * xi_perp * nrm[:, :, None] * W[:, None, :]
+    nE = np.einsum("ia,iam->im", nrm, E)
+    Th = -xi_perp * (0.5 * ell**2 * nE + ell**3 / 3.0 * W)
+
+    # Torque about node p of links p..N-1 = sum_{i>=p} [Th_i + (x_i - x_p) x F_i].
+    xF = x[:n, 0, None] * F[:, 1, :] - x[:n, 1, None] * F[:, 0, :]
+    S_T = np.cumsum((Th + xF)[::-1], axis=0)[::-1]  # (N, m)
+    S_F = np.cumsum(F[::-1], axis=0)[::-1]  # (N, 2, m)
+    S_tau = np.cumsum(np.asarray(tau, dtype=float)[::-1])[::-1]
+
+    A = np.zeros((m, m))
+    b = np.zeros(m)
+    if left_velocity is None:
+        A[0:2] = S_F[0]  # eq. 5: sum of hydrodynamic forces vanishes
+    else:
+        A[0, 0] = A[1, 1] = 1.0
+        b[0:2] = left_velocity
+    # p = 0: eq. 6 (total torque about x_1); p >= 1: eq. 7 (assembly right of joint p).
+    A[2:] = S_T - (x[:n, 0, None] * S_F[:, 1, :] - x[:n, 1, None] * S_F[:, 0, :])
+    b[2:] = -S_tau
+    u = np.linalg.solve(A, b)
+    return u[:2], u[2:]
+
+
+# ---------------------------------------------------------------------------- fast path
+@njit(cache=True)
+def _factorize(ct, st, ell, xi_perp, xi_par, K, g, d):
+    """Shape-only part of the right-to-left elimination.
+
+    ``K (N+1, 3)`` holds the symmetric ``K_i`` as (xx, xy, yy), ``K_N = 0``;
+    ``g (N, 2)`` and ``d (N,)`` give ``omega_i = b_i - g_i . v_i / d_i``.
+    """
+    n = ct.shape[0]
+    K[n, 0] = 0.0
+    K[n, 1] = 0.0
+    K[n, 2] = 0.0
+    h2 = 0.5 * ell * ell * xi_perp
+    h3 = ell * ell * ell * xi_perp / 3.0
+    for i in range(n - 1, -1, -1):
+        tx, ty = ct[i], st[i]
+        nx, ny = -ty, tx
+        kxx, kxy, kyy = K[i + 1, 0], K[i + 1, 1], K[i + 1, 2]
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        gx = ell * knx + h2 * nx
+        gy = ell * kny + h2 * ny
+        di = h3 + ell * ell * (nx * knx + ny * kny)
+        g[i, 0] = gx
+        g[i, 1] = gy
+        d[i] = di
+        # K_i = K_{i+1} + l R_i - g g^T / d,  R = xi_perp n n + xi_par t t
+        K[i, 0] = kxx + ell * (xi_perp * nx * nx + xi_par * tx * tx) - gx * gx / di
+        K[i, 1] = kxy + ell * (xi_perp * nx * ny + xi_par * tx * ty) - gx * gy / di
+        K[i, 2] = kyy + ell * (xi_perp * ny * ny + xi_par * ty * ty) - gy * gy / di
+
+
+@njit(cache=True)
+def _solve_loads(ct, st, ell, K, g, d, tau, force, kappa, prescribed, v0, vel, omega, lam, c, b):
+    """Loads -> velocities for a factorized shape; ``O(N)``.
+
+    Outputs: ``vel (N+1, 2)`` node velocities, ``omega (N,)``, ``lam (N+1, 2)`` joint
+    forces (``lam[0]`` is the external force needed at node 0). Work arrays ``c (N+1, 2)``
+    and ``b (N,)``.
+    """
+    n = ct.shape[0]
+    c[n, 0] = 0.0
+    c[n, 1] = 0.0
+    for i in range(n - 1, -1, -1):
+        nx, ny = -st[i], ct[i]
+        kxx, kxy, kyy = K[i + 1, 0], K[i + 1, 1], K[i + 1, 2]
+        kcx = kxx * kappa[i, 0] + kxy * kappa[i, 1] + c[i + 1, 0]
+        kcy = kxy * kappa[i, 0] + kyy * kappa[i, 1] + c[i + 1, 1]
+        bi = (tau[i] - ell * (nx * kcx + ny * kcy)) / d[i]
+        b[i] = bi
+        c[i, 0] = kcx - force[i, 0] + g[i, 0] * bi
+        c[i, 1] = kcy - force[i, 1] + g[i, 1] * bi
+    if prescribed:
+        vx, vy = v0[0], v0[1]
+    else:  # Lambda_0 = K_0 v_0 + c_0 = 0
+        kxx, kxy, kyy = K[0, 0], K[0, 1], K[0, 2]
+        det = kxx * kyy - kxy * kxy
+        vx = -(kyy * c[0, 0] - kxy * c[0, 1]) / det
+        vy = -(-kxy * c[0, 0] + kxx * c[0, 1]) / det
+    vel[0, 0] = vx
+    vel[0, 1] = vy
+    lam[0, 0] = K[0, 0] * vx + K[0, 1] * vy + c[0, 0]
+    lam[0, 1] = K[0, 1] * vx + K[0, 2] * vy + c[0, 1]
+    for i in range(n):
+        w = b[i] - (g[i, 0] * vx + g[i, 1] * vy) / d[i]
+        omega[i] = w
+        vx = vx - ell * w * st[i] + kappa[i, 0]
+        vy = vy + ell * w * ct[i] + kappa[i, 1]
+        vel[i + 1, 0] = vx
+        vel[i + 1, 1] = vy
+        lam[i + 1, 0] = K[i + 1, 0] * vx + K[i + 1, 1] * vy + c[i + 1, 0]
+        lam[i + 1, 1] = K[i + 1, 1] * vx + K[i + 1, 2] * vy + c[i + 1, 1]
+
+
+@njit(cache=True)
+def _add_spring_torques(theta, k, tau):
+    """Seed eq. 8: joint n puts -k (theta_{n+1} - theta_n) on link n+1, the opposite on n."""
+    for i in range(theta.shape[0] - 1):
+        m = k * (theta[i + 1] - theta[i])
+        tau[i] += m
+        tau[i + 1] -= m
+
+
+@njit(cache=True)
+def _add_spring_jacobian(n, k, dtau):
+    """``d tau / d state`` of :func:`_add_spring_torques` (theta_i is state column i + 2)."""
+    for i in range(n - 1):
+        dtau[i, i + 2] -= k
+        dtau[i, i + 3] += k
+        dtau[i + 1, i + 3] -= k
+        dtau[i + 1, i + 2] += k
+
+
+@njit(cache=True)
+def _fast_rhs(theta, k, xi_perp, xi_par, tau_ext, prescribed, v0, out):
+    """``out (N+2,) = (v1, omega)`` for springs ``k`` plus external torques ``tau_ext``."""
+    tau = tau_ext.copy()
+    _add_spring_torques(theta, k, tau)
+    vel, omega, _ = _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
+    out[0] = vel[0, 0]
+    out[1] = vel[0, 1]
+    out[2:] = omega
+
+
+@njit(cache=True)
+def _fast_rhs_jacobian(theta, k, xi_perp, xi_par, tau_ext, dtau_ext, prescribed, v0, J):
+    """Exact Jacobian of :func:`_fast_rhs` into ``J``; ``dtau_ext (N, N+2)``."""
+    tau = tau_ext.copy()
+    _add_spring_torques(theta, k, tau)
+    dtau = dtau_ext.copy()
+    _add_spring_jacobian(theta.shape[0], k, dtau)
+    _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J)
+
+
+@njit(cache=True)
+def _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
+    n = theta.shape[0]
+    ell = 1.0 / n
+    ct, st = np.cos(theta), np.sin(theta)
+    K = np.empty((n + 1, 3))
+    g = np.empty((n, 2))
+    d = np.empty(n)
+    _factorize(ct, st, ell, xi_perp, xi_par, K, g, d)
+    vel = np.empty((n + 1, 2))
+    lam = np.empty((n + 1, 2))
+    omega = np.empty(n)
+    c = np.empty((n + 1, 2))
+    b = np.empty(n)
+    zeros2 = np.zeros((n, 2))
+    _solve_loads(ct, st, ell, K, g, d, tau, zeros2, zeros2, prescribed, v0, vel, omega, lam, c, b)
+    return vel, omega, lam
+
+
+@njit(cache=True)
+def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
+    """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``; ``dtau (N, N+2)``."""
+    n = theta.shape[0]
+    ell = 1.0 / n
+    ct, st = np.cos(theta), np.sin(theta)
+    K = np.empty((n + 1, 3))
+    g = np.empty((n, 2))
+    d = np.empty(n)
+    _factorize(ct, st, ell, xi_perp, xi_par, K, g, d)
+    vel = np.empty((n + 1, 2))
+    lam = np.empty((n + 1, 2))
+    omega = np.empty(n)
+    c = np.empty((n + 1, 2))
+    b = np.empty(n)
+    force = np.zeros((n, 2))
+    kappa = np.zeros((n, 2))
+    _solve_loads(ct, st, ell, K, g, d, tau, force, kappa, prescribed, v0, vel, omega, lam, c, b)
+    dvel = np.empty((n + 1, 2))
+    dlam = np.empty((n + 1, 2))
+    domega = np.empty(n)
+    dtau_col = np.empty(n)
+    zero_v = np.zeros(2)
+    h2 = 0.5 * ell * ell * xi_perp
+    for col in range(n + 2):
+        for i in range(n):
+            dtau_col[i] = dtau[i, col]
+        j = col - 2
+        if j >= 0:
+            # Partial derivatives of link j's residuals with respect to theta_j at fixed
+            # velocities and joint forces: dR/dtheta = (xi_par - xi_perp)(n t + t n),
+            # dn/dtheta = -t.
+            tx, ty = ct[j], st[j]
+            nx, ny = -ty, tx
+            vx, vy = vel[j, 0], vel[j, 1]
+            tv = tx * vx + ty * vy
+            nv = nx * vx + ny * vy
+            dxi = xi_par - xi_perp
+            force[j, 0] = -ell * dxi * (nx * tv + tx * nv) + h2 * omega[j] * tx
+            force[j, 1] = -ell * dxi * (ny * tv + ty * nv) + h2 * omega[j] * ty
+            dtau_col[j] += h2 * tv + ell * (tx * lam[j + 1, 0] + ty * lam[j + 1, 1])
+            kappa[j, 0] = -ell * omega[j] * tx
+            kappa[j, 1] = -ell * omega[j] * ty
+        _solve_loads(
+            ct, st, ell, K, g, d, dtau_col, force, kappa, prescribed, zero_v, dvel, domega, dlam, c, b
+        )
+        J[0, col] = dvel[0, 0]
+        J[1, col] = dvel[0, 1]
+        for i in range(n):
+            J[2 + i, col] = domega[i]
+        if j >= 0:
+            force[j, 0] = 0.0
+            force[j, 1] = 0.0
+            kappa[j, 0] = 0.0
+            kappa[j, 1] = 0.0
+
+
+def fast_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None):
+    """``O(N)`` solve of the same problem as :func:`dense_velocities`.
+
+    Returns ``(v1 (2,), omega (N,), joint_forces (N+1, 2))``; ``joint_forces[0]`` is the
+    external force on node 0 (zero for a free end, the reaction for a prescribed one).
+    """
+    prescribed = left_velocity is not None
+    v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    vel, omega, lam = _fast_solve(
+        np.ascontiguousarray(theta, dtype=float),
+        float(xi_perp),
+        float(xi_par),
+        np.ascontiguousarray(tau, dtype=float),
+        prescribed,
+        v0,
+    )
+    return vel[0].copy(), omega, lam
+
+
+def fast_jacobian(theta, xi_perp: float, xi_par: float, tau, dtau, left_velocity=None):
+    """Exact Jacobian ``(N+2, N+2)`` of ``(v1, omega)`` with respect to the state.
+
+    ``dtau (N, N+2)`` is the derivative of the applied torques with respect to the state.
+    """
+    theta = np.ascontiguousarray(theta, dtype=float)
+    n = theta.size
+    J = np.empty((n + 2, n + 2))
+    prescribed = left_velocity is not None
+    v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    _fast_jacobian(
+        theta,
+        float(xi_perp),
+        float(xi_par),
+        np.ascontiguousarray(tau, dtype=float),
+        np.ascontiguousarray(dtau, dtype=float),
+        prescribed,
+        v0,
+        J,
+    )
+    return J

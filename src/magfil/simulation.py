@@ -1,0 +1,200 @@
+"""Run the filament of seed §2 and keep what came out: :func:`simulate`, :class:`SimulationResult`."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._version import __version__
+from .errors import SolverError
+from .integrate import integrate
+from .model import FilamentModel, geometry
+from .params import FilamentParams, SolverOptions
+
+PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Samples of one run, ``samples_per_period`` per field period from ``t = 0``.
+
+    ``states (T, N + 2)`` follows the layout of :mod:`magfil.model.geometry`.
+    """
+
+    params: FilamentParams
+    options: SolverOptions
+    times: np.ndarray
+    states: np.ndarray
+    samples_per_period: int
+    nfev: int
+    njev: int
+    wall_seconds: float
+    version: str = __version__
+    attrs: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def periods(self) -> int:
+        return (len(self.times) - 1) // self.samples_per_period
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Link angles ``(T, N)``."""
+        return geometry.unpack(self.states)[1]
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """Node positions ``(T, N + 1, 2)``."""
+        return geometry.nodes(self.states)
+
+    @property
+    def midpoint(self) -> np.ndarray:
+        """Trajectory of the centreline midpoint ``s = 1/2``, ``(T, 2)``."""
+        return geometry.point_at(self.states, 0.5)
+
+    def cycle_index(self, cycle: int) -> int:
+        """Sample index of ``t = cycle T``."""
+        if not 0 <= cycle <= self.periods:
+            raise ValueError(f"cycle must lie in [0, {self.periods}], got {cycle!r}.")
+        return cycle * self.samples_per_period
+
+    def displacement_per_cycle(self, cycle: int | None = None) -> float:
+        """``D = x_mid((cycle + 1) T) - x_mid(cycle T)``; default the last cycle.
+
+        With the default 25 periods this is the seed's protocol, ``D`` after ``t = 24 T``.
+        """
+        if cycle is None:
+            cycle = self.periods - 1
+        if not 0 <= cycle < self.periods:
+            raise ValueError(f"cycle must lie in [0, {self.periods - 1}], got {cycle!r}.")
+        x = self.midpoint[:, 0]
+        return float(x[self.cycle_index(cycle + 1)] - x[self.cycle_index(cycle)])
+
+    def cycle_displacements(self) -> np.ndarray:
+        """``D`` of every cycle, ``(periods,)``."""
+        x = self.midpoint[:: self.samples_per_period, 0]
+        return np.diff(x)
+
+    # ------------------------------------------------------------------ storage
+    def to_dataset(self):
+        """An :class:`xarray.Dataset` with the samples, parameters and solver record."""
+        import xarray as xr
+
+        n = self.params.n_links
+        ds = xr.Dataset(
+            {
+                "origin": (("time", "xy"), geometry.unpack(self.states)[0]),
+                "theta": (("time", "link"), self.angles),
+                "midpoint": (("time", "xy"), self.midpoint),
+            },
+            coords={"time": self.times, "link": np.arange(1, n + 1), "xy": ["x", "y"]},
+        )
+        ds.attrs.update(
+            {
+                "params": json.dumps(self.params.to_dict()),
+                "options": json.dumps(self.options.to_dict()),
+                "samples_per_period": self.samples_per_period,
+                "nfev": self.nfev,
+                "njev": self.njev,
+                "wall_seconds": self.wall_seconds,
+                "magfil_version": self.version,
+                "attrs": json.dumps(self.attrs),
+                "D": self.displacement_per_cycle() if self.periods >= 1 else np.nan,
+            }
+        )
+        return ds
+
+    def save(self, path) -> Path:
+        """Write the run to NetCDF (h5netcdf engine)."""
+        path = Path(path)
+        self.to_dataset().to_netcdf(path, engine="h5netcdf")
+        return path
+
+    @classmethod
+    def load(cls, path) -> SimulationResult:
+        """Read a run written by :meth:`save`."""
+        import xarray as xr
+
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+        a = ds.attrs
+        states = np.concatenate([ds["origin"].values, ds["theta"].values], axis=1)
+        return cls(
+            params=FilamentParams.from_dict(json.loads(a["params"])),
+            options=SolverOptions.from_dict(json.loads(a["options"])),
+            times=ds["time"].values,
+            states=states,
+            samples_per_period=int(a["samples_per_period"]),
+            nfev=int(a["nfev"]),
+            njev=int(a["njev"]),
+            wall_seconds=float(a["wall_seconds"]),
+            version=str(a["magfil_version"]),
+            attrs=json.loads(a.get("attrs", "{}")),
+        )
+
+
+def sample_times(periods: int, samples_per_period: int) -> np.ndarray:
+    """``periods * samples_per_period + 1`` instants from 0 to ``periods T``, cycle ends exact."""
+    k = np.arange(periods * samples_per_period + 1)
+    return k * (PERIOD / samples_per_period)
+
+
+def simulate(
+    params: FilamentParams,
+    periods: int = 25,
+    samples_per_period: int = 50,
+    options: SolverOptions = SolverOptions(),
+    model: FilamentModel | None = None,
+    initial_state=None,
+) -> SimulationResult:
+    """Integrate the filament from straight along +x, at rest, at ``t = 0``.
+
+    Parameters
+    ----------
+    params
+        The physical system; ``model`` overrides how it is built (default
+        :meth:`FilamentModel.from_params`).
+    periods
+        Number of field periods ``T = 2 pi`` (>= 1; >= 2 to have ``D`` after a transient).
+    samples_per_period
+        Output samples per period (the solver's steps are independent of it).
+
+    Examples
+    --------
+    >>> r = simulate(FilamentParams(sperm_number=2.5, n_links=20), periods=3)
+    >>> round(r.displacement_per_cycle(), 2) > 0
+    True
+    """
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
+        raise ValueError(f"periods must be an integer >= 1, got {periods!r}.")
+    if (
+        isinstance(samples_per_period, bool)
+        or not isinstance(samples_per_period, int)
+        or samples_per_period < 1
+    ):
+        raise ValueError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}.")
+    model = model or FilamentModel.from_params(params)
+    y0 = geometry.straight(params.n_links) if initial_state is None else np.asarray(initial_state, float)
+    t_eval = sample_times(periods, samples_per_period)
+    start = time.perf_counter()
+    try:
+        out = integrate(model.rhs, y0, t_eval, options, jac=model.jacobian)
+    except SolverError as exc:
+        raise SolverError(
+            f"{exc} (parameters: {params.to_dict()}, rtol={options.rtol}, atol={options.atol})"
+        ) from None
+    wall = time.perf_counter() - start
+    return SimulationResult(
+        params=params,
+        options=options,
+        times=out.t,
+        states=out.y,
+        samples_per_period=samples_per_period,
+        nfev=out.nfev,
+        njev=out.njev,
+        wall_seconds=wall,
+    )
