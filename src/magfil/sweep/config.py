@@ -1,0 +1,345 @@
+"""What a sweep computes: :class:`SweepConfig` and its TOML form, :func:`load_config`.
+
+A sweep is the Cartesian product of the values in ``grid`` (one axis per swept field, in
+the order given), each point run with the ``fixed`` filament fields, the same number of
+``periods`` and the same :class:`~magfil.params.SolverOptions`. Everything is checked when
+the config is built, before any simulation starts: a bad key or value raises
+:class:`ValueError` with one sentence that starts with the key's path, for example
+``grid.sperm_number[2]: sperm_number must be > 0, got -1.0.``
+
+The TOML layout (see ``docs/sweeps.md`` and ``examples/``)::
+
+    name = "fig3a"
+    periods = 25
+    samples_per_period = 20
+    [grid]
+    sperm_number = {start = 0.5, stop = 6, num = 56}   # or a list of values
+    m0_fraction = [0.0, 0.05, 0.1, 0.3, 0.5]
+    [fixed]
+    n_links = 100
+    [solver]
+    rtol = 1e-7
+    [output]
+    path = "fig3a.nc"    # relative to the config file's folder
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from ..params import FilamentParams, SolverOptions, _require_int
+
+FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams))
+SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
+GRID_KEYS = FILAMENT_FIELDS + ("periods",)  # fields that may span a grid axis
+TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "output")
+OUTPUT_KEYS = ("path",)
+LINSPACE_KEYS = ("start", "stop", "num")
+MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
+MIN_SAMPLES_PER_PERIOD = 4  # the mode criterion averages over the samples of the last cycle
+LINSPACE_DIGITS = 12  # linspace values are rounded to this many significant digits
+_PLACEHOLDER_SP = 1.0  # a valid sperm_number, to check one other field on its own
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One point of a sweep: its index into the grid and what to run there."""
+
+    index: tuple[int, ...]
+    params: FilamentParams
+    periods: int
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A validated parameter sweep.
+
+    Parameters
+    ----------
+    grid
+        Swept fields in axis order, each mapped to its values (non-empty, no repeats).
+        Keys are :class:`~magfil.params.FilamentParams` fields or ``"periods"``.
+    fixed
+        The non-swept :class:`~magfil.params.FilamentParams` fields; the rest take their
+        defaults. ``sperm_number`` has no default, so it must be in ``grid`` or ``fixed``.
+    periods
+        Field periods per run (>= 2), ignored when ``"periods"`` is a grid axis.
+    samples_per_period
+        Output samples per period (>= 4); they set how the mode is classified, not ``D``.
+    solver
+        Integration settings shared by every point.
+    output
+        The gathered NetCDF file; the point store is the folder ``<output>.points``.
+    name
+        A label carried into the dataset's attributes.
+
+    Examples
+    --------
+    >>> cfg = SweepConfig.from_dict({"grid": {"sperm_number": [1, 2]}, "fixed": {"n_links": 20}})
+    >>> cfg.shape, cfg.points()[1].params.sperm_number
+    ((2,), 2.0)
+    """
+
+    grid: dict[str, tuple]
+    fixed: dict[str, Any] = field(default_factory=dict)
+    periods: int = 25
+    samples_per_period: int = 20
+    solver: SolverOptions = SolverOptions()
+    output: Path = Path("sweep.nc")
+    name: str = "sweep"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name: must be a non-empty string, got {self.name!r}.")
+        set_(self, "periods", _checked("periods", _require_int, "periods", self.periods, MIN_PERIODS))
+        set_(
+            self,
+            "samples_per_period",
+            _checked(
+                "samples_per_period",
+                _require_int,
+                "samples_per_period",
+                self.samples_per_period,
+                MIN_SAMPLES_PER_PERIOD,
+            ),
+        )
+        if not isinstance(self.solver, SolverOptions):
+            raise ValueError(f"solver: must be a SolverOptions, got {type(self.solver).__name__}.")
+        if not isinstance(self.output, (str, Path)):
+            raise ValueError(f"output.path: must be a path, got {self.output!r}.")
+        set_(self, "output", Path(self.output))
+        set_(self, "fixed", _checked_fixed(self.fixed))
+        set_(self, "grid", _checked_grid(self.grid, self.fixed))
+        if "sperm_number" not in self.grid and "sperm_number" not in self.fixed:
+            raise ValueError("sperm_number: must be given in [grid] or [fixed] (it has no default).")
+        # Build every point now so that no combination can fail once the sweep has started.
+        points = []
+        for index, values in zip(self._indices(), self._combinations(), strict=True):
+            point = dict(zip(self.grid, values, strict=True))
+            periods = point.pop("periods", self.periods)
+            try:
+                params = FilamentParams(**self.fixed, **point)
+            except ValueError as exc:
+                raise ValueError(f"grid point {point}: {exc}") from None
+            points.append(GridPoint(index=index, params=params, periods=periods))
+        set_(self, "_points", tuple(points))
+
+    # ------------------------------------------------------------------ the grid
+    @property
+    def dims(self) -> tuple[str, ...]:
+        """The grid axes, in order: the dimensions of the gathered dataset."""
+        return tuple(self.grid)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.grid.values())
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def store_path(self) -> Path:
+        """The point store folder beside the output, ``<output>.points``."""
+        return self.output.with_name(self.output.name + ".points")
+
+    def points(self) -> tuple[GridPoint, ...]:
+        """Every grid point, in C order of the grid axes."""
+        return self._points  # type: ignore[attr-defined]
+
+    def _indices(self) -> Iterator[tuple[int, ...]]:
+        return itertools.product(*(range(n) for n in self.shape))
+
+    def _combinations(self) -> Iterator[tuple]:
+        return itertools.product(*self.grid.values())
+
+    # ------------------------------------------------------------------ conversions
+    def with_output(self, path: str | Path) -> SweepConfig:
+        """The same sweep writing to ``path`` (and storing points beside it)."""
+        return replace(self, output=Path(path).expanduser())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML structure of this config (grids as lists); inverse of :meth:`from_dict`."""
+        data: dict[str, Any] = {"name": self.name}
+        if "periods" not in self.grid:
+            data["periods"] = self.periods
+        data["samples_per_period"] = self.samples_per_period
+        data["grid"] = {k: list(v) for k, v in self.grid.items()}
+        data["fixed"] = dict(self.fixed)
+        data["solver"] = self.solver.to_dict()
+        data["output"] = {"path": str(self.output)}
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base_dir: str | Path | None = None) -> SweepConfig:
+        """Build a config from the TOML structure (see the module docstring).
+
+        ``base_dir`` is where a relative ``output.path`` points from (default: the current
+        folder). Without ``[output]`` the output is ``<base_dir>/<name>.nc``.
+        """
+        if not isinstance(data, Mapping):
+            raise ValueError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
+        _reject_unknown(data, TOP_LEVEL_KEYS, "the top level")
+        base = Path(base_dir) if base_dir is not None else Path()
+        grid = data.get("grid")
+        if not isinstance(grid, Mapping) or not grid:
+            raise ValueError("grid: a sweep needs a [grid] table with at least one swept key.")
+        _reject_unknown(grid, GRID_KEYS, "[grid]")
+        if "periods" in grid and "periods" in data:
+            raise ValueError("periods: is both a grid axis and a top-level key; give it once.")
+        fixed = _table(data, "fixed")
+        _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
+        solver_table = _table(data, "solver")
+        _reject_unknown(solver_table, SOLVER_FIELDS, "[solver]")
+        try:
+            solver = SolverOptions(**solver_table)
+        except ValueError as exc:
+            raise ValueError(_with_key_path("solver", SOLVER_FIELDS, str(exc))) from None
+        name = data.get("name", "sweep")
+        output_table = _table(data, "output")
+        _reject_unknown(output_table, OUTPUT_KEYS, "[output]")
+        path = output_table.get("path", f"{name}.nc" if isinstance(name, str) and name else "sweep.nc")
+        if not isinstance(path, (str, Path)) or not str(path):
+            raise ValueError(f"output.path: must be a non-empty string, got {path!r}.")
+        output = Path(path).expanduser()
+        if not output.is_absolute():
+            output = base / output
+        kwargs: dict[str, Any] = {}
+        for key in ("periods", "samples_per_period"):
+            if key in data:
+                kwargs[key] = data[key]
+        return cls(
+            grid={k: _grid_values(k, v) for k, v in grid.items()},
+            fixed=dict(fixed),
+            solver=solver,
+            output=output,
+            name=name,
+            **kwargs,
+        )
+
+
+def load_config(path: str | Path) -> SweepConfig:
+    """Read and validate a sweep config from a TOML file.
+
+    A relative ``[output] path`` resolves against the file's folder; without ``name`` the
+    sweep is named after the file.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ValueError(f"config file {path} does not exist.") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"config file {path} is not valid TOML: {exc}.") from None
+    data.setdefault("name", path.stem)
+    return SweepConfig.from_dict(data, base_dir=path.parent)
+
+
+# ---------------------------------------------------------------------- validation
+def _reject_unknown(table: Mapping, allowed: tuple[str, ...], where: str) -> None:
+    unknown = [k for k in table if k not in allowed]
+    if unknown:
+        raise ValueError(
+            f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}."
+        )
+
+
+def _table(data: Mapping, key: str) -> Mapping:
+    value = data.get(key, {})
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{key}: must be a table ([{key}]), got {value!r}.")
+    return value
+
+
+def _grid_values(key: str, spec: Any) -> tuple:
+    """A grid axis from a list of values or a ``{start, stop, num}`` linspace table."""
+    if isinstance(spec, Mapping):
+        _reject_unknown(spec, LINSPACE_KEYS, f"grid.{key}")
+        missing = [k for k in LINSPACE_KEYS if k not in spec]
+        if missing:
+            raise ValueError(f"grid.{key}: a linspace table needs start, stop and num; {missing[0]} is missing.")
+        start = _checked(f"grid.{key}.start", _real, spec["start"])
+        stop = _checked(f"grid.{key}.stop", _real, spec["stop"])
+        num = _checked(f"grid.{key}.num", _require_int, "num", spec["num"], 1)
+        if num == 1:
+            return (start,)
+        step = (stop - start) / (num - 1)
+        # Rounded so that coordinates print, compare and hash as the values a user would type.
+        return tuple(float(f"{start + i * step:.{LINSPACE_DIGITS}g}") for i in range(num))
+    if isinstance(spec, (str, bytes)) or not hasattr(spec, "__iter__"):
+        raise ValueError(
+            f"grid.{key}: must be a list of values or a {{start, stop, num}} table, got {spec!r}; "
+            "put single values in [fixed]."
+        )
+    values = tuple(v.item() if hasattr(v, "item") else v for v in spec)  # numpy scalars -> Python
+    if not values:
+        raise ValueError(f"grid.{key}: must hold at least one value.")
+    return values
+
+
+def _real(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"must be a finite real number, got {value!r}.")
+    return float(value)
+
+
+def _checked(key_path: str, check, *args):
+    """``check(*args)`` with its ValueError prefixed by ``key_path``."""
+    try:
+        return check(*args)
+    except ValueError as exc:
+        raise ValueError(f"{key_path}: {exc}") from None
+
+
+def _with_key_path(table: str, names: tuple[str, ...], message: str) -> str:
+    """Prefix a field's validation message with ``table.field``."""
+    for name in names:
+        if message.startswith(name + " "):
+            return f"{table}.{name}: {message}"
+    return f"{table}: {message}"
+
+
+def _one_field(name: str, value: Any) -> Any:
+    """``value`` as :class:`FilamentParams` stores it, checked on its own."""
+    others = {} if name == "sperm_number" else {"sperm_number": _PLACEHOLDER_SP}
+    return getattr(FilamentParams(**others, **{name: value}), name)
+
+
+def _checked_fixed(fixed: Mapping[str, Any]) -> dict[str, Any]:
+    if not isinstance(fixed, Mapping):
+        raise ValueError(f"fixed: must be a table of filament parameters, got {fixed!r}.")
+    _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
+    return {k: _checked(f"fixed.{k}", _one_field, k, v) for k, v in fixed.items()}
+
+
+def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str, tuple]:
+    if not isinstance(grid, Mapping) or not grid:
+        raise ValueError("grid: a sweep needs at least one swept key.")
+    _reject_unknown(grid, GRID_KEYS, "[grid]")
+    out: dict[str, tuple] = {}
+    for key, values in grid.items():
+        if key in fixed:
+            raise ValueError(f"{key}: is in both [grid] and [fixed]; give it in one of them.")
+        values = _grid_values(key, values)
+        checked = []
+        for i, value in enumerate(values):
+            if key == "periods":
+                value = _checked(f"grid.periods[{i}]", _require_int, "periods", value, MIN_PERIODS)
+            else:
+                value = _checked(f"grid.{key}[{i}]", _one_field, key, value)
+            if value in checked:
+                raise ValueError(
+                    f"grid.{key}[{i}]: value {value!r} repeats grid.{key}[{checked.index(value)}]; "
+                    "grid values must be distinct."
+                )
+            checked.append(value)
+        out[key] = tuple(checked)
+    return out

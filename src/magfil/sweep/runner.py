@@ -1,0 +1,365 @@
+"""Run a sweep: compute the points missing from the store, in parallel, and gather them.
+
+Three pieces, each replaceable:
+
+* :func:`compute_point` - one grid point, a pure function of a picklable :class:`PointTask`,
+  returning a :class:`~magfil.sweep.store.PointRecord` (a solver failure becomes a
+  ``"failed"`` record, not an exception);
+* a *backend* - anything with ``run(fn, tasks) -> iterator of results as they finish`` and
+  ``close()``: :class:`SerialBackend` (in-process), :class:`ExecutorBackend` (any
+  :class:`concurrent.futures.Executor`, for example a local
+  :class:`~concurrent.futures.ProcessPoolExecutor` or a Dask ``client.get_executor()``);
+* :func:`run_sweep` - skips the points already in the store, feeds the rest to the backend,
+  writes each record the moment it arrives, and gathers the dataset at the end.
+
+The records are written by the process that runs :func:`run_sweep`, so a worker killed
+mid-point loses only that point, and the store stays valid.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import math
+import os
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+from ..errors import MagfilError, SolverError
+from ..observables import classify_mode
+from ..params import FilamentParams, SolverOptions
+from ..simulation import simulate
+from .config import SweepConfig
+from .store import PointRecord, PointStore, gather, point_key, write_dataset
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+IN_FLIGHT_PER_WORKER = 2  # tasks queued per local process: keeps workers busy, cancels fast
+
+
+class SweepError(MagfilError):
+    """The sweep could not go on (a worker died); finished points are kept in the store."""
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """Everything a worker needs to compute one point (picklable)."""
+
+    params: FilamentParams
+    periods: int
+    samples_per_period: int
+    solver: SolverOptions
+
+    @property
+    def key(self) -> str:
+        return point_key(self.params, self.periods, self.samples_per_period, self.solver)
+
+
+def compute_point(task: PointTask) -> PointRecord:
+    """Simulate one point and read off ``D`` and the mode.
+
+    A :class:`~magfil.errors.SolverError` or :class:`ValueError` from the simulation, or a
+    non-finite ``D``, gives a ``"failed"`` record carrying the message; anything else is a
+    bug and propagates.
+    """
+    start = time.perf_counter()
+    common = dict(
+        params=task.params,
+        periods=task.periods,
+        samples_per_period=task.samples_per_period,
+        solver=task.solver,
+    )
+    try:
+        result = simulate(
+            task.params, periods=task.periods, samples_per_period=task.samples_per_period, options=task.solver
+        )
+        D = result.displacement_per_cycle()
+        mode = classify_mode(result)
+    except (SolverError, ValueError) as exc:
+        message = str(exc) or type(exc).__name__
+        return PointRecord(
+            status="failed", message=message, wall_seconds=time.perf_counter() - start, **common
+        )
+    wall = time.perf_counter() - start
+    if not math.isfinite(D):
+        return PointRecord(
+            status="failed", message=f"D is not finite ({D!r})", wall_seconds=wall, nfev=result.nfev, **common
+        )
+    return PointRecord(status="ok", D=D, mode=mode, wall_seconds=wall, nfev=result.nfev, **common)
+
+
+# ---------------------------------------------------------------------- backends
+@runtime_checkable
+class Backend(Protocol):
+    """Runs ``fn`` over tasks and yields the results as they finish, in any order.
+
+    Closing the iterator early (an exception in the consumer, Ctrl-C) must cancel the tasks
+    not yet started.
+    """
+
+    def run(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]: ...
+
+    def close(self) -> None: ...
+
+
+class SerialBackend:
+    """Runs the tasks one after another in this process (debugging, tests, ``workers=1``)."""
+
+    def run(self, fn, tasks):
+        for task in tasks:
+            yield fn(task)
+
+    def close(self) -> None:
+        pass
+
+
+class ExecutorBackend:
+    """Runs the tasks on a :class:`concurrent.futures.Executor`.
+
+    Parameters
+    ----------
+    executor
+        Any object with ``submit(fn, arg) -> concurrent.futures.Future``.
+    max_in_flight
+        Tasks submitted ahead of their results (``None``: all at once). A small window
+        keeps memory flat and makes cancelling immediate.
+    owns
+        Shut the executor down in :meth:`close` (and stop its workers at once if the run
+        was interrupted).
+    """
+
+    def __init__(self, executor: cf.Executor, max_in_flight: int | None = None, owns: bool = False):
+        self.executor = executor
+        self.max_in_flight = max_in_flight
+        self.owns = owns
+        self._interrupted = False
+
+    def run(self, fn, tasks):
+        pending: set[cf.Future] = set()
+        todo = iter(tasks)
+        window = math.inf if self.max_in_flight is None else max(1, self.max_in_flight)
+        finished = False
+        try:
+            while True:
+                while len(pending) < window:
+                    task = next(todo, None)
+                    if task is None:
+                        break
+                    pending.add(self.executor.submit(fn, task))
+                if not pending:
+                    break
+                done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+            finished = True
+        finally:
+            if not finished:
+                self._interrupted = True
+                for future in pending:
+                    future.cancel()
+
+    def close(self) -> None:
+        if not self.owns:
+            return
+        if self._interrupted:
+            self.executor.shutdown(wait=False, cancel_futures=True)
+            _stop_workers(self.executor)
+        else:
+            self.executor.shutdown(wait=True)
+
+
+def _stop_workers(executor: cf.Executor) -> None:
+    """Terminate a process pool's workers: what they hold is lost anyway, never half-written."""
+    terminate = getattr(executor, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(executor, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group; only the parent should act on it, so that it
+    # can cancel, keep what finished and stop the workers in order.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_backend(workers: int | None, n_tasks: int) -> SerialBackend | ExecutorBackend:
+    """``workers`` local processes (default: all cores); one runs in-process."""
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}.")
+    workers = min(workers, max(n_tasks, 1))
+    if workers == 1:
+        return SerialBackend()
+    pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+    return ExecutorBackend(pool, max_in_flight=IN_FLIGHT_PER_WORKER * workers, owns=True)
+
+
+def _as_backend(executor: Any) -> Backend:
+    if isinstance(executor, Backend):
+        return executor
+    if callable(getattr(executor, "submit", None)):
+        return ExecutorBackend(executor)
+    raise ValueError(
+        f"executor must be a concurrent.futures.Executor or a Backend, got {type(executor).__name__}."
+    )
+
+
+# ---------------------------------------------------------------------- the sweep
+def _progress_bar(total: int, initial: int, enabled: bool, name: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc=name,
+        unit="pt",
+        file=sys.stderr,
+        disable=not enabled,
+        dynamic_ncols=True,
+        smoothing=0.1,
+    )
+
+
+def run_sweep(
+    config: SweepConfig,
+    workers: int | None = None,
+    progress: bool = True,
+    executor: cf.Executor | Backend | None = None,
+    retry_failed: bool = False,
+) -> xr.Dataset:
+    """Compute the points of ``config`` missing from its store, then gather and write them.
+
+    Parameters
+    ----------
+    config
+        The sweep; its store is ``config.store_path`` and its dataset ``config.output``.
+    workers
+        Local processes (default: all cores). ``1`` runs in this process, without a pool.
+    progress
+        Show a progress bar on stderr (points done of total, elapsed time, ETA).
+    executor
+        Run on this instead of a local pool: a :class:`concurrent.futures.Executor`
+        (``ThreadPoolExecutor``, ``ProcessPoolExecutor``, a Dask ``client.get_executor()``)
+        or a :class:`Backend`. It is not shut down here.
+    retry_failed
+        Recompute points stored as failed (by default they are kept, as a failure is a
+        property of the parameters and solver settings).
+
+    Returns
+    -------
+    xarray.Dataset
+        The gathered results (layout in ``docs/sweeps.md``), also written to
+        ``config.output``.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Re-raised after cancelling the pending points; the finished ones stay in the store
+        and a rerun computes only the rest.
+    StoreError
+        If a file in the store is not a valid record (before anything is computed).
+
+    Examples
+    --------
+    >>> cfg = SweepConfig.from_dict(
+    ...     {"grid": {"sperm_number": [2.0, 4.0]}, "fixed": {"n_links": 10}, "periods": 3},
+    ...     base_dir=getfixture("tmp_path"))  # doctest: +SKIP
+    >>> run_sweep(cfg, workers=1, progress=False)["D"].shape  # doctest: +SKIP
+    (2,)
+    """
+    if executor is not None and workers is not None:
+        raise ValueError("workers: give workers or executor, not both.")
+    store = PointStore(config.store_path)
+    present = store.keys()
+    records: dict[str, PointRecord] = {}
+    tasks: list[PointTask] = []
+    for point in config.points():
+        task = PointTask(point.params, point.periods, config.samples_per_period, config.solver)
+        key = task.key
+        record = store.read(key) if key in present else None  # validates every stored record
+        if record is None or (retry_failed and record.status == "failed"):
+            tasks.append(task)
+        else:
+            records[key] = record
+    backend = local_backend(workers, len(tasks)) if executor is None else _as_backend(executor)
+    owns_backend = executor is None
+    bar = _progress_bar(config.n_points, config.n_points - len(tasks), progress and bool(tasks), config.name)
+    failed = sum(r.status == "failed" for r in records.values())
+    try:
+        with contextlib.closing(backend.run(compute_point, tasks)) as results:
+            for record in results:
+                store.write(record)
+                records[record.key] = record
+                failed += record.status == "failed"
+                bar.update(1)
+                if failed:
+                    bar.set_postfix(failed=failed, refresh=False)
+    except cf.process.BrokenProcessPool as exc:
+        raise SweepError(
+            f"a worker process died ({exc}); {len(records)} finished points are kept in "
+            f"{config.store_path}, rerun to compute the rest."
+        ) from None
+    finally:
+        bar.close()
+        if owns_backend:
+            backend.close()
+    ds = gather(config, records)
+    write_dataset(ds, config.output)
+    return ds
+
+
+def sweep(
+    grid: Mapping[str, Any],
+    fixed: Mapping[str, Any] | None = None,
+    periods: int = 25,
+    output: str | Path | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    solver: SolverOptions | Mapping[str, Any] | None = None,
+    samples_per_period: int = 20,
+    name: str = "sweep",
+    executor: cf.Executor | Backend | None = None,
+) -> xr.Dataset:
+    """Build a :class:`SweepConfig` from arguments and run it.
+
+    ``grid`` values are sequences (lists, tuples, numpy arrays) or ``{start, stop, num}``
+    dicts, as in a TOML config. With ``output=None`` the store lives in a temporary folder
+    that is removed afterwards, so nothing is resumable; the dataset is returned in memory.
+
+    Examples
+    --------
+    >>> ds = sweep({"sperm_number": [2.0, 4.0]}, fixed={"n_links": 10}, periods=3,
+    ...            workers=1, progress=False)
+    >>> ds["D"].dims, ds.attrs["n_points"]
+    (('sperm_number',), 2)
+    """
+    if isinstance(solver, SolverOptions):
+        solver = solver.to_dict()
+    data: dict[str, Any] = {
+        "name": name,
+        "grid": dict(grid),
+        "fixed": dict(fixed or {}),
+        "samples_per_period": samples_per_period,
+        "solver": dict(solver or {}),
+    }
+    if "periods" not in grid:
+        data["periods"] = periods
+    config = SweepConfig.from_dict(data)
+    if output is not None:
+        return run_sweep(config.with_output(output), workers=workers, progress=progress, executor=executor)
+    with tempfile.TemporaryDirectory(prefix="magfil-sweep-") as tmp:
+        ds = run_sweep(
+            config.with_output(Path(tmp) / f"{name}.nc"), workers=workers, progress=progress, executor=executor
+        )
+        return ds.load()
