@@ -10,8 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from magfil.model import EndMagnets, FilamentModel, HeavingEnd, NoField, geometry
-from magfil.model import elastic
+from magfil.model import EndMagnets, FilamentModel, HeavingEnd, NoField, elastic, geometry
 from magfil.model.drag import ResistiveForceTheory
 from magfil.params import FilamentParams
 

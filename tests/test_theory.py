@@ -1,7 +1,7 @@
 """Continuum small-amplitude theory and the heaved multi-link filament (seed Appendix A).
 
-Independent truths used here: a collocation BVP solution (scipy ``solve_bvp``) of the same
-boundary value problem, a second basis (power series) for the same closed form, the
+Independent truths used here: a finite-difference solution of the same boundary value
+problem, a second basis (power series) for the same closed form, the
 rigid-rod, small-Sp and semi-infinite (large-Sp) analytic limits, the fourth-order
 convergence of the multi-link model in ``N``, the ``eps**2`` scaling of the nonlinear
 correction, and the force balance between the fluid and the driver.
@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_bvp
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
 
 from magfil import theory
 from magfil.cli import main
@@ -26,27 +27,37 @@ from magfil.thrust import heaving_forces, heaving_model, heaving_thrust, heaving
 
 
 # ------------------------------------------------------------------ continuum shape
-def _bvp_shape(sp: float, s: np.ndarray) -> np.ndarray:
-    """h'''' = -i Sp^4 h with h(0) = -i, h''(0) = h''(1) = h'''(1) = 0, by collocation."""
+def _finite_difference_shape(sp: float, m: int) -> np.ndarray:
+    """h'''' = -i Sp^4 h, h(0) = -i, h''(0) = h''(1) = h'''(1) = 0, on ``m + 1`` nodes.
 
-    def f(x, u):  # u = (h, h', h'', h''') as four complex rows
-        return np.vstack([u[1], u[2], u[3], -1j * sp**4 * u[0]])
-
-    def bc(ua, ub):
-        return np.array([ua[0] + 1j, ua[2], ub[2], ub[3]])
-
-    mesh = np.linspace(0.0, 1.0, 201)
-    guess = np.zeros((4, mesh.size), dtype=complex)
-    guess[0] = -1j
-    sol = solve_bvp(f, bc, mesh, guess, tol=1e-9, max_nodes=100_000)
-    assert sol.success, sol.message
-    return sol.sol(s)[0]
+    Second-order central differences with one ghost node left of ``s = 0`` and two right of
+    ``s = 1``; the unknowns are ``h_{-1} .. h_{m+2}`` (column ``j + 1``). Returns ``(m + 1,)``.
+    """
+    d = 1.0 / m
+    a = sparse.lil_matrix((m + 4, m + 4), dtype=complex)
+    b = np.zeros(m + 4, dtype=complex)
+    for row, j in enumerate(range(1, m + 1)):  # the equation at nodes 1..m
+        for k, c in zip(range(-2, 3), (1.0, -4.0, 6.0, -4.0, 1.0), strict=True):
+            a[row, j + k + 1] += c / d**4
+        a[row, j + 1] += 1j * sp**4
+    a[m, 1], b[m] = 1.0, -1j  # h(0) = -i
+    for k, c in zip((-1, 0, 1), (1.0, -2.0, 1.0), strict=True):
+        a[m + 1, k + 1] += c  # h''(0) = 0
+        a[m + 2, m + k + 1] += c  # h''(1) = 0
+    for k, c in zip((-2, -1, 1, 2), (-1.0, 2.0, -2.0, 1.0), strict=True):
+        a[m + 3, m + k + 1] += c  # h'''(1) = 0
+    return spsolve(a.tocsc(), b)[1 : m + 2]
 
 
 @pytest.mark.parametrize("sp", [0.7, 3.0, 10.0])
-def test_shape_matches_collocation_solution(sp):
-    s = np.linspace(0.0, 1.0, 41)
-    assert np.allclose(continuum_shape(s, sp), _bvp_shape(sp, s), rtol=0, atol=1e-6)
+def test_shape_matches_finite_difference_solution(sp):
+    # Richardson extrapolation of the O(d^2) scheme on 200 and 400 intervals, at 101 nodes.
+    coarse = _finite_difference_shape(sp, 200)[::2]
+    fine = _finite_difference_shape(sp, 400)[::4]
+    reference = (4.0 * fine - coarse) / 3.0
+    h = continuum_shape(np.linspace(0.0, 1.0, 101), sp)
+    assert np.max(np.abs(fine - h)) < 3e-5  # the scheme itself, before extrapolation
+    assert np.max(np.abs(reference - h)) < 3e-6
 
 
 @pytest.mark.parametrize("sp", [0.9, 1.3, 2.0])

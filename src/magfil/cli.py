@@ -12,7 +12,7 @@ import math
 import sys
 
 from ._version import __version__
-from .errors import MagfilError, SolverError
+from .errors import ComputationError, MagfilError
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -30,6 +30,8 @@ _FLAG_OF = {
     "periods": "--periods",
     "samples_per_period": "--samples",
     "amplitude": "--eps",
+    "sp": "--sp",
+    "eps": "--eps",
 }
 
 
@@ -262,6 +264,12 @@ def _cmd_animate(args) -> int:
     return 0
 
 
+def _failure_kind(exc: Exception) -> str:
+    from .errors import SolverError
+
+    return "solver failed" if isinstance(exc, SolverError) else "failed"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -270,11 +278,14 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         return args.handler(args)
-    except SolverError as exc:
-        print(f"magfil {args.command}: solver failed: {exc}", file=sys.stderr)
+    except ComputationError as exc:
+        print(f"magfil {args.command}: {_failure_kind(exc)}: {exc}", file=sys.stderr)
         return EXIT_FAILED
     except (ValueError, MagfilError) as exc:
         print(f"magfil {args.command}: error: {_flagged(str(exc))}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a missing or unreadable file named on the command line
+        print(f"magfil {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"magfil {args.command}: interrupted", file=sys.stderr)

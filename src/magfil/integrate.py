@@ -18,7 +18,9 @@ import numpy as np
 from .errors import SolverError
 from .params import SolverOptions
 
-_LINSOLVER = "dense"  # SUNDIALS dense LU; "lapackdense" measured slower at N <= 200
+# SUNDIALS' own dense LU is fastest for small systems; OpenBLAS-backed LAPACK wins once the
+# O(M^3) factorisation dominates (measured crossover near M = 200, docs/performance.md).
+LAPACK_FROM_SIZE = 200
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,7 @@ def _integrate_cvode(rhs, y0, t_eval, options, jac) -> IntegrationResult:
         method="BDF",
         rtol=options.rtol,
         atol=options.atol,
-        linsolver=_LINSOLVER,
+        linsolver="lapackdense" if y0.size >= LAPACK_FROM_SIZE else "dense",
         max_num_steps=options.max_steps,
     )
     if jac is not None:

@@ -111,7 +111,9 @@ def _series_coefficients(sp: float):
             [_krylov_derivative(one, q, 1, 3)[0], _krylov_derivative(one, q, 3, 3)[0]],
         ]
     )
-    rhs = -_DRIVEN_VALUE * np.array([_krylov_derivative(one, q, 0, 2)[0], _krylov_derivative(one, q, 0, 3)[0]])
+    rhs = -_DRIVEN_VALUE * np.array(
+        [_krylov_derivative(one, q, 0, 2)[0], _krylov_derivative(one, q, 0, 3)[0]]
+    )
     b, d = np.linalg.solve(A, rhs)
     return q, b, d
 
@@ -139,8 +141,8 @@ def continuum_shape(s, sp: float, derivative: int = 0) -> np.ndarray:
     Examples
     --------
     >>> h = continuum_shape([0.0, 1.0], 3.0)
-    >>> complex(h[0])
-    -1j
+    >>> bool(abs(h[0] + 1j) < 1e-12)  # y(0, t) = Re[-i e^{it}] = sin t
+    True
     """
     sp = _require_sp(sp)
     if derivative not in (0, 1, 2, 3, 4):

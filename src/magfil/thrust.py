@@ -34,7 +34,9 @@ def _require_positive(name: str, value) -> float:
 
 
 def _require_int(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+    # Integer-valued floats are accepted, as in magfil.params.
+    integral = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
+    if isinstance(value, bool) or not integral:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
     if value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
@@ -157,8 +159,8 @@ def heaving_thrust(
 
     Examples
     --------
-    >>> round(heaving_thrust(3.0, amplitude=0.01, periods=3), 3)  # doctest: +SKIP
-    0.06
+    >>> round(heaving_thrust(3.0, amplitude=0.01, periods=3), 4)  # theory: 0.0598
+    0.0598
     """
     amplitude = _require_positive("amplitude", amplitude)
     _, hydro, _ = heaving_forces(sp, amplitude, n_links, drag_ratio, periods, samples_per_period, options)

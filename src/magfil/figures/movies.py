@@ -47,8 +47,8 @@ TRAJECTORY_COLOR = "red"  # as in seed Figs. 3-4
 START_LINE_COLOR = "black"  # as in seed Figs. 3-4
 ALONG_COLOR = "tab:blue"  # end moment along the local tangent
 AGAINST_COLOR = "tab:orange"  # end moment against it (opposite polarity, left end)
-MAGNET_MIN_LENGTH = 0.08  # arrow length of a vanishing moment share, filament lengths
-MAGNET_GAIN = 0.14  # extra arrow length per unit moment share
+MAGNET_MIN_LENGTH = 0.05  # arrow length of a vanishing moment share, filament lengths
+MAGNET_GAIN = 0.2  # extra arrow length per unit moment share
 
 VIDEO_EXTRA = "pip install magfil[video]"
 
@@ -171,12 +171,16 @@ class PaperMovie:
     periods: int  # periods shown
 
 
-def paper_movies(n_links: int = 100, periods: int = 5) -> tuple[PaperMovie, ...]:
+def paper_movies(n_links: int = 100, periods: int | None = None) -> tuple[PaperMovie, ...]:
     """The four ESI movies of the seed (§3), for ``n_links`` links.
 
     Movies 1-3 start after a transient of one period; Movie 4 starts at ``t = 0`` to show
-    the re-orientation of the ``M0 = 0.7`` filament.
+    the re-orientation of the ``M0 = 0.7`` filament. Each shows 5 periods (Movie 3, whose
+    filaments swim slowly, 10) unless ``periods`` sets one length for all.
     """
+
+    def shown(default: int) -> int:
+        return default if periods is None else periods
 
     def same(sp, m0=0.0):
         return FilamentParams(sp, m0_fraction=m0, polarity="same", n_links=n_links)
@@ -191,7 +195,7 @@ def paper_movies(n_links: int = 100, periods: int = 5) -> tuple[PaperMovie, ...]
             (same(1.0), same(2.5), same(5.0)),
             ("stiff, nearly reciprocal", "optimal propulsion", "floppy, deformation localised"),
             skip=1,
-            periods=periods,
+            periods=shown(5),
         ),
         PaperMovie(
             "movie2_opposite_polarity_modes",
@@ -199,7 +203,7 @@ def paper_movies(n_links: int = 100, periods: int = 5) -> tuple[PaperMovie, ...]
             (opposite(1.7, 0.05), opposite(2.3, 0.05), opposite(5.0, 0.05)),
             ("forward mode", "backward mode", "horseshoe mode"),
             skip=1,
-            periods=periods,
+            periods=shown(5),
         ),
         PaperMovie(
             "movie3_same_polarity_mirror",
@@ -207,7 +211,7 @@ def paper_movies(n_links: int = 100, periods: int = 5) -> tuple[PaperMovie, ...]
             (same(2.5, 0.7), same(2.5, 0.3)),
             ("M0 = 0.7: swims left", "M0 = 0.3: swims right"),
             skip=1,
-            periods=periods,
+            periods=shown(10),
         ),
         PaperMovie(
             "movie4_opposite_polarity_reorientation",
@@ -215,7 +219,7 @@ def paper_movies(n_links: int = 100, periods: int = 5) -> tuple[PaperMovie, ...]
             (opposite(1.1, 0.7), opposite(1.1, 0.3)),
             ("M0 = 0.7: turns ~180 degrees first", "M0 = 0.3"),
             skip=0,
-            periods=periods,
+            periods=shown(6),
         ),
     )
 
@@ -230,8 +234,8 @@ def make_paper_movies(
     out_dir
         Folder, created if missing.
     quick
-        ``N = 50``, 24 frames per period, 2 periods (seconds); else ``N = 100``,
-        30 frames per period, 5 periods.
+        ``N = 50``, 24 frames per period, 2 periods each (seconds); else ``N = 100``,
+        30 frames per period and the lengths of :func:`paper_movies` (about a minute).
     video
         Also write MP4s: ``None`` (default) when imageio-ffmpeg is installed, ``False``
         never, ``True`` always (raises :class:`VideoEncoderMissing` without it).
@@ -245,7 +249,7 @@ def make_paper_movies(
     out_dir.mkdir(parents=True, exist_ok=True)
     if video is None:
         video = mp4_encoder_available()
-    n_links, frames_per_period, periods = (50, 24, 2) if quick else (100, 30, 5)
+    n_links, frames_per_period, periods = (50, 24, 2) if quick else (100, 30, None)
     suffix = ".mp4" if video else ".gif"
     written: list[Path] = []
     for movie in paper_movies(n_links=n_links, periods=periods):
@@ -395,13 +399,25 @@ class _MovieFigure:
         )
         self.field = _FieldInset(self.fig, width)
         key_x = 1 - 0.15 / width
-        self.fig.text(key_x, 1 - 0.25 / FIG_HEIGHT, "magnet along t", color=ALONG_COLOR, ha="right", fontsize=8)
+        self.fig.text(
+            key_x, 1 - 0.25 / FIG_HEIGHT, "magnet along t", color=ALONG_COLOR, ha="right", fontsize=8
+        )
         self.fig.text(
             key_x, 1 - 0.45 / FIG_HEIGHT, "magnet against t", color=AGAINST_COLOR, ha="right", fontsize=8
         )
         self.fig.text(
             key_x, 1 - 0.65 / FIG_HEIGHT, "midpoint path", color=TRAJECTORY_COLOR, ha="right", fontsize=8
         )
+
+        # Blitting: draw the static parts (axes, ticks, labels) once and keep the pixels;
+        # each frame restores them and draws only the moving artists on top.
+        self.moving = [self.header, *self.field.artists]
+        for panel in self.panels:
+            self.moving += panel.artists
+        for artist in self.moving:
+            artist.set_animated(True)
+        self.fig.canvas.draw()
+        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
 
     def draw(self, k: int) -> np.ndarray:
         """Frame ``k`` (0-based within the window) as RGB ``(H, W, 3)`` uint8."""
@@ -413,7 +429,10 @@ class _MovieFigure:
         self.field.update(t)
         for panel in self.panels:
             panel.update(k)
-        self.fig.canvas.draw()
+        canvas = self.fig.canvas
+        canvas.restore_region(self.background)
+        for artist in self.moving:
+            self.fig.draw_artist(artist)
         return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
 
     def frames(self) -> Iterator[np.ndarray]:
@@ -430,6 +449,9 @@ class _Panel:
         (self.trail,) = ax.plot([], [], color=TRAJECTORY_COLOR, lw=1.2, zorder=2)
         (self.line,) = ax.plot([], [], color=FILAMENT_COLOR, lw=2.2, solid_capstyle="round", zorder=3)
         (self.mid,) = ax.plot([], [], "o", color=TRAJECTORY_COLOR, ms=4, zorder=4)
+        self.shift = ax.text(
+            0.03, 0.04, "", transform=ax.transAxes, fontsize=8, color=TRAJECTORY_COLOR, zorder=6
+        )
         # End moments (seed §2.2): m_0 = +-M0 t_1 at s = 0, m_L = (1 - M0) t_N at s = 1.
         self.ends, signs, colors, lengths = [], [], [], []
         if params.m0_fraction > 0:
@@ -460,12 +482,14 @@ class _Panel:
             headaxislength=3.2,
             zorder=5,
         )
+        self.artists = [self.trail, self.line, self.mid, self.magnets, self.shift]
 
     def update(self, k: int) -> None:
         x = self.nodes[k]  # (N + 1, 2)
         self.line.set_data(x[:, 0], x[:, 1])
         self.trail.set_data(self.mids[: k + 1, 0], self.mids[: k + 1, 1])
         self.mid.set_data([self.mids[k, 0]], [self.mids[k, 1]])
+        self.shift.set_text(f"midpoint x - start: {self.mids[k, 0] - self.mids[0, 0]:+.3f}")
         # End tangents t_1 = x_1 - x_0 and t_N = x_N - x_{N-1}, normalised.
         t = np.array([x[1] - x[0] if e == 0 else x[-1] - x[-2] for e in self.ends])
         t /= np.linalg.norm(t, axis=1, keepdims=True)
@@ -492,6 +516,7 @@ class _FieldInset:
         self.arrow = ax.quiver(
             [0.0], [0.0], [1.0], [0.0], color="purple", angles="xy", scale_units="xy", scale=1.0, width=0.06
         )
+        self.artists = [self.arrow]
 
     def update(self, t: float) -> None:
         bx, by = _field(t)

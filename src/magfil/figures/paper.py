@@ -110,10 +110,17 @@ def plot_mode_map(ax, table, fractions: Sequence[float] | None = None) -> None:
     ax.set_yticklabels([f"{m0:g}" for m0 in fractions])
     ax.set_ylabel("$M_0$")
     ax.set_xlabel("Sp")
+
+
+def mode_legend(ax) -> None:
+    """A legend of the mode colours of :func:`plot_mode_map`, added beside any existing legend."""
     from matplotlib.patches import Patch
 
+    first = ax.get_legend()
     handles = [Patch(color=MODE_COLORS[m], label=m) for m in ("forward", "backward", "horseshoe")]
-    ax.legend(handles=handles, ncol=3, frameon=False, loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    ax.legend(handles=handles, frameon=False, loc="lower right", title="mode (strip below)")
+    if first is not None:
+        ax.add_artist(first)
 
 
 # --------------------------------------------------------------------------- shape tables
@@ -142,7 +149,9 @@ def common_span(shapes, cases: Sequence[int]) -> tuple[float, float]:
     return float((boxes[:, 1] - boxes[:, 0]).max()), float((boxes[:, 3] - boxes[:, 2]).max())
 
 
-def plot_shapes(ax, shapes, i: int, span: tuple[float, float] | None = None, label: str | None = None) -> None:
+def plot_shapes(
+    ax, shapes, i: int, span: tuple[float, float] | None = None, label: str | None = None
+) -> None:
     """Shapes of run ``i`` light to dark, its midpoint trajectory in red, the start line in black."""
     shape = shapes["shape"].values[i]  # (instants, N + 1, 2)
     traj = shapes["trajectory"].values[i]  # (samples, 2)
@@ -185,7 +194,11 @@ def _shape_rows(fig, gs_row, shapes, rows, span, letters) -> None:
             D = float(shapes["D"].values[i])
             plot_shapes(ax, shapes, i, span, label=f"Sp = {sp:g}  ($D$ = {D:+.3f})")
             if c == 0:
-                ax.set_ylabel(f"({letters[r]}) $M_0$ = {m0:g}")
+                _row_label(ax, f"({letters[r]})\n$M_0$ = {m0:g}")
+
+
+def _row_label(ax, text: str) -> None:
+    ax.set_ylabel(text, rotation=0, ha="right", va="center", labelpad=4)
 
 
 def _cases(shapes, rows) -> list[int]:
@@ -199,16 +212,20 @@ def displacement_figure(curves, shapes, rows, by_mode: bool = False, title: str 
     """
     plt = use_agg()
     n = len(rows)
-    heights = [3.0, 0.9] if by_mode else [3.0]
-    heights += [1.5 * n]
-    fig = plt.figure(figsize=(7.0, sum(heights) + 0.6))
-    gs = fig.add_gridspec(len(heights), 1, height_ratios=heights, hspace=0.35)
-    ax = fig.add_subplot(gs[0])
+    top = 3.9 if by_mode else 3.0
+    fig = plt.figure(figsize=(7.0, top + 1.5 * n + 0.6))
+    gs = fig.add_gridspec(2, 1, height_ratios=[top, 1.5 * n], hspace=0.22)
+    if by_mode:
+        head = gs[0].subgridspec(2, 1, height_ratios=[3.0, 0.9], hspace=0.06)
+        ax = fig.add_subplot(head[0])
+        ax_m = fig.add_subplot(head[1], sharex=ax)
+    else:
+        ax = fig.add_subplot(gs[0])
     plot_displacement(ax, curves, by_mode=by_mode)
     ax.set_title("(a)" + (f" {title}" if title else ""), loc="left")
     if by_mode:
-        ax_m = fig.add_subplot(gs[1], sharex=ax)
         plot_mode_map(ax_m, curves)
+        mode_legend(ax)
         ax.set_xlabel("")
         ax.tick_params(labelbottom=False)
     span = common_span(shapes, _cases(shapes, rows))
@@ -243,11 +260,9 @@ def fig5(shapes, fractions: Sequence[float], sperm_numbers: Sequence[float]):
             i = find_case(shapes, m0, sp)
             mode = str(shapes["mode"].values[i])
             plot_shapes(ax, shapes, i, span, label=f"Sp = {sp:g}" if r == 0 else "")
-            ax.text(
-                0.03, 0.04, mode[:4], transform=ax.transAxes, fontsize=6, color="0.35", va="bottom"
-            )
+            ax.text(0.03, 0.04, mode[:4], transform=ax.transAxes, fontsize=6, color="0.35", va="bottom")
             if c == 0:
-                ax.set_ylabel(f"({PANEL_LETTERS[r]}) $M_0$ = {m0:g}")
+                _row_label(ax, f"({PANEL_LETTERS[r]})\n$M_0$ = {m0:g}")
     return fig
 
 
@@ -278,6 +293,11 @@ def fig6(thrust):
     rel_all = np.abs(thrust["thrust_eps"].values / thrust["theory_conv"].values[:, None] - 1.0)
     scale = np.nanmax(rel_all[:, 0]) / ref[0] if np.isfinite(rel_all).any() else 1.0
     bx.loglog(epss, scale * ref, "k--", linewidth=0.7, label=r"$\propto \epsilon^2$")
+    from matplotlib.ticker import FixedLocator, NullLocator
+
+    bx.xaxis.set_major_locator(FixedLocator(list(epss)))
+    bx.xaxis.set_minor_locator(NullLocator())
+    bx.set_xticklabels([f"{e:g}" for e in epss])
     bx.set_xlabel(r"$\epsilon$")
     bx.set_ylabel("relative difference to theory")
     bx.legend(frameon=False, fontsize=7, loc="best")

@@ -26,6 +26,10 @@ class ResistiveForceTheory:
 
     drag_ratio: float = 2.0
 
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.drag_ratio) and self.drag_ratio > 0):
+            raise ValueError(f"drag_ratio must be a finite number > 0, got {self.drag_ratio!r}.")
+
     @property
     def xi_perp(self) -> float:
         return 1.0

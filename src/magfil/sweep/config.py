@@ -247,9 +247,7 @@ def load_config(path: str | Path) -> SweepConfig:
 def _reject_unknown(table: Mapping, allowed: tuple[str, ...], where: str) -> None:
     unknown = [k for k in table if k not in allowed]
     if unknown:
-        raise ValueError(
-            f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}."
-        )
+        raise ValueError(f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}.")
 
 
 def _table(data: Mapping, key: str) -> Mapping:
@@ -265,7 +263,9 @@ def _grid_values(key: str, spec: Any) -> tuple:
         _reject_unknown(spec, LINSPACE_KEYS, f"grid.{key}")
         missing = [k for k in LINSPACE_KEYS if k not in spec]
         if missing:
-            raise ValueError(f"grid.{key}: a linspace table needs start, stop and num; {missing[0]} is missing.")
+            raise ValueError(
+                f"grid.{key}: a linspace table needs start, stop and num; {missing[0]} is missing."
+            )
         start = _checked(f"grid.{key}.start", _real, spec["start"])
         stop = _checked(f"grid.{key}.stop", _real, spec["stop"])
         num = _checked(f"grid.{key}.num", _require_int, "num", spec["num"], 1)

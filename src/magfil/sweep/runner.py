@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from ..errors import MagfilError, SolverError
+from ..errors import ComputationError, SolverError
 from ..observables import classify_mode
 from ..params import FilamentParams, SolverOptions
 from ..simulation import simulate
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 IN_FLIGHT_PER_WORKER = 2  # tasks queued per local process: keeps workers busy, cancels fast
 
 
-class SweepError(MagfilError):
+class SweepError(ComputationError):
     """The sweep could not go on (a worker died); finished points are kept in the store."""
 
 
@@ -156,8 +156,16 @@ class ExecutorBackend:
                 if not pending:
                     break
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                # Hand over every finished result before raising a failure, so that the
+                # work done is stored even when a sibling task raised (or was interrupted).
+                error = None
                 for future in done:
-                    yield future.result()
+                    if future.exception() is None:
+                        yield future.result()
+                    elif error is None:
+                        error = future.exception()
+                if error is not None:
+                    raise error
             finished = True
         finally:
             if not finished:
@@ -272,11 +280,14 @@ def run_sweep(
 
     Examples
     --------
+    >>> import tempfile
     >>> cfg = SweepConfig.from_dict(
     ...     {"grid": {"sperm_number": [2.0, 4.0]}, "fixed": {"n_links": 10}, "periods": 3},
-    ...     base_dir=getfixture("tmp_path"))  # doctest: +SKIP
-    >>> run_sweep(cfg, workers=1, progress=False)["D"].shape  # doctest: +SKIP
-    (2,)
+    ...     base_dir=tempfile.mkdtemp(),
+    ... )
+    >>> ds = run_sweep(cfg, workers=1, progress=False)
+    >>> ds["D"].dims, sorted(p.suffix for p in cfg.store_path.iterdir())
+    (('sperm_number',), ['.json', '.json'])
     """
     if executor is not None and workers is not None:
         raise ValueError("workers: give workers or executor, not both.")
@@ -305,7 +316,7 @@ def run_sweep(
                 bar.update(1)
                 if failed:
                     bar.set_postfix(failed=failed, refresh=False)
-    except cf.process.BrokenProcessPool as exc:
+    except cf.BrokenExecutor as exc:
         raise SweepError(
             f"a worker process died ({exc}); {len(records)} finished points are kept in "
             f"{config.store_path}, rerun to compute the rest."
@@ -360,6 +371,9 @@ def sweep(
         return run_sweep(config.with_output(output), workers=workers, progress=progress, executor=executor)
     with tempfile.TemporaryDirectory(prefix="magfil-sweep-") as tmp:
         ds = run_sweep(
-            config.with_output(Path(tmp) / f"{name}.nc"), workers=workers, progress=progress, executor=executor
+            config.with_output(Path(tmp) / f"{name}.nc"),
+            workers=workers,
+            progress=progress,
+            executor=executor,
         )
         return ds.load()

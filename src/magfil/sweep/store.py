@@ -255,7 +255,9 @@ class PointStore:
                 f"{path} is not a valid magfil point record ({reason}); delete it to recompute the point."
             ) from None
         if record.key != key:
-            raise StoreError(f"{path} holds the record of point {record.key}; delete it to recompute the point.")
+            raise StoreError(
+                f"{path} holds the record of point {record.key}; delete it to recompute the point."
+            )
         return record
 
     def write(self, record: PointRecord) -> Path:
@@ -277,9 +279,7 @@ class PointStore:
 
 # ---------------------------------------------------------------------- the dataset
 def _point_keys(config: SweepConfig) -> list[str]:
-    return [
-        point_key(p.params, p.periods, config.samples_per_period, config.solver) for p in config.points()
-    ]
+    return [point_key(p.params, p.periods, config.samples_per_period, config.solver) for p in config.points()]
 
 
 def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None) -> xr.Dataset:

@@ -1,0 +1,108 @@
+"""``magfil reproduce`` end to end on a tiny plan: every file, every claim line.
+
+The tiny plan shrinks the grids, links and periods through the hidden ``_plan`` keyword,
+but runs the same code path as ``magfil reproduce`` (sweeps, shape runs, thrust, figures,
+claims, numerical checks, report). The real ``--quick`` run is marked slow.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from magfil.figures.reproduce import QUICK, reproduce
+
+TINY = QUICK.scaled(
+    name="tiny",
+    n_links=10,
+    sp_grid=(0.5, 1.0, 1.5, 2.0, 2.5, 3.5, 5.0),
+    refine_points=1,
+    refine_levels=1,
+    fig5_sp=(1.0, 2.5),
+    thrust_sp=(1.0, 3.0, 6.0),
+    thrust_conv_sp=(3.0,),
+    thrust_eps=(0.1, 0.05, 0.02),
+    mirror_sp_same=(2.5,),
+    mirror_sp_opposite=(2.0,),
+    stiff_sp=(0.3, 0.5),
+    check_links=12,
+    max_probes=1,
+    periods=4,
+    shape_periods=2,
+    shape_samples=12,
+    shape_instants=3,
+    thrust_links=10,
+    thrust_periods=3,
+    movies=False,
+)
+
+FIGURES = ("fig3", "fig4", "fig5", "fig6")
+DATA = ("fig3a", "fig3_shapes", "fig4a", "fig4_shapes", "fig5_shapes", "fig6", "checks", "stiff")
+
+
+def _claim_rows(text: str) -> list[str]:
+    section = text.split("## Claims of", 1)[1].split("\n## ", 1)[0]
+    return [line for line in section.splitlines() if re.match(r"^\| \d+ \|", line)]
+
+
+def _check_folder(out, report):
+    assert report == out / "REPRODUCTION.md"
+    for stem in FIGURES:
+        for ext in ("png", "pdf"):
+            path = out / f"{stem}.{ext}"
+            assert path.is_file() and path.stat().st_size > 1000, path
+    for stem in DATA:
+        path = out / f"{stem}.nc"
+        assert path.is_file() and path.stat().st_size > 0, path
+    text = report.read_text(encoding="utf-8")
+    rows = _claim_rows(text)
+    for needle in (
+        "Sp ≈ 2.5",
+        "D ≈ 0.1",
+        "M0 = 0.5: zero net propulsion",
+        "M0 = 0.7 mirrors M0 = 0.3",
+        "forward optimum at Sp ≈ 2",
+        "forward optimum at Sp ≈ 1",
+        "slight enhancement",
+        "D ≈ −0.15",
+        "50 %",
+        "forward → backward → horseshoe",
+        "only the horseshoe mode",
+        "turns by ≈ 180°",
+        "D → 0 as Sp → 0",
+        "Fig. 6",
+        "falls monotonically",
+    ):
+        assert sum(needle in r for r in rows) == 1, needle
+    for r in rows:
+        assert r.rstrip(" |").split("|")[-1].strip() in ("✓", "✗", "partly", "n/a"), r
+    assert "total wall time" in text and "magfil reproduce" in text
+    return rows
+
+
+def test_tiny_reproduce_writes_every_file_and_claim(tmp_path):
+    out = tmp_path / "repro"
+    report = reproduce(out, workers=1, movies=False, _plan=TINY)
+    rows = _check_folder(out, report)
+    assert len(rows) >= 30
+    # Resumable: the sweep stores are reused, and the report is regenerated identically in shape.
+    again = reproduce(out, workers=1, movies=False, _plan=TINY)
+    assert len(_claim_rows(again.read_text(encoding="utf-8"))) == len(rows)
+
+
+@pytest.mark.slow
+def test_quick_reproduce_cli(tmp_path):
+    out = tmp_path / "quick"
+    done = subprocess.run(
+        [sys.executable, "-m", "magfil.cli", "reproduce", "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = _check_folder(out, out / "REPRODUCTION.md")
+    assert not any(r.rstrip(" |").endswith("n/a") for r in rows)
+    assert any((out / "movies").glob("*.gif"))
