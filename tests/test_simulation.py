@@ -96,7 +96,7 @@ def test_energy_budget_along_a_trajectory():
     # scale right after the straight start, which no output grid resolves
     k = r.cycle_index(1)
     times, states = r.times[k:], r.states[k:]
-    rates = [model.power_balance(t, y) for t, y in zip(times, states)]
+    rates = [model.power_balance(t, y) for t, y in zip(times, states, strict=True)]
     work = np.trapezoid([q["input"] for q in rates], times)
     dissipated = np.trapezoid([q["dissipation"] for q in rates], times)
     dE = elastic_energy(r.angles[-1], p.spring_constant) - elastic_energy(r.angles[k], p.spring_constant)
@@ -113,7 +113,7 @@ def test_same_polarity_half_and_half_does_not_swim():
     np.testing.assert_allclose(r.angles, r.angles[:, ::-1], atol=1e-10)
     # ... so the midpoint's x-velocity vanishes to round-off at every sampled shape ...
     model = FilamentModel.from_params(p)
-    for t, y in zip(r.times[3::25], r.states[3::25]):
+    for t, y in zip(r.times[3::25], r.states[3::25], strict=True):
         origin, theta = geometry.unpack(y)
         vel, _, _ = model.state_velocities(t, geometry.pack(origin, 0.5 * (theta + theta[::-1])))
         assert np.abs(vel).max() > 1e-3
