@@ -36,7 +36,7 @@ def main() -> None:
     jobs = [(pt, 100, tol) for pt in POINTS for tol in [*TOLS, REFERENCE_TOL]]
     jobs += [(pt, n, 1e-9) for pt in POINTS for n in LINKS]
     with ProcessPoolExecutor() as pool:
-        values = dict(zip(jobs, pool.map(D, *zip(*jobs))))
+        values = dict(zip(jobs, pool.map(D, *zip(*jobs, strict=True)), strict=True))
 
     print("## D against tolerance (N = 100, rtol = atol), difference from rtol = 1e-10\n")
     print("| point | " + " | ".join(f"{t:g}" for t in TOLS) + " | D (1e-10) |")
