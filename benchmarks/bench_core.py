@@ -16,16 +16,22 @@ warm-up run first). Results are printed as a Markdown table for ``docs/performan
 
 from __future__ import annotations
 
-import argparse
-import platform
-import time
+import os
 
-import numpy as np
-from scipy.integrate import solve_ivp
+# One core: single-threaded BLAS for the baseline's dense solves (the fast path uses none).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from magfil import FilamentModel, FilamentParams, SolverOptions, simulate
-from magfil.model import geometry
-from magfil.simulation import sample_times
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+
+from magfil import FilamentModel, FilamentParams, SolverOptions, simulate  # noqa: E402
+from magfil.model import geometry  # noqa: E402
+from magfil.simulation import sample_times  # noqa: E402
 
 TOL = 1e-7
 

@@ -189,3 +189,15 @@ def test_displacement_cycle_bounds():
     assert r.cycle_displacements()[1] == r.displacement_per_cycle(cycle=1)
     with pytest.raises(ValueError, match="cycle"):
         r.displacement_per_cycle(cycle=3)
+
+
+def test_velocity_estimator_of_d_is_robust_to_tolerance():
+    """D from the integrated midpoint velocity equals the position difference at a tight
+    tolerance, and already at the default tolerance, where positions carry step noise."""
+    p = FilamentParams(sperm_number=2.0, m0_fraction=0.3, n_links=50)
+    tight = simulate(p, options=SolverOptions(rtol=1e-10, atol=1e-10))
+    reference = tight.displacement_per_cycle(estimator="positions")
+    assert tight.displacement_per_cycle() == pytest.approx(reference, abs=1e-7)
+    default = simulate(p)
+    assert abs(default.displacement_per_cycle() - reference) < 1e-6
+    assert default.nfev < tight.nfev

@@ -472,7 +472,7 @@ def run_cli(*args, cwd):
 def test_cli_runs_the_quick_demo(tmp_path):
     out = tmp_path / "tmp" / "x.nc"
     proc = run_cli(
-        "sweep", str(EXAMPLES / "quick_demo.toml"), "--out", str(out), "--workers", "1", cwd=tmp_path
+        "sweep", str(EXAMPLES / "quick_demo.toml"), "--out", str(out), "--processes", "1", cwd=tmp_path
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == f"6 points, 0 failed -> {out}"

@@ -25,7 +25,9 @@ LINKS = [25, 50, 100, 200]
 
 def D(point: dict, n: int, tol: float) -> float:
     p = FilamentParams(n_links=n, **point)
-    return simulate(p, samples_per_period=10, options=SolverOptions(rtol=tol, atol=tol)).displacement_per_cycle()
+    return simulate(
+        p, samples_per_period=10, options=SolverOptions(rtol=tol, atol=tol)
+    ).displacement_per_cycle()
 
 
 def label(point: dict) -> str:
@@ -33,28 +35,46 @@ def label(point: dict) -> str:
 
 
 def main() -> None:
-    jobs = [(pt, 100, tol) for pt in POINTS for tol in [*TOLS, REFERENCE_TOL]]
-    jobs += [(pt, n, 1e-9) for pt in POINTS for n in LINKS]
+    jobs = [(i, 100, tol) for i in range(len(POINTS)) for tol in [*TOLS, REFERENCE_TOL]]
+    jobs += [(i, n, 1e-9) for i in range(len(POINTS)) for n in LINKS]
     with ProcessPoolExecutor() as pool:
-        values = dict(zip(jobs, pool.map(D, *zip(*jobs, strict=True)), strict=True))
+        results = pool.map(
+            D, [POINTS[i] for i, _, _ in jobs], [n for _, n, _ in jobs], [t for _, _, t in jobs]
+        )
+        values = {
+            (POINTS[i]["sperm_number"], POINTS[i]["polarity"], POINTS[i]["m0_fraction"], n, t): d
+            for (i, n, t), d in zip(jobs, results, strict=True)
+        }
 
-    print("## D against tolerance (N = 100, rtol = atol), difference from rtol = 1e-10\n")
-    print("| point | " + " | ".join(f"{t:g}" for t in TOLS) + " | D (1e-10) |")
-    print("|---|" + "---|" * (len(TOLS) + 1))
-    for pt in POINTS:
-        ref = values[(pt, 100, REFERENCE_TOL)]
-        cells = [f"{values[(pt, 100, t)] - ref:+.1e}" for t in TOLS]
-        print(f"| {label(pt)} | " + " | ".join(cells) + f" | {ref:.6f} |")
+    def key(pt, n, t):
+        return (pt["sperm_number"], pt["polarity"], pt["m0_fraction"], n, t)
 
-    print("\n## D against N (rtol = atol = 1e-9)\n")
-    print("| point | " + " | ".join(f"N={n}" for n in LINKS) + " | order (25-50-100) | order (50-100-200) | Richardson (100, 200) |")
+    for e, name in enumerate(["velocity (default)", "positions"]):
+        print(f"## D against tolerance, {name} estimator (N = 100, rtol = atol)\n")
+        print("Difference from the rtol = 1e-10 value of the same estimator.\n")
+        print("| point | " + " | ".join(f"{t:g}" for t in TOLS) + " | D (1e-10) |")
+        print("|---|" + "---|" * (len(TOLS) + 1))
+        for pt in POINTS:
+            ref = values[key(pt, 100, REFERENCE_TOL)][e]
+            cells = [f"{values[key(pt, 100, t)][e] - ref:+.1e}" for t in TOLS]
+            print(f"| {label(pt)} | " + " | ".join(cells) + f" | {ref:.7f} |")
+        print()
+
+    print("## D against N (velocity estimator, rtol = atol = 1e-9)\n")
+    print(
+        "| point | "
+        + " | ".join(f"N={n}" for n in LINKS)
+        + " | order (25-50-100) | order (50-100-200) | Richardson (100, 200) |"
+    )
     print("|---|" + "---|" * (len(LINKS) + 3))
     for pt in POINTS:
-        d = [values[(pt, n, 1e-9)] for n in LINKS]
+        d = [values[key(pt, n, 1e-9)][0] for n in LINKS]
         p1 = np.log2(abs(d[0] - d[1]) / abs(d[1] - d[2]))
         p2 = np.log2(abs(d[1] - d[2]) / abs(d[2] - d[3]))
         rich = 2 * d[3] - d[2]  # first-order Richardson extrapolation to N -> infinity
-        print(f"| {label(pt)} | " + " | ".join(f"{x:.6f}" for x in d) + f" | {p1:.2f} | {p2:.2f} | {rich:.6f} |")
+        print(
+            f"| {label(pt)} | " + " | ".join(f"{x:.6f}" for x in d) + f" | {p1:.2f} | {p2:.2f} | {rich:.6f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -107,17 +107,41 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     run.set_defaults(handler=_cmd_run)
 
-    sweep = sub.add_parser("sweep", help="run a parameter grid from a TOML config")
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a parameter grid from a TOML config",
+        description="Run a parameter grid from a TOML config: on a local process pool over all "
+        "cores (default), or on Dask (docs/cluster.md).",
+    )
     sweep.add_argument("config", help="TOML file (see examples/)")
     sweep.add_argument("--out", help="output NetCDF (default: [output].path of the config)")
-    sweep.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument(
+        "--processes",
+        type=int,
+        metavar="N",
+        help="local process pool of N (1: in this process; default: all cores)",
+    )
+    where.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="start a local Dask cluster of N worker processes (magfil[dask])",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the Dask cluster of this scheduler, tcp://HOST:PORT or a scheduler file (magfil[dask])",
+    )
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sweep.set_defaults(handler=_cmd_sweep)
 
     rep = sub.add_parser("reproduce", help="reproduce the seed paper's figures, movies and report")
     rep.add_argument("--out", default="reproduction", help="output folder (default ./reproduction)")
     rep.add_argument("--quick", action="store_true", help="coarser grids, same figures (minutes)")
-    rep.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    rep.add_argument(
+        "--processes", type=int, metavar="N", default=None, help="local processes (default: all cores)"
+    )
     rep.add_argument("--no-movies", action="store_true", help="skip the animations")
     rep.set_defaults(handler=_cmd_reproduce)
 
@@ -212,10 +236,29 @@ def _cmd_run(args) -> int:
 def _cmd_sweep(args) -> int:
     from .sweep import load_config, run_sweep
 
+    for flag, value in (("--processes", args.processes), ("--workers", args.workers)):
+        if value is not None and value < 1:
+            raise UsageError(f"{flag} must be an integer >= 1, got {value}.")
+    dask_flag = (
+        "--scheduler" if args.scheduler is not None else "--workers" if args.workers is not None else None
+    )
+    if dask_flag is not None:
+        try:
+            import distributed  # noqa: F401 - only to tell a missing extra from a bad sweep
+        except ImportError:
+            raise UsageError(
+                f"{dask_flag} needs Dask distributed, which is not installed: pip install magfil[dask]"
+            ) from None
     config = load_config(args.config)
     if args.out:
         config = config.with_output(args.out)
-    ds = run_sweep(config, workers=args.workers, progress=not args.no_progress)
+    ds = run_sweep(
+        config,
+        workers=args.processes,
+        progress=not args.no_progress,
+        scheduler=args.scheduler,
+        dask_workers=args.workers,
+    )
     failed = int((ds["status"] != "ok").sum())
     print(f"{ds.attrs.get('n_points', ds['D'].size)} points, {failed} failed -> {config.output}")
     return 0 if failed == 0 else EXIT_FAILED
@@ -224,7 +267,9 @@ def _cmd_sweep(args) -> int:
 def _cmd_reproduce(args) -> int:
     from .figures.reproduce import reproduce
 
-    report = reproduce(args.out, quick=args.quick, workers=args.workers, movies=not args.no_movies)
+    if args.processes is not None and args.processes < 1:
+        raise UsageError(f"--processes must be an integer >= 1, got {args.processes}.")
+    report = reproduce(args.out, quick=args.quick, workers=args.processes, movies=not args.no_movies)
     print(f"wrote {report}")
     return 0
 

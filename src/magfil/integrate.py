@@ -6,14 +6,23 @@ Two trusted engines sit behind one function, :func:`integrate`:
   relative of MATLAB's ``ode15s`` that the seed used), through ``scikit-sundae``, with a
   dense direct linear solver and the caller's Jacobian;
 * ``"BDF"``, ``"Radau"``, ``"LSODA"`` - :func:`scipy.integrate.solve_ivp`.
+
+Both engines call the user's functions through the same guards: a non-finite derivative
+stops the run at once (CVODE would otherwise shrink its step until ``max_steps``), and with
+``SolverOptions.max_wall_seconds`` the clock is read at every right-hand-side and Jacobian
+evaluation. Either raises :class:`~magfil.errors.SolverError` from inside the engine's
+callback, which both engines propagate unchanged.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .errors import SolverError
 from .params import SolverOptions
@@ -21,6 +30,15 @@ from .params import SolverOptions
 # SUNDIALS' own dense LU is fastest for small systems; OpenBLAS-backed LAPACK wins once the
 # O(M^3) factorisation dominates (measured crossover near M = 200, docs/performance.md).
 LAPACK_FROM_SIZE = 200
+
+
+@njit(cache=True)
+def _all_finite(f) -> bool:
+    """True unless ``f (M,)`` holds nan or inf: ``v * 0`` is 0 for finite ``v``, else nan."""
+    s = 0.0
+    for v in f:
+        s += v * 0.0
+    return s == 0.0
 
 
 @dataclass(frozen=True)
@@ -46,20 +64,73 @@ def integrate(
     Raises
     ------
     SolverError
-        If the engine stops before ``t_eval[-1]``; the message carries its own reason.
+        If the engine stops before ``t_eval[-1]`` (the message carries its own reason), if
+        ``rhs`` returns a non-finite value, or if ``options.max_wall_seconds`` runs out.
     """
     t_eval = np.asarray(t_eval, dtype=float)
     y0 = np.asarray(y0, dtype=float)
+    if not np.isfinite(y0).all():
+        raise SolverError("the initial state holds a non-finite value.")
+    guard = _Guard(options.method, options.max_wall_seconds, float(t_eval[-1]))
     if options.method == "cvode":
-        return _integrate_cvode(rhs, y0, t_eval, options, jac)
-    return _integrate_scipy(rhs, y0, t_eval, options, jac)
+        out = _integrate_cvode(rhs, y0, t_eval, options, jac, guard)
+    else:
+        out = _integrate_scipy(rhs, y0, t_eval, options, jac, guard)
+    if not np.isfinite(out.y).all():
+        raise SolverError(f"{guard.engine} returned a non-finite state.")
+    return out
 
 
-def _integrate_cvode(rhs, y0, t_eval, options, jac) -> IntegrationResult:
+class _Guard:
+    """What every callback checks: the wall-time budget and a finite derivative.
+
+    The checks cost ~0.5 us per call (a compiled scan and, with a budget, one clock read),
+    against ~40 us per right-hand side of the filament at N = 100: about 1 % of a run.
+    """
+
+    def __init__(self, engine: str, budget: float | None, t_end: float) -> None:
+        self.engine = "CVODE" if engine == "cvode" else f"solve_ivp({engine})"
+        self.budget = budget
+        self.t_end = t_end
+        self.deadline = math.inf if budget is None else time.perf_counter() + budget
+
+    def check_time(self, t: float) -> None:
+        if time.perf_counter() > self.deadline:
+            raise SolverError(
+                f"{self.engine} exceeded the wall-time budget of {self.budget:g} s "
+                f"at t = {t:.6g} of {self.t_end:.6g}"
+            )
+
+    def check_finite(self, t: float, f: np.ndarray) -> None:
+        if not _all_finite(f):
+            bad = int(np.flatnonzero(~np.isfinite(f))[0])
+            raise SolverError(
+                f"{self.engine}: the right-hand side is not finite (component {bad} = {f[bad]}) "
+                f"at t = {t:.6g} of {self.t_end:.6g}"
+            )
+
+
+def _integrate_cvode(rhs, y0, t_eval, options, jac, guard: _Guard) -> IntegrationResult:
     from sksundae.cvode import CVODE
 
-    def rhsfn(t, y, yp):
-        yp[:] = rhs(t, y)
+    # The checks are inlined: a method call per evaluation would cost as much as they do.
+    check_finite, check_time = guard.check_finite, guard.check_time
+    all_finite, clock, deadline = _all_finite, time.perf_counter, guard.deadline
+    if options.max_wall_seconds is None:
+
+        def rhsfn(t, y, yp):
+            yp[:] = rhs(t, y)
+            if not all_finite(yp):
+                check_finite(t, yp)
+
+    else:
+
+        def rhsfn(t, y, yp):
+            if clock() > deadline:
+                check_time(t)
+            yp[:] = rhs(t, y)
+            if not all_finite(yp):
+                check_finite(t, yp)
 
     kwargs = dict(
         method="BDF",
@@ -71,28 +142,44 @@ def _integrate_cvode(rhs, y0, t_eval, options, jac) -> IntegrationResult:
     if jac is not None:
 
         def jacfn(t, y, yp, JJ):
+            check_time(t)
             JJ[:, :] = jac(t, y)
 
         kwargs["jacfn"] = jacfn
-    solver = CVODE(rhsfn, **kwargs)
     try:
+        solver = CVODE(rhsfn, **kwargs)
         sol = solver.solve(t_eval, y0)
+    except SolverError:  # raised by a guard inside a callback; sksundae re-raises it as is
+        raise
     except Exception as exc:  # the wrapper raises on some internal failures
         raise SolverError(f"CVODE failed: {exc}") from exc
     if not sol.success or len(sol.t) != len(t_eval):
         reached = sol.t[-1] if len(sol.t) else t_eval[0]
-        raise SolverError(f"CVODE stopped at t = {reached:.6g}: {sol.message}")
+        raise SolverError(f"CVODE stopped at t = {reached:.6g} of {t_eval[-1]:.6g}: {sol.message}")
     return IntegrationResult(np.asarray(sol.t), np.asarray(sol.y), int(sol.nfev), int(sol.njev), "cvode")
 
 
-def _integrate_scipy(rhs, y0, t_eval, options, jac) -> IntegrationResult:
+def _integrate_scipy(rhs, y0, t_eval, options, jac, guard: _Guard) -> IntegrationResult:
     from scipy.integrate import solve_ivp
+
+    check_finite, check_time = guard.check_finite, guard.check_time
+
+    def fun(t, y):
+        check_time(t)
+        f = np.asarray(rhs(t, y), dtype=float)
+        check_finite(t, f)
+        return f
 
     kwargs = {}
     if jac is not None and options.method in ("BDF", "Radau", "LSODA"):
-        kwargs["jac"] = jac
+
+        def jacobian(t, y):
+            check_time(t)
+            return jac(t, y)
+
+        kwargs["jac"] = jacobian
     sol = solve_ivp(
-        rhs,
+        fun,
         (t_eval[0], t_eval[-1]),
         y0,
         method=options.method,
@@ -102,5 +189,8 @@ def _integrate_scipy(rhs, y0, t_eval, options, jac) -> IntegrationResult:
         **kwargs,
     )
     if not sol.success:
-        raise SolverError(f"solve_ivp({options.method}) failed: {sol.message}")
+        reached = sol.t[-1] if len(sol.t) else t_eval[0]
+        raise SolverError(
+            f"solve_ivp({options.method}) stopped at t = {reached:.6g} of {t_eval[-1]:.6g}: {sol.message}"
+        )
     return IntegrationResult(sol.t, sol.y.T.copy(), int(sol.nfev), int(sol.njev), options.method)

@@ -11,39 +11,90 @@ All quantities are dimensionless as in the seed paper §2.3: lengths by the fila
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Literal
 
 Polarity = Literal["same", "opposite"]
 POLARITIES = ("same", "opposite")
 SOLVER_METHODS = ("cvode", "BDF", "Radau", "LSODA")
+# Supported ranges (docs/supported.md). Beyond them the model says nothing new - the
+# filament is rigid (Sp -> 0), has no elasticity left (Sp -> oo) or is locked to the field
+# (large Mn) - while the stiffness N / Sp**4 leaves the float range or CVODE grinds.
+SPERM_NUMBER_RANGE = (1e-3, 1e3)
+MASON_NUMBER_MAX = 1e6
+DRAG_RATIO_RANGE = (1e-3, 1e3)
+MAX_LINKS = 2000  # each CVODE step then factorises a dense 2002 x 2002 matrix (docs/supported.md)
+MAX_STEPS_LIMIT = 2**31 - 1  # CVODE stores max_num_steps in a C long; keep it portable
+
+
+def _show(value: Any) -> str:
+    """``repr(value)`` short enough for a one-line message (huge ints cannot even be printed)."""
+    if isinstance(value, int) and value.bit_length() > 128:
+        return f"an integer of {value.bit_length()} bits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:76] + "..."
 
 
 def _require_real(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a real number, got {value!r}.")
-    value = float(value)
+    # numbers.Real admits numpy floats and ints; bool is an int but never a magnitude.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {_show(value)}.")
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise ValueError(f"{name} must be finite, got {_show(value)}.") from None
     if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}.")
+        raise ValueError(f"{name} must be finite, got {_show(value)}.")
     return value
 
 
 def _require_positive(name: str, value: Any) -> float:
     value = _require_real(name, value)
     if value <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}.")
+        raise ValueError(f"{name} must be > 0, got {_show(value)}.")
     return value
 
 
-def _require_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
+def _require_at_most(name: str, value: float, maximum: float) -> float:
+    if value > maximum:
+        raise ValueError(f"{name} must be <= {maximum:g} (see docs/supported.md), got {_show(value)}.")
+    return value
+
+
+def _require_in(name: str, value: Any, bounds: tuple[float, float]) -> float:
+    """A real in ``[lo, hi]`` with ``lo > 0``; non-positive values get the plain ``> 0`` message."""
+    value = _require_positive(name, value)
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must lie in [{lo:g}, {hi:g}] (see docs/supported.md), got {_show(value)}.")
+    return value
+
+
+def _require_int(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
+    """``value`` as an ``int`` in ``[minimum, maximum]``; integral floats (``3.0``) pass."""
+    allowed = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum}]"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
-            raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    return int(value)
+            raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
+    value = int(value)
+    if value < minimum or (maximum is not None and value > maximum):
+        raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
+    return value
+
+
+def _require_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    # isinstance first: ``array in tuple`` would raise an ambiguous-truth error instead.
+    if not isinstance(value, str) or value not in choices:
+        if len(choices) == 2:
+            allowed = f"{choices[0]!r} or {choices[1]!r}"
+        else:
+            allowed = f"one of {', '.join(choices)}"
+        raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
+    return value
 
 
 class _Frozen:
@@ -53,9 +104,11 @@ class _Frozen:
         return asdict(self)  # type: ignore[call-overload]
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]):
+    def from_dict(cls, data: Mapping[str, Any]):
+        if not isinstance(data, Mapping):
+            raise ValueError(f"{cls.__name__} needs a mapping of field names, got {type(data).__name__}.")
         known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
-        unknown = sorted(set(data) - known)
+        unknown = sorted((k for k in data if k not in known), key=repr)
         if unknown:
             raise ValueError(
                 f"unknown {cls.__name__} key(s) {', '.join(map(repr, unknown))}; "
@@ -76,9 +129,9 @@ class FilamentParams(_Frozen):
     Parameters
     ----------
     sperm_number
-        ``Sp = L (xi_perp omega / A)**(1/4)`` > 0: viscous over elastic torques.
+        ``Sp = L (xi_perp omega / A)**(1/4)`` in [1e-3, 1e3]: viscous over elastic torques.
     mason_number
-        ``Mn = (m0 + mL) b / (L**3 xi_perp omega)`` >= 0: magnetic over viscous torques.
+        ``Mn = (m0 + mL) b / (L**3 xi_perp omega)`` in [0, 1e6]: magnetic over viscous torques.
     m0_fraction
         ``M0 = m0 / (m0 + mL)`` in [0, 1]: share of the moment carried by the left end
         (``s = 0``). ``M0 = 0`` is the classic single magnet at the right end.
@@ -86,9 +139,9 @@ class FilamentParams(_Frozen):
         ``"same"``: both moments along the local tangent; ``"opposite"``: the left moment
         points against it.
     n_links
-        Number of rigid links ``N`` >= 2 (seed uses 100).
+        Number of rigid links ``N`` in [2, 2000] (seed uses 100; see ``docs/supported.md``).
     drag_ratio
-        ``gamma = xi_perp / xi_par`` > 0 (seed uses 2, the slender limit).
+        ``gamma = xi_perp / xi_par`` in [1e-3, 1e3] (seed uses 2, the slender limit).
 
     Examples
     --------
@@ -105,19 +158,18 @@ class FilamentParams(_Frozen):
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "sperm_number", _require_positive("sperm_number", self.sperm_number))
+        set_(self, "sperm_number", _require_in("sperm_number", self.sperm_number, SPERM_NUMBER_RANGE))
         mn = _require_real("mason_number", self.mason_number)
         if mn < 0:
-            raise ValueError(f"mason_number must be >= 0, got {mn!r}.")
-        set_(self, "mason_number", mn)
+            raise ValueError(f"mason_number must be >= 0, got {_show(mn)}.")
+        set_(self, "mason_number", _require_at_most("mason_number", mn, MASON_NUMBER_MAX))
         m0 = _require_real("m0_fraction", self.m0_fraction)
         if not 0.0 <= m0 <= 1.0:
-            raise ValueError(f"m0_fraction must lie in [0, 1], got {m0!r}.")
+            raise ValueError(f"m0_fraction must lie in [0, 1], got {_show(m0)}.")
         set_(self, "m0_fraction", m0)
-        if self.polarity not in POLARITIES:
-            raise ValueError(f"polarity must be 'same' or 'opposite', got {self.polarity!r}.")
-        set_(self, "n_links", _require_int("n_links", self.n_links, 2))
-        set_(self, "drag_ratio", _require_positive("drag_ratio", self.drag_ratio))
+        _require_choice("polarity", self.polarity, POLARITIES)
+        set_(self, "n_links", _require_int("n_links", self.n_links, 2, MAX_LINKS))
+        set_(self, "drag_ratio", _require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
 
     @property
     def spring_constant(self) -> float:
@@ -144,19 +196,38 @@ class SolverOptions(_Frozen):
     default; ``"BDF"``, ``"Radau"`` and ``"LSODA"`` use :func:`scipy.integrate.solve_ivp`.
     The defaults keep the displacement per cycle within 1e-5 of its tolerance limit at the
     seed's parameters (see ``docs/convergence.md``).
+
+    Parameters
+    ----------
+    rtol, atol
+        Relative and absolute tolerances, each in (0, 1).
+    method
+        ``"cvode"``, ``"BDF"``, ``"Radau"`` or ``"LSODA"``.
+    max_steps
+        CVODE's cap on internal steps between two output times, in [1, 2**31 - 1]
+        (scipy's engines have no such cap).
+    max_wall_seconds
+        ``None`` (no limit) or a wall-time budget > 0 in seconds for one integration, for
+        every engine; past it :func:`magfil.integrate.integrate` raises
+        :class:`~magfil.errors.SolverError`. It is checked at every right-hand-side and
+        Jacobian evaluation, so it overruns by at most one evaluation or one
+        linear-system factorisation.
     """
 
     rtol: float = 1e-7
     atol: float = 1e-7
     method: str = "cvode"
     max_steps: int = 2_000_000
+    max_wall_seconds: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("rtol", "atol"):
             value = _require_positive(name, getattr(self, name))
             if value >= 1:
-                raise ValueError(f"{name} must lie in (0, 1), got {value!r}.")
+                raise ValueError(f"{name} must lie in (0, 1), got {_show(value)}.")
             object.__setattr__(self, name, value)
-        if self.method not in SOLVER_METHODS:
-            raise ValueError(f"method must be one of {', '.join(SOLVER_METHODS)}, got {self.method!r}.")
-        object.__setattr__(self, "max_steps", _require_int("max_steps", self.max_steps, 1))
+        _require_choice("method", self.method, SOLVER_METHODS)
+        object.__setattr__(self, "max_steps", _require_int("max_steps", self.max_steps, 1, MAX_STEPS_LIMIT))
+        if self.max_wall_seconds is not None:
+            budget = _require_positive("max_wall_seconds", self.max_wall_seconds)
+            object.__setattr__(self, "max_wall_seconds", budget)

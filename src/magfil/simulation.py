@@ -16,6 +16,7 @@ from .model import FilamentModel, geometry
 from .params import FilamentParams, SolverOptions
 
 PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
+MAX_OUTPUT_VALUES = 50_000_000  # samples x (N + 2) floats kept in memory: 0.4 GB
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,7 @@ class SimulationResult:
     nfev: int
     njev: int
     wall_seconds: float
+    midpoint_velocity: np.ndarray | None = None  # (T, 2), from the balance equations
     version: str = __version__
     attrs: dict = field(default_factory=dict)
 
@@ -62,22 +64,35 @@ class SimulationResult:
             raise ValueError(f"cycle must lie in [0, {self.periods}], got {cycle!r}.")
         return cycle * self.samples_per_period
 
-    def displacement_per_cycle(self, cycle: int | None = None) -> float:
+    def displacement_per_cycle(self, cycle: int | None = None, estimator: str = "velocity") -> float:
         """``D = x_mid((cycle + 1) T) - x_mid(cycle T)``; default the last cycle.
 
         With the default 25 periods this is the seed's protocol, ``D`` after ``t = 24 T``.
+
+        ``estimator="velocity"`` (default) integrates the midpoint's x-velocity over the
+        cycle with the trapezoidal rule; ``"positions"`` subtracts the two sampled
+        positions. They are equal in exact arithmetic. The velocity is a function of the
+        shape only, whose integration error is damped by the dynamics, whereas the sampled
+        position carries the integration error accumulated by every step since ``t = 0``
+        (translation is a neutral direction); on a periodic motion the trapezoidal rule is
+        spectrally accurate, so the velocity estimator reaches the tolerance limit of ``D``
+        at a 100x looser tolerance (``docs/convergence.md``).
         """
         if cycle is None:
             cycle = self.periods - 1
         if not 0 <= cycle < self.periods:
             raise ValueError(f"cycle must lie in [0, {self.periods - 1}], got {cycle!r}.")
-        x = self.midpoint[:, 0]
-        return float(x[self.cycle_index(cycle + 1)] - x[self.cycle_index(cycle)])
+        a, b = self.cycle_index(cycle), self.cycle_index(cycle + 1)
+        if estimator == "positions" or (estimator == "velocity" and self.midpoint_velocity is None):
+            x = self.midpoint[:, 0]
+            return float(x[b] - x[a])
+        if estimator != "velocity":
+            raise ValueError(f"estimator must be 'velocity' or 'positions', got {estimator!r}.")
+        return float(np.trapezoid(self.midpoint_velocity[a : b + 1, 0], self.times[a : b + 1]))
 
-    def cycle_displacements(self) -> np.ndarray:
+    def cycle_displacements(self, estimator: str = "velocity") -> np.ndarray:
         """``D`` of every cycle, ``(periods,)``."""
-        x = self.midpoint[:: self.samples_per_period, 0]
-        return np.diff(x)
+        return np.array([self.displacement_per_cycle(k, estimator) for k in range(self.periods)])
 
     # ------------------------------------------------------------------ storage
     def to_dataset(self):
@@ -90,6 +105,11 @@ class SimulationResult:
                 "origin": (("time", "xy"), geometry.unpack(self.states)[0]),
                 "theta": (("time", "link"), self.angles),
                 "midpoint": (("time", "xy"), self.midpoint),
+                **(
+                    {"midpoint_velocity": (("time", "xy"), self.midpoint_velocity)}
+                    if self.midpoint_velocity is not None
+                    else {}
+                ),
             },
             coords={"time": self.times, "link": np.arange(1, n + 1), "xy": ["x", "y"]},
         )
@@ -132,9 +152,22 @@ class SimulationResult:
             nfev=int(a["nfev"]),
             njev=int(a["njev"]),
             wall_seconds=float(a["wall_seconds"]),
+            midpoint_velocity=ds["midpoint_velocity"].values if "midpoint_velocity" in ds else None,
             version=str(a["magfil_version"]),
             attrs=json.loads(a.get("attrs", "{}")),
         )
+
+
+def midpoint_velocity(model: FilamentModel, t: float, y) -> np.ndarray:
+    """Velocity ``(2,)`` of the centreline point ``s = 1/2`` at state ``y``."""
+    vel, omega, _ = model.state_velocities(t, y)
+    n = model.n_links
+    j, frac = divmod(n, 2)  # s = 1/2 is node n/2, or the middle of link (n+1)/2 for odd n
+    if frac == 0:
+        return vel[j]
+    _, theta = geometry.unpack(y)
+    normal = np.array([-np.sin(theta[j]), np.cos(theta[j])])
+    return vel[j] + 0.5 / n * omega[j] * normal
 
 
 def sample_times(periods: int, samples_per_period: int) -> np.ndarray:
@@ -177,6 +210,13 @@ def simulate(
         or samples_per_period < 1
     ):
         raise ValueError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}.")
+    n_values = (periods * samples_per_period + 1) * (params.n_links + 2)
+    if n_values > MAX_OUTPUT_VALUES:
+        raise ValueError(
+            f"periods = {periods} with samples_per_period = {samples_per_period} would keep "
+            f"{n_values:.3g} floats of output (N = {params.n_links}); at most {MAX_OUTPUT_VALUES:.3g} "
+            "are allowed, so use fewer periods or samples."
+        )
     model = model or FilamentModel.from_params(params)
     y0 = geometry.straight(params.n_links) if initial_state is None else np.asarray(initial_state, float)
     t_eval = sample_times(periods, samples_per_period)
@@ -189,6 +229,7 @@ def simulate(
         ) from None
     wall = time.perf_counter() - start
     return SimulationResult(
+        midpoint_velocity=np.array([midpoint_velocity(model, t, y) for t, y in zip(out.t, out.y, strict=True)]),
         params=params,
         options=options,
         times=out.t,

@@ -85,7 +85,7 @@ def plot_displacement(ax, table, fractions: Sequence[float] | None = None, by_mo
     ax.axhline(0.0, color="0.6", linewidth=0.5, zorder=1)
     ax.set_xlabel("Sp")
     ax.set_ylabel("$D$")
-    ax.legend(frameon=False, loc="best")
+    ax.legend(frameon=False, loc="lower right" if by_mode else "best")
 
 
 def plot_mode_map(ax, table, fractions: Sequence[float] | None = None) -> None:
@@ -118,7 +118,14 @@ def mode_legend(ax) -> None:
 
     first = ax.get_legend()
     handles = [Patch(color=MODE_COLORS[m], label=m) for m in ("forward", "backward", "horseshoe")]
-    ax.legend(handles=handles, frameon=False, loc="lower right", title="mode (strip below)")
+    ax.legend(
+        handles=handles,
+        frameon=False,
+        loc="lower center",
+        bbox_to_anchor=(0.6, 0.02),
+        title="mode (strip below; white: stationary)",
+        title_fontsize=7,
+    )
     if first is not None:
         ax.add_artist(first)
 

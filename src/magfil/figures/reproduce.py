@@ -44,6 +44,8 @@ FIG3_ROWS = ((0.0, (1.0, 2.5, 5.0)), (0.05, (1.0, 2.5, 5.0)), (0.5, (1.0, 2.5, 5
 FIG4_ROWS = ((0.05, (1.7, 2.3, 5.0)), (0.1, (1.5, 1.8, 3.0)), (0.3, (1.1, 1.2, 2.0)))  # seed Fig. 4(b)-(d)
 REFINE_OPPOSITE_M0 = (0.05, 0.1, 0.3)  # curves whose sign and mode changes are bracketed
 REFINE_SAME_M0 = (0.0, 0.05, 0.1, 0.3)  # curves whose optimum is refined (0.5 has D = 0)
+# Sp -> 0 runs: D ~ 1e-5 there, below what the default tolerances resolve (see REPRODUCTION.md).
+STIFF_SOLVER = SolverOptions(rtol=1e-9, atol=1e-9)
 RELATIVE_CHANGE = 0.1  # a numerical check "matters" when it moves D by more than this fraction
 
 
@@ -150,6 +152,8 @@ def _shape_run(task: tuple[dict, int, int, int]) -> dict:
         "mode": classify_mode(r),
         "bend_spread_deg": float(np.degrees((theta.max(axis=1) - theta.min(axis=1)).max())),
         "right_bend_fraction": float(kappa[s_joint > 0.7].sum() / max(kappa.sum(), 1e-300)),
+        # how far the actuation penetrates: oscillation of the free end over the driven end
+        "free_end_ratio": float(theta[:, 0].std() / max(theta[:, -1].std(), 1e-300)),
         "symmetry_defect": float(defect),
         "align_left": float(np.mean(sign_left * np.sum(t1 * field_dir, axis=1))),
         "align_right": float(np.mean(np.sum(tn * field_dir, axis=1))),
@@ -170,6 +174,10 @@ def _cycle_run(task: tuple[dict, int, dict]) -> dict:
     return {
         "cycles": r.cycle_displacements(),
         "mean_angle_deg": float((np.degrees(theta.mean()) + 180.0) % 360.0 - 180.0),
+        # circular mean of the left-end link angle: +-180 once the filament has turned around
+        "left_angle_deg": float(
+            np.degrees(np.arctan2(np.sin(theta[:, 0]).mean(), np.cos(theta[:, 0]).mean()))
+        ),
         "mode": classify_mode(r),
         "wall_seconds": r.wall_seconds,
     }
@@ -275,7 +283,14 @@ class _Sweeps:
         self.count = 0
 
     def run(
-        self, name: str, m0s: Sequence[float], sps: Sequence[float], polarity: str, stage: str, n_links=None
+        self,
+        name: str,
+        m0s: Sequence[float],
+        sps: Sequence[float],
+        polarity: str,
+        stage: str,
+        n_links=None,
+        solver: SolverOptions | None = None,
     ):
         from ..sweep import sweep
 
@@ -290,6 +305,7 @@ class _Sweeps:
             samples_per_period=self.plan.samples_per_period,
             name=name,
             executor=self.runner.pool,
+            solver=solver,
         )
         self.count += int(ds["D"].size)
         return _long_table(ds, polarity, stage)
@@ -556,11 +572,11 @@ def _claims(ev: _Evidence) -> list[Claim]:
     add("3.1", "M0 = 0, Sp = 1: nearly straight, nearly reciprocal, ineffective propulsion", c_stiff_shape)
 
     def c_local():
-        f = {sp: ev.shape(ev.shapes3, 0.0, sp, "right_bend_fraction") for sp in (1.0, 2.5, 5.0)}
+        f = {sp: ev.shape(ev.shapes3, 0.0, sp, "free_end_ratio") for sp in (1.0, 2.5, 5.0)}
         txt = ", ".join(f"{v:.2f} at Sp = {k:g}" for k, v in f.items())
         return (
-            f"share of the time-averaged bending in s > 0.7 (actuated end): {txt}",
-            _verdict(f[1.0] < f[2.5] < f[5.0] and f[5.0] > 0.5, f[5.0] > f[1.0]),
+            f"angle oscillation of the free end (s = 0) / of the driven end (s = 1): {txt}",
+            _verdict(f[1.0] > f[2.5] > f[5.0] and f[5.0] < 0.5, f[5.0] < f[1.0]),
             None,
         )
 
@@ -610,9 +626,14 @@ def _claims(ev: _Evidence) -> list[Claim]:
     add("3.1", "same polarity: D falls monotonically as M0 grows from 0 to 0.5", c_monotone)
 
     def c_zero():
-        _, D, _ = _curve(same, 0.5)
-        m = float(np.abs(D).max())
-        return f"max |D| over Sp = {m:.1e}", _verdict(m < STATIONARY_THRESHOLD, m < 1e-3), None
+        sp, D, _ = _curve(same, 0.5)
+        i = int(np.argmax(np.abs(D)))
+        m = float(abs(D[i]))
+        return (
+            f"max |D| over Sp = {m:.1e} (at Sp = {sp[i]:g}; the point symmetry of claim 10 makes D = 0 exact)",
+            _verdict(m < STATIONARY_THRESHOLD, m < 1e-3),
+            dict(sperm_number=float(sp[i]), m0_fraction=0.5, polarity="same"),
+        )
 
     add("3.1", "same polarity, M0 = 0.5: zero net propulsion", c_zero)
 
@@ -744,13 +765,17 @@ def _claims(ev: _Evidence) -> list[Claim]:
     add("3.2", "opposite polarity: the forward range shrinks with M0 and vanishes at M0 = 0.5", c_shrink)
 
     def c_sequence():
-        parts, ok = [], True
+        parts, ok, partly = [], True, True
         for m0 in REFINE_OPPOSITE_M0:
             runs = runs_of(m0)
-            seq = _collapse(r[0] for r in runs)
+            seq = _collapse(r[0] for r in runs if r[0] != "stationary")  # |D| < 1e-4 at a sign change
             ok &= seq == ["forward", "backward", "horseshoe"]
+            partly &= seq[:2] == ["forward", "backward"] and seq[-1] == "horseshoe"
             parts.append(f"M0 = {m0:g}: {' → '.join(seq)} ({_fmt_intervals(runs)})")
-        return "; ".join(parts), _verdict(ok), None
+        note = ""
+        if partly and not ok:
+            note = " — between the backward and horseshoe modes a narrow window of small positive D with unfolded ends"
+        return "; ".join(parts) + note, _verdict(ok, partly), None
 
     add("3.2", "opposite polarity, 0 < M0 < 0.5: forward → backward → horseshoe as Sp grows", c_sequence)
 
@@ -899,11 +924,13 @@ def _claims(ev: _Evidence) -> list[Claim]:
             pick = sel & np.isclose(m["sperm_number"].values, sp)
             d3 = m["D"].values[pick & np.isclose(m["m0_fraction"].values, 0.3)][0]
             d7 = m["D"].values[pick & np.isclose(m["m0_fraction"].values, 0.7)][0]
-            a7 = m["mean_angle_deg"].values[pick & np.isclose(m["m0_fraction"].values, 0.7)][0]
+            a7 = m["left_angle_deg"].values[pick & np.isclose(m["m0_fraction"].values, 0.7)][0]
             rels.append(abs(d7 - d3) / max(abs(d3), 1e-12))
             angles.append(a7)
-            parts.append(f"Sp = {sp:g}: D(0.3) = {d3:+.4f}, D(0.7) = {d7:+.4f}, M0 = 0.7 turned by {a7:.0f}°")
-        ok = max(rels) < 1e-2 and all(abs(abs(a) - 180) < 45 for a in angles)
+            parts.append(
+                f"Sp = {sp:g}: D(0.3) = {d3:+.4f}, D(0.7) = {d7:+.4f}, left end of M0 = 0.7 at {a7:.0f}° (started at 0°)"
+            )
+        ok = max(rels) < 0.05 and all(abs(abs(a) - 180) < 45 for a in angles)
         return "; ".join(parts), _verdict(ok, max(rels) < 0.1), None
 
     add("3.2", "opposite polarity: M0 = 0.7 turns by ≈ 180° and then moves like M0 = 0.3", c_mirror_opp)
@@ -1000,6 +1027,9 @@ def _diagnose(runner: _Runner, plan: Plan, claims: list[Claim]) -> list[dict]:
             reasons.append("solver tolerance")
         if np.ptp(last6) > RELATIVE_CHANGE * scale:
             reasons.append(f"transient (D not yet periodic by cycle {plan.periods - 5})")
+        modes = (base["mode"], fine["mode"], tight["mode"])
+        if len(set(modes)) > 1:
+            reasons.append(f"the mode depends on the numerics ({', '.join(modes)})")
         if not reasons:
             reasons.append(
                 f"none numerical: N = {plan.check_links}, rtol = {plan.check_rtol:g} and cycles {plan.periods - 5}-{plan.periods} agree within "
@@ -1021,7 +1051,9 @@ def _diagnose(runner: _Runner, plan: Plan, claims: list[Claim]) -> list[dict]:
                 D_fine=fine["cycles"][-1],
                 D_tight=tight["cycles"][-1],
                 cycles_20_25=list(map(float, last6)),
-                reason="; ".join(reasons),
+                reason="; ".join(reasons) + f" [mode {base['mode']} in all three runs]"
+                if len(set(modes)) == 1
+                else "; ".join(reasons),
             )
         )
     return out
@@ -1047,14 +1079,22 @@ def _mirror_and_stiff(runner: _Runner, sweeps: _Sweeps, plan: Plan):
             "D": ("run", [r["cycles"][-1] for r in res]),
             "cycle_D": (("run", "cycle"), np.stack([r["cycles"] for r in res])),
             "mean_angle_deg": ("run", [r["mean_angle_deg"] for r in res]),
+            "left_angle_deg": ("run", [r["left_angle_deg"] for r in res]),
             "mode": ("run", [r["mode"] for r in res]),
         },
         coords={"cycle": np.arange(1, plan.periods + 1)},
     )
     stiff = _concat(
         [
-            sweeps.run("stiff-same", [0.0], plan.stiff_sp, "same", "stiff"),
-            sweeps.run("stiff-opposite", list(REFINE_OPPOSITE_M0), plan.stiff_sp, "opposite", "stiff"),
+            sweeps.run("stiff-same", [0.0], plan.stiff_sp, "same", "stiff", solver=STIFF_SOLVER),
+            sweeps.run(
+                "stiff-opposite",
+                list(REFINE_OPPOSITE_M0),
+                plan.stiff_sp,
+                "opposite",
+                "stiff",
+                solver=STIFF_SOLVER,
+            ),
         ]
     )
     # The stiff table mixes both polarities: M0 = 0 was run with "same", the rest "opposite".

@@ -4,9 +4,11 @@
 * :mod:`~magfil.sweep.store` - where results live (one atomic JSON file per point, the
   gathered :class:`xarray.Dataset`, :func:`open_results`);
 * :mod:`~magfil.sweep.runner` - how it is computed (:func:`run_sweep`, :func:`sweep`, and the
-  pluggable backends).
+  pluggable backends);
+* :mod:`~magfil.sweep.dask_backend` - :class:`DaskBackend`, on a Dask cluster (optional
+  extra ``magfil[dask]``; imported only when used).
 
-See ``docs/sweeps.md``.
+See ``docs/sweeps.md`` and ``docs/cluster.md``.
 """
 
 from .config import SweepConfig, load_config
@@ -15,6 +17,7 @@ from .store import PointRecord, PointStore, StoreError, gather, open_results
 
 __all__ = [
     "Backend",
+    "DaskBackend",
     "ExecutorBackend",
     "PointRecord",
     "PointStore",
@@ -28,3 +31,11 @@ __all__ = [
     "run_sweep",
     "sweep",
 ]
+
+
+def __getattr__(name: str):
+    if name == "DaskBackend":  # lazily, so that Dask stays optional
+        from .dask_backend import DaskBackend
+
+        return DaskBackend
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -8,18 +8,24 @@ Three pieces, each replaceable:
 * a *backend* - anything with ``run(fn, tasks) -> iterator of results as they finish`` and
   ``close()``: :class:`SerialBackend` (in-process), :class:`ExecutorBackend` (any
   :class:`concurrent.futures.Executor`, for example a local
-  :class:`~concurrent.futures.ProcessPoolExecutor` or a Dask ``client.get_executor()``);
+  :class:`~concurrent.futures.ProcessPoolExecutor` or a Dask ``client.get_executor()``),
+  :class:`~magfil.sweep.dask_backend.DaskBackend` (a Dask cluster, imported on demand);
 * :func:`run_sweep` - skips the points already in the store, feeds the rest to the backend,
   writes each record the moment it arrives, and gathers the dataset at the end.
 
-The records are written by the process that runs :func:`run_sweep`, so a worker killed
-mid-point loses only that point, and the store stays valid.
+Local backends leave the writing to the process that runs :func:`run_sweep`. A backend with
+``write_on_worker = True`` (Dask) is handed :func:`compute_and_store` instead, so that each
+remote task stores its own record and a client killed mid-sweep loses nothing that finished;
+the client then writes what it receives only if the store does not already hold it. Either
+way a worker killed mid-point loses only that point, and the store stays valid.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import functools
+import logging
 import math
 import os
 import signal
@@ -36,12 +42,14 @@ from ..observables import classify_mode
 from ..params import FilamentParams, SolverOptions
 from ..simulation import simulate
 from .config import SweepConfig
-from .store import PointRecord, PointStore, gather, point_key, write_dataset
+from .store import PointRecord, PointStore, StoreError, gather, point_key, write_dataset
 
 if TYPE_CHECKING:
     import xarray as xr
 
 IN_FLIGHT_PER_WORKER = 2  # tasks queued per local process: keeps workers busy, cancels fast
+
+_log = logging.getLogger(__name__)
 
 
 class SweepError(ComputationError):
@@ -95,6 +103,30 @@ def compute_point(task: PointTask) -> PointRecord:
     return PointRecord(status="ok", D=D, mode=mode, wall_seconds=wall, nfev=result.nfev, **common)
 
 
+def compute_and_store(task: PointTask, root: str) -> PointRecord:
+    """:func:`compute_point`, then write the record into the point store at ``root``.
+
+    The work function of backends whose workers write (``write_on_worker``). A store this
+    process cannot write (no shared file system on this host) is logged, not raised: the
+    record still goes back to the client, which writes it.
+    """
+    record = compute_point(task)
+    try:
+        PointStore(root).write(record)
+    except OSError as exc:
+        _log.warning("point %s not stored on this worker (%s); the client will store it", record.key, exc)
+    return record
+
+
+def _store_received(store: PointStore, record: PointRecord, written_on_worker: bool) -> None:
+    """Write ``record`` unless its worker already stored exactly this record."""
+    if written_on_worker:
+        with contextlib.suppress(StoreError):
+            if store.read(record.key) == record:
+                return
+    store.write(record)
+
+
 # ---------------------------------------------------------------------- backends
 @runtime_checkable
 class Backend(Protocol):
@@ -102,6 +134,9 @@ class Backend(Protocol):
 
     Closing the iterator early (an exception in the consumer, Ctrl-C) must cancel the tasks
     not yet started.
+
+    A backend whose workers can reach the point store may set ``write_on_worker = True``:
+    it is then given a work function that also stores each record where it is computed.
     """
 
     def run(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]: ...
@@ -200,12 +235,16 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _check_count(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}.")
+
+
 def local_backend(workers: int | None, n_tasks: int) -> SerialBackend | ExecutorBackend:
     """``workers`` local processes (default: all cores); one runs in-process."""
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}.")
+    _check_count("workers", workers)
     workers = min(workers, max(n_tasks, 1))
     if workers == 1:
         return SerialBackend()
@@ -245,8 +284,14 @@ def run_sweep(
     progress: bool = True,
     executor: cf.Executor | Backend | None = None,
     retry_failed: bool = False,
+    *,
+    scheduler: str | None = None,
+    dask_workers: int | None = None,
 ) -> xr.Dataset:
     """Compute the points of ``config`` missing from its store, then gather and write them.
+
+    Give at most one of ``workers``, ``executor``, ``scheduler`` and ``dask_workers``; with
+    none, the points run on a local process pool over all cores.
 
     Parameters
     ----------
@@ -259,10 +304,20 @@ def run_sweep(
     executor
         Run on this instead of a local pool: a :class:`concurrent.futures.Executor`
         (``ThreadPoolExecutor``, ``ProcessPoolExecutor``, a Dask ``client.get_executor()``)
-        or a :class:`Backend`. It is not shut down here.
+        or a :class:`Backend` (such as :class:`~magfil.sweep.dask_backend.DaskBackend`). It
+        is not shut down here.
     retry_failed
         Recompute points stored as failed (by default they are kept, as a failure is a
         property of the parameters and solver settings).
+    scheduler
+        Run on the Dask cluster of this scheduler (``"tcp://HOST:PORT"``, or the path of a
+        ``--scheduler-file``); needs ``pip install magfil[dask]``. Each worker stores the
+        records it computes, so the store must be on a file system the workers share (see
+        ``docs/cluster.md``). Raises :class:`SweepError` if the scheduler cannot be reached
+        within 10 s.
+    dask_workers
+        Start a local Dask cluster of this many worker processes (one thread each) for this
+        sweep, and close it afterwards.
 
     Returns
     -------
@@ -289,8 +344,20 @@ def run_sweep(
     >>> ds["D"].dims, sorted(p.suffix for p in cfg.store_path.iterdir())
     (('sperm_number',), ['.json', '.json'])
     """
-    if executor is not None and workers is not None:
-        raise ValueError("workers: give workers or executor, not both.")
+    given = [
+        name
+        for name, value in (
+            ("workers", workers),
+            ("executor", executor),
+            ("scheduler", scheduler),
+            ("dask_workers", dask_workers),
+        )
+        if value is not None
+    ]
+    if len(given) > 1:
+        raise ValueError(
+            f"{given[0]}: give one of workers, executor, scheduler and dask_workers, not {given[1]} too."
+        )
     store = PointStore(config.store_path)
     present = store.keys()
     records: dict[str, PointRecord] = {}
@@ -303,14 +370,32 @@ def run_sweep(
             tasks.append(task)
         else:
             records[key] = record
-    backend = local_backend(workers, len(tasks)) if executor is None else _as_backend(executor)
+    backend: Backend
+    if executor is not None:
+        backend = _as_backend(executor)
+    elif scheduler is not None or dask_workers is not None:
+        if dask_workers is not None:
+            _check_count("dask_workers", dask_workers)
+        if not tasks:
+            backend = SerialBackend()  # nothing to compute: connect to nothing, start nothing
+        else:
+            from .dask_backend import DaskBackend
+
+            backend = (
+                DaskBackend.connect(scheduler) if scheduler is not None else DaskBackend.local(dask_workers)
+            )
+    else:
+        backend = local_backend(workers, len(tasks))
     owns_backend = executor is None
+    on_worker = bool(getattr(backend, "write_on_worker", False))
+    # A store path that means the same on every host: workers resolve it on their own.
+    fn = functools.partial(compute_and_store, root=str(store.root.absolute())) if on_worker else compute_point
     bar = _progress_bar(config.n_points, config.n_points - len(tasks), progress and bool(tasks), config.name)
     failed = sum(r.status == "failed" for r in records.values())
     try:
-        with contextlib.closing(backend.run(compute_point, tasks)) as results:
+        with contextlib.closing(backend.run(fn, tasks)) as results:
             for record in results:
-                store.write(record)
+                _store_received(store, record, on_worker)
                 records[record.key] = record
                 failed += record.status == "failed"
                 bar.update(1)
@@ -341,12 +426,17 @@ def sweep(
     samples_per_period: int = 20,
     name: str = "sweep",
     executor: cf.Executor | Backend | None = None,
+    *,
+    scheduler: str | None = None,
+    dask_workers: int | None = None,
 ) -> xr.Dataset:
     """Build a :class:`SweepConfig` from arguments and run it.
 
     ``grid`` values are sequences (lists, tuples, numpy arrays) or ``{start, stop, num}``
     dicts, as in a TOML config. With ``output=None`` the store lives in a temporary folder
-    that is removed afterwards, so nothing is resumable; the dataset is returned in memory.
+    that is removed afterwards, so nothing is resumable; the dataset is returned in memory
+    (with ``scheduler=``, give an ``output`` on a file system the workers share).
+    ``workers``, ``executor``, ``scheduler`` and ``dask_workers`` are as in :func:`run_sweep`.
 
     Examples
     --------
@@ -367,13 +457,11 @@ def sweep(
     if "periods" not in grid:
         data["periods"] = periods
     config = SweepConfig.from_dict(data)
+    how = dict(
+        workers=workers, progress=progress, executor=executor, scheduler=scheduler, dask_workers=dask_workers
+    )
     if output is not None:
-        return run_sweep(config.with_output(output), workers=workers, progress=progress, executor=executor)
+        return run_sweep(config.with_output(output), **how)
     with tempfile.TemporaryDirectory(prefix="magfil-sweep-") as tmp:
-        ds = run_sweep(
-            config.with_output(Path(tmp) / f"{name}.nc"),
-            workers=workers,
-            progress=progress,
-            executor=executor,
-        )
+        ds = run_sweep(config.with_output(Path(tmp) / f"{name}.nc"), **how)
         return ds.load()

@@ -8,7 +8,8 @@ disk and renamed over its final name with :func:`os.replace`, which is atomic on
 Windows file systems: a reader sees either no file or a complete one, never half a record,
 however the writer dies. Several writers (processes, hosts sharing a file system) can fill
 the same store at once; two writing the same point write the same result and the last
-rename wins. Temporary files are hidden (``.<key>.<host>.<pid>.<random>.tmp``) and ignored.
+rename wins. Temporary files are hidden (``.<key>.json.<host>.<pid>.<random>.tmp``) and
+ignored.
 
 :func:`gather` reads the records of one :class:`~magfil.sweep.config.SweepConfig` into an
 :class:`xarray.Dataset` on the grid (layout in ``docs/sweeps.md``); :func:`write_dataset`
@@ -24,6 +25,7 @@ import math
 import os
 import re
 import socket
+import sys
 import uuid
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -64,10 +66,23 @@ _RECORD_KEYS = (
     "hostname",
     "finished",
 )
+# Keys added to format /1 later; a record without them reads with these values.
+_OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": ""}
 
 
 class StoreError(MagfilError):
     """A file in a point store is not a valid point record."""
+
+
+def _worker_address() -> str:
+    """The Dask worker running this code (``""`` outside one), without importing Dask."""
+    distributed = sys.modules.get("distributed")
+    if distributed is None:
+        return ""
+    try:
+        return str(distributed.get_worker().address)
+    except (ValueError, AttributeError):  # not inside a worker's task
+        return ""
 
 
 def _canonical(value: Any) -> Any:
@@ -107,7 +122,10 @@ class PointRecord:
 
     ``D`` is ``None`` and ``mode`` is ``""`` when ``status == "failed"``; ``message`` then
     says why. ``wall_seconds`` is the whole point's time in its worker; ``nfev`` is ``-1``
-    when the solver gave no count.
+    when the solver gave no count. ``hostname``, ``pid`` and ``worker`` (a Dask worker's
+    address, ``""`` elsewhere) name the process that computed the point, and ``finished``
+    when (UTC): they are provenance, not part of the result, and differ between two
+    computations of the same point.
     """
 
     params: FilamentParams
@@ -122,7 +140,9 @@ class PointRecord:
     nfev: int = -1
     version: str = __version__
     hostname: str = field(default_factory=socket.gethostname)
-    finished: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="seconds"))
+    finished: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="milliseconds"))
+    pid: int = field(default_factory=os.getpid)
+    worker: str = field(default_factory=_worker_address)
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -149,6 +169,8 @@ class PointRecord:
             "nfev": self.nfev,
             "version": self.version,
             "hostname": self.hostname,
+            "pid": self.pid,
+            "worker": self.worker,
             "finished": self.finished,
         }
 
@@ -179,6 +201,8 @@ class PointRecord:
             version=str(data["version"]),
             hostname=str(data["hostname"]),
             finished=str(data["finished"]),
+            pid=int(data.get("pid", _OPTIONAL_RECORD_KEYS["pid"])),
+            worker=str(data.get("worker", _OPTIONAL_RECORD_KEYS["worker"])),
         )
         if record.key != data["key"]:
             raise ValueError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
