@@ -358,10 +358,11 @@ def test_a_worker_killed_mid_sweep_loses_and_doubles_nothing(tmp_path, two_worke
 
     assert (ds["status"] == "ok").all()
     assert_exactly_once(config, reference, killed_pids=killed["pids"])
-    # Both workers computed points; the rest were computed by the one still alive.
+    # The rest were computed by the worker still alive. (A point the victim had stored but
+    # not yet handed back may have been computed again there and rewritten, identically.)
     store = PointStore(config.store_path)
     by_pid = {store.read(k).pid for k in _keys(config)}
-    assert by_pid & set(killed["pids"]) and by_pid - set(killed["pids"]), by_pid
+    assert by_pid - set(killed["pids"]), by_pid
 
 
 @needs_dask

@@ -23,11 +23,10 @@ REFERENCE_TOL = 1e-10
 LINKS = [25, 50, 100, 200]
 
 
-def D(point: dict, n: int, tol: float) -> float:
-    p = FilamentParams(n_links=n, **point)
-    return simulate(
-        p, samples_per_period=10, options=SolverOptions(rtol=tol, atol=tol)
-    ).displacement_per_cycle()
+def D(point: dict, n: int, tol: float) -> tuple[float, float]:
+    """(velocity estimator, positions estimator) of D at the default 50 samples per period."""
+    r = simulate(FilamentParams(n_links=n, **point), options=SolverOptions(rtol=tol, atol=tol))
+    return r.displacement_per_cycle(), r.displacement_per_cycle(estimator="positions")
 
 
 def label(point: dict) -> str:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 from typing import Any, Literal
 
 Polarity = Literal["same", "opposite"]
@@ -114,6 +114,9 @@ class _Frozen:
                 f"unknown {cls.__name__} key(s) {', '.join(map(repr, unknown))}; "
                 f"allowed keys are {', '.join(sorted(known))}."
             )
+        for f in fields(cls):  # type: ignore[arg-type]
+            if f.name not in data and f.default is MISSING and f.default_factory is MISSING:
+                raise ValueError(f"{f.name} is required ({cls.__name__} has no default for it).")
         return cls(**data)
 
     def replace(self, **changes: Any):

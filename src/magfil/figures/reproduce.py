@@ -68,7 +68,7 @@ class Plan:
     check_links: int  # N of the resolution check of a claim that does not hold
     max_probes: int  # at most this many points get the numerical checks
     periods: int = 25  # seed §3: D after t = 24 T
-    samples_per_period: int = 20
+    samples_per_period: int = 50  # the velocity estimator of D needs ~40 (docs/convergence.md)
     shape_periods: int = 10  # seed Figs. 3-5: trajectories "over 10 cycles"
     shape_samples: int = 40  # per period, for the drawn trajectory
     shape_instants: int = 9  # shapes drawn per cycle
@@ -167,7 +167,7 @@ def _cycle_run(task: tuple[dict, int, dict]) -> dict:
     r = simulate(
         FilamentParams(**params_dict),
         periods=periods,
-        samples_per_period=20,
+        samples_per_period=50,
         options=SolverOptions(**options),
     )
     theta = last_cycle_angles(r)

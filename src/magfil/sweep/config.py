@@ -27,13 +27,14 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 import tomllib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from ..params import FilamentParams, SolverOptions, _require_int
+from ..params import FilamentParams, SolverOptions, _require_int, _show
 
 FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams))
 SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
@@ -44,6 +45,7 @@ LINSPACE_KEYS = ("start", "stop", "num")
 MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
 MIN_SAMPLES_PER_PERIOD = 4  # the mode criterion averages over the samples of the last cycle
 LINSPACE_DIGITS = 12  # linspace values are rounded to this many significant digits
+MAX_POINTS = 1_000_000  # every point is built (and checked) up front: ~10 s at this size
 _PLACEHOLDER_SP = 1.0  # a valid sperm_number, to check one other field on its own
 
 
@@ -117,6 +119,11 @@ class SweepConfig:
         set_(self, "output", Path(self.output))
         set_(self, "fixed", _checked_fixed(self.fixed))
         set_(self, "grid", _checked_grid(self.grid, self.fixed))
+        if math.prod(len(v) for v in self.grid.values()) > MAX_POINTS:
+            raise ValueError(
+                f"grid: {' x '.join(str(len(v)) for v in self.grid.values())} points exceed the "
+                f"limit of {MAX_POINTS}; split the sweep."
+            )
         if "sperm_number" not in self.grid and "sperm_number" not in self.fixed:
             raise ValueError("sperm_number: must be given in [grid] or [fixed] (it has no default).")
         # Build every point now so that no combination can fail once the sweep has started.
@@ -237,7 +244,7 @@ def load_config(path: str | Path) -> SweepConfig:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ValueError(f"config file {path} does not exist.") from None
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:  # TOML is UTF-8 text
         raise ValueError(f"config file {path} is not valid TOML: {exc}.") from None
     data.setdefault("name", path.stem)
     return SweepConfig.from_dict(data, base_dir=path.parent)
@@ -268,7 +275,7 @@ def _grid_values(key: str, spec: Any) -> tuple:
             )
         start = _checked(f"grid.{key}.start", _real, spec["start"])
         stop = _checked(f"grid.{key}.stop", _real, spec["stop"])
-        num = _checked(f"grid.{key}.num", _require_int, "num", spec["num"], 1)
+        num = _checked(f"grid.{key}.num", _require_int, "num", spec["num"], 1, MAX_POINTS)
         if num == 1:
             return (start,)
         step = (stop - start) / (num - 1)
@@ -286,7 +293,10 @@ def _grid_values(key: str, spec: Any) -> tuple:
 
 
 def _real(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    # An int past the float range makes math.isfinite raise OverflowError: check the float.
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or abs(value) > sys.float_info.max:
+        raise ValueError(f"must be a finite real number, got {_show(value)}.")
+    if not math.isfinite(value):
         raise ValueError(f"must be a finite real number, got {value!r}.")
     return float(value)
 

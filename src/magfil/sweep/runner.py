@@ -106,13 +106,17 @@ def compute_point(task: PointTask) -> PointRecord:
 def compute_and_store(task: PointTask, root: str) -> PointRecord:
     """:func:`compute_point`, then write the record into the point store at ``root``.
 
-    The work function of backends whose workers write (``write_on_worker``). A store this
-    process cannot write (no shared file system on this host) is logged, not raised: the
-    record still goes back to the client, which writes it.
+    The work function of backends whose workers write (``write_on_worker``). The client
+    creates the store folder before submitting; a worker that does not see it (no shared file
+    system on this host) or cannot write there logs it and creates nothing: the record still
+    goes back to the client, which writes it.
     """
     record = compute_point(task)
+    store = PointStore(root)
     try:
-        PointStore(root).write(record)
+        if not store.root.is_dir():
+            raise FileNotFoundError(f"no folder {root} on this host")
+        store.write(record)
     except OSError as exc:
         _log.warning("point %s not stored on this worker (%s); the client will store it", record.key, exc)
     return record
@@ -388,6 +392,8 @@ def run_sweep(
         backend = local_backend(workers, len(tasks))
     owns_backend = executor is None
     on_worker = bool(getattr(backend, "write_on_worker", False))
+    if on_worker and tasks:
+        store.root.mkdir(parents=True, exist_ok=True)  # workers write into it, never create it
     # A store path that means the same on every host: workers resolve it on their own.
     fn = functools.partial(compute_and_store, root=str(store.root.absolute())) if on_worker else compute_point
     bar = _progress_bar(config.n_points, config.n_points - len(tasks), progress and bool(tasks), config.name)
