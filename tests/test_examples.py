@@ -1,0 +1,18 @@
+"""The example scripts run as a user would run them (smoke tests)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+@pytest.mark.parametrize("script", ["single_run.py", "sweep_api.py"])
+def test_example_runs(script, tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / script)], cwd=tmp_path, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    assert "D = " in out.stdout or "opposite:" in out.stdout
