@@ -10,8 +10,9 @@ cores; needs ``pip install magfil[dask]``):
   local Dask cluster (``distributed.LocalCluster``, processes, one thread each) with 1 and 2
   workers, in which each worker also writes its points' records;
 * each timing is a whole ``run_sweep`` into a fresh store (submission, computation, record
-  writes, gathering and the NetCDF write), best of ``--repeats``, on a backend started and
-  warmed beforehand (its start-up time is reported on its own).
+  writes, gathering and the NetCDF write), on a backend started and warmed beforehand (its
+  start-up time is reported on its own); the backends take turns, and the best of
+  ``--repeats`` rounds is kept.
 
 Printed: a Markdown table of seconds, points per second and speed-up over ``serial`` per
 row; the per-point overhead of each backend with one worker (its seconds per point minus
@@ -64,16 +65,14 @@ def config(name: str, folder: Path, label: str) -> SweepConfig:
     return SweepConfig.from_dict({"name": name, **data}, base_dir=folder / label)
 
 
-def time_sweep(name: str, backend, folder: Path, label: str, repeats: int) -> float:
-    best = float("inf")
-    for i in range(repeats):
-        cfg = config(name, folder, f"{label}-{i}")
-        t0 = time.perf_counter()
-        ds = run_sweep(cfg, executor=backend, progress=False)
-        best = min(best, time.perf_counter() - t0)
-        assert (ds["status"] == "ok").all(), f"{label}: a point failed"
-        shutil.rmtree(cfg.output.parent)
-    return best
+def time_sweep(name: str, backend, folder: Path, label: str) -> float:
+    cfg = config(name, folder, label)
+    t0 = time.perf_counter()
+    ds = run_sweep(cfg, executor=backend, progress=False)
+    seconds = time.perf_counter() - t0
+    assert (ds["status"] == "ok").all(), f"{label}: a point failed"
+    shutil.rmtree(cfg.output.parent)
+    return seconds
 
 
 def warm(backend, folder: Path, label: str, n: int) -> None:
@@ -115,7 +114,7 @@ def backends(quick: bool):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="cheap points only")
-    ap.add_argument("--repeats", type=int, default=2, help="timings per row, best kept (default 2)")
+    ap.add_argument("--repeats", type=int, default=3, help="timings per row, best kept (default 3)")
     args = ap.parse_args()
     names = ["cheap"] if args.quick else list(SWEEPS)
     print(
@@ -123,20 +122,32 @@ def main() -> None:
         f"Python {platform.python_version()}"
     )
     rows, startup = [], {}
+    started = []
     with tempfile.TemporaryDirectory(prefix="magfil-bench-") as tmp:
         folder = Path(tmp)
-        for label, kind, n, start in backends(args.quick):
-            t0 = time.perf_counter()
-            backend, close = start()
-            warm(backend, folder, label, n)
-            startup[label] = time.perf_counter() - t0
-            try:
+        try:
+            for label, kind, n, start in backends(args.quick):
+                t0 = time.perf_counter()
+                backend, close = start()
+                started.append((label, kind, n, backend, close))
+                warm(backend, folder, label, n)
+                startup[label] = time.perf_counter() - t0
+            # Interleaved (every backend once per round, best of the rounds kept), so that a
+            # burst of load from elsewhere on the machine does not fall on one backend only.
+            best: dict = {}
+            for i in range(args.repeats):
                 for name in names:
-                    seconds = time_sweep(name, backend, folder, label, args.repeats)
-                    rows.append((name, label, kind, n, seconds))
-                    print(f"  {name:9s} {label:8s} {seconds:7.2f} s", flush=True)
-            finally:
+                    for label, _, _, backend, _ in started:
+                        seconds = time_sweep(name, backend, folder, f"{label}-{name}-{i}")
+                        best[name, label] = min(best.get((name, label), float("inf")), seconds)
+                        print(f"  round {i}: {name:9s} {label:8s} {seconds:7.2f} s", flush=True)
+            for name in names:
+                for label, kind, n, _, _ in started:
+                    rows.append((name, label, kind, n, best[name, label]))
+        finally:
+            for *_, close in reversed(started):  # the last started first: its logs stay quiet
                 close()
+    load = os.getloadavg()
 
     serial = {name: s for name, label, _, _, s in rows if label == "serial"}
     print("\n| sweep | backend | workers | points | seconds | points/s | speed-up |")
@@ -155,6 +166,7 @@ def main() -> None:
             if name_ == name and n == 1 and label != "serial":
                 extra = seconds / n_points - base
                 print(f"  {name:9s} {kind:18s} {1e3 * extra:+7.1f} ms/point ({base * 1e3:.0f} ms serial)")
+    print(f"\nLoad average at the end: {load[0]:.2f} (1 min), {load[1]:.2f} (5 min)")
     print("\nStart-up (start the backend and run a first point on every worker):")
     for label, seconds in startup.items():
         print(f"  {label:8s} {seconds:6.2f} s")

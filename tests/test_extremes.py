@@ -126,6 +126,18 @@ def test_a_weak_field_barely_moves_the_filament():
     assert 3.0 < D[0.01] / D[0.005] < 4.2
 
 
+def test_isotropic_drag_cannot_swim():
+    """gamma = 1: the force density is -xi u everywhere and the magnets exert no net force, so
+    int u ds = 0 and the centroid cannot move, however much the filament bends."""
+    p = FilamentParams(sperm_number=2.5, n_links=20, drag_ratio=1.0)
+    r = simulate(p, periods=6, samples_per_period=8, options=BUDGET)
+    nodes = r.nodes
+    centroid = 0.5 * (nodes[:, 1:] + nodes[:, :-1]).mean(axis=1)  # (T, 2), links of equal length
+    per_cycle = np.diff(centroid[:: r.samples_per_period], axis=0)
+    assert np.abs(per_cycle).max() < 1e-4  # tolerance level; D = 0.1 at gamma = 2
+    assert np.abs(r.angles[:, -1] - r.angles[:, 0]).max() > 0.1
+
+
 def test_two_links_work_and_swim():
     r = check_extreme({"n_links": 2}, periods=6)
     assert r.states.shape[1] == 4

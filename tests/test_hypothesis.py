@@ -41,7 +41,7 @@ PROFILE = settings.get_profile("magfil")
 
 # ------------------------------------------------------------------ the specification
 # docs/supported.md, "Validation rules".
-SP_RANGE = (1e-3, 1e3)
+SP_RANGE = (0.1, 1e3)
 MN_MAX = 1e6
 GAMMA_RANGE = (1e-3, 1e3)
 N_RANGE = (2, 2000)
@@ -487,7 +487,7 @@ NUMBER_TEXT = st.one_of(
 # Per flag, values that must be refused (after the type conversion of argparse or by the
 # validation of the parameters): nothing here may start a simulation.
 BAD_FLAG_VALUES = {
-    "--sp": st.sampled_from(["0", "-1", "1e-4", "2000", "nan", "inf", "x", ""]),
+    "--sp": st.sampled_from(["0", "-1", "0.09", "2000", "nan", "inf", "x", ""]),
     "--m0": st.sampled_from(["-0.01", "1.01", "nan", "2", "one"]),
     "--mn": st.sampled_from(["-1", "1e7", "inf", "-inf", "a"]),
     "--links": st.sampled_from(["1", "0", "-5", "2001", "10.5", "1e3", "x", "99999999999999999999"]),

@@ -30,6 +30,7 @@ _FLAG_OF = {
     "periods": "--periods",
     "samples_per_period": "--samples",
     "amplitude": "--eps",
+    "max_wall_seconds": "--max-wall-seconds",
     "sp": "--sp",
     "eps": "--eps",
 }
@@ -89,6 +90,12 @@ def _add_solver_args(p: argparse.ArgumentParser) -> None:
         "--atol", type=_finite_float, default=d.atol, help=f"absolute tolerance (default {d.atol:g})"
     )
     p.add_argument("--method", default=d.method, help="cvode (default), BDF, Radau or LSODA")
+    p.add_argument(
+        "--max-wall-seconds",
+        type=_finite_float,
+        default=None,
+        help="stop with a solver error after this many seconds (default: no limit)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -183,7 +190,9 @@ def _params_from(args):
 def _options_from(args):
     from .params import SolverOptions
 
-    return SolverOptions(rtol=args.rtol, atol=args.atol, method=args.method)
+    return SolverOptions(
+        rtol=args.rtol, atol=args.atol, method=args.method, max_wall_seconds=args.max_wall_seconds
+    )
 
 
 def _require_periods(args, minimum: int = 2) -> None:
@@ -330,7 +339,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"magfil {args.command}: error: {_flagged(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # a missing or unreadable file named on the command line
-        print(f"magfil {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        print(
+            f"magfil {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "),
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"magfil {args.command}: interrupted", file=sys.stderr)

@@ -16,7 +16,12 @@ callback, which both engines propagate unchanged.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
+import os
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -110,6 +115,42 @@ class _Guard:
             )
 
 
+@contextlib.contextmanager
+def _c_stdout_captured():
+    """Route what SUNDIALS prints on the C-level stdout into a buffer.
+
+    SUNDIALS writes its error lines to ``stdout``, which would corrupt machine-readable
+    output such as ``magfil run --json``; the text is kept and put into the
+    :class:`SolverError` message instead. Yields a list that holds the text afterwards.
+    """
+    box: list[str] = []
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured by a test)
+        box.append("")
+        yield box
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile() as buffer:
+        os.dup2(buffer.fileno(), fd)
+        try:
+            yield box
+        finally:
+            _libc_fflush()
+            os.dup2(saved, fd)
+            os.close(saved)
+            buffer.seek(0)
+            box.append(buffer.read().decode(errors="replace"))
+
+
+def _libc_fflush() -> None:
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to flush: nothing was buffered there
+        pass
+
+
 def _integrate_cvode(rhs, y0, t_eval, options, jac, guard: _Guard) -> IntegrationResult:
     from sksundae.cvode import CVODE
 
@@ -146,16 +187,21 @@ def _integrate_cvode(rhs, y0, t_eval, options, jac, guard: _Guard) -> Integratio
             JJ[:, :] = jac(t, y)
 
         kwargs["jacfn"] = jacfn
-    try:
-        solver = CVODE(rhsfn, **kwargs)
-        sol = solver.solve(t_eval, y0)
-    except SolverError:  # raised by a guard inside a callback; sksundae re-raises it as is
-        raise
-    except Exception as exc:  # the wrapper raises on some internal failures
-        raise SolverError(f"CVODE failed: {exc}") from exc
+    with _c_stdout_captured() as printed:
+        try:
+            solver = CVODE(rhsfn, **kwargs)
+            sol = solver.solve(t_eval, y0)
+        except SolverError:  # raised by a guard inside a callback; sksundae re-raises it as is
+            raise
+        except Exception as exc:  # the wrapper raises on some internal failures
+            raise SolverError(f"CVODE failed: {exc}") from exc
     if not sol.success or len(sol.t) != len(t_eval):
         reached = sol.t[-1] if len(sol.t) else t_eval[0]
-        raise SolverError(f"CVODE stopped at t = {reached:.6g} of {t_eval[-1]:.6g}: {sol.message}")
+        detail = " ".join(printed[0].split())
+        raise SolverError(
+            f"CVODE stopped at t = {reached:.6g} of {t_eval[-1]:.6g}: {sol.message}"
+            + (f" [{detail}]" if detail else "")
+        )
     return IntegrationResult(np.asarray(sol.t), np.asarray(sol.y), int(sol.nfev), int(sol.njev), "cvode")
 
 

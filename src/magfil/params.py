@@ -22,7 +22,7 @@ SOLVER_METHODS = ("cvode", "BDF", "Radau", "LSODA")
 # Supported ranges (docs/supported.md). Beyond them the model says nothing new - the
 # filament is rigid (Sp -> 0), has no elasticity left (Sp -> oo) or is locked to the field
 # (large Mn) - while the stiffness N / Sp**4 leaves the float range or CVODE grinds.
-SPERM_NUMBER_RANGE = (1e-3, 1e3)
+SPERM_NUMBER_RANGE = (0.1, 1e3)  # below 0.1, round-off in k = N / Sp**4 swamps D
 MASON_NUMBER_MAX = 1e6
 DRAG_RATIO_RANGE = (1e-3, 1e3)
 MAX_LINKS = 2000  # each CVODE step then factorises a dense 2002 x 2002 matrix (docs/supported.md)
@@ -132,7 +132,7 @@ class FilamentParams(_Frozen):
     Parameters
     ----------
     sperm_number
-        ``Sp = L (xi_perp omega / A)**(1/4)`` in [1e-3, 1e3]: viscous over elastic torques.
+        ``Sp = L (xi_perp omega / A)**(1/4)`` in [0.1, 1e3]: viscous over elastic torques.
     mason_number
         ``Mn = (m0 + mL) b / (L**3 xi_perp omega)`` in [0, 1e6]: magnetic over viscous torques.
     m0_fraction

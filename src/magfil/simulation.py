@@ -229,7 +229,9 @@ def simulate(
         ) from None
     wall = time.perf_counter() - start
     return SimulationResult(
-        midpoint_velocity=np.array([midpoint_velocity(model, t, y) for t, y in zip(out.t, out.y, strict=True)]),
+        midpoint_velocity=np.array(
+            [midpoint_velocity(model, t, y) for t, y in zip(out.t, out.y, strict=True)]
+        ),
         params=params,
         options=options,
         times=out.t,

@@ -94,6 +94,10 @@ class DaskBackend:
                 client = distributed.Client(scheduler_file=scheduler, timeout=timeout)
             else:
                 client = distributed.Client(scheduler, timeout=timeout)
+        except ValueError as exc:
+            raise ValueError(
+                f"scheduler {scheduler!r} is not an address like tcp://HOST:PORT or a scheduler file ({exc})."
+            ) from None
         except (OSError, TimeoutError) as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             detail = "" if reason.startswith("Timed out") else f" ({reason})"
@@ -111,7 +115,10 @@ class DaskBackend:
             n_workers=n_workers,
             threads_per_worker=1,  # the points are single-threaded; one process per core
             processes=True,
+            host="127.0.0.1",
             dashboard_address=None,
+            # No dashboard; its HTTP server (health checks) on any free port, not on 8787.
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
         )
         try:
             client = distributed.Client(cluster)
