@@ -40,14 +40,14 @@ def time_fast(params: FilamentParams, repeats: int = 3):
     best, result = np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        result = simulate(params, samples_per_period=10, options=SolverOptions(rtol=TOL, atol=TOL))
+        result = simulate(params, options=SolverOptions(rtol=TOL, atol=TOL))
         best = min(best, time.perf_counter() - t0)
     return best, result.displacement_per_cycle(), result.nfev, result.njev
 
 
 def time_baseline(params: FilamentParams):
     model = FilamentModel.from_params(params)
-    t_eval = sample_times(25, 10)
+    t_eval = sample_times(25, 50)
     t0 = time.perf_counter()
     sol = solve_ivp(
         model.rhs_dense, (0, t_eval[-1]), geometry.straight(params.n_links), method="BDF",
@@ -55,7 +55,7 @@ def time_baseline(params: FilamentParams):
     )
     wall = time.perf_counter() - t0
     x = geometry.point_at(sol.y.T, 0.5)[:, 0]
-    return wall, x[-1] - x[-11], sol.nfev, sol.njev
+    return wall, x[-1] - x[-51], sol.nfev, sol.njev
 
 
 def main() -> None:

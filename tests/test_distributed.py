@@ -372,7 +372,8 @@ def test_the_workers_store_the_records_they_compute(tmp_path, two_workers, refer
 
     monkeypatch.setattr(runner, "_store_received", lambda store, record, on_worker: None)
     config = config_in(tmp_path)
-    run_sweep(config, scheduler=two_workers.address, progress=False)
+    scheduler_file = two_workers.folder / "scheduler.json"  # what dask scheduler --scheduler-file wrote
+    run_sweep(config, scheduler=str(scheduler_file), progress=False)
     store = PointStore(config.store_path)
     assert len(records_in(config)) == config.n_points
     assert all(store.read(k).worker.startswith("tcp://127.0.0.1:") for k in _keys(config))

@@ -16,6 +16,7 @@ from .model import FilamentModel, geometry
 from .params import FilamentParams, SolverOptions
 
 PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
+MIN_VELOCITY_SAMPLES = 40  # samples per period for the velocity estimator of D to beat positions
 MAX_OUTPUT_VALUES = 50_000_000  # samples x (N + 2) floats kept in memory: 0.4 GB
 
 
@@ -64,33 +65,39 @@ class SimulationResult:
             raise ValueError(f"cycle must lie in [0, {self.periods}], got {cycle!r}.")
         return cycle * self.samples_per_period
 
-    def displacement_per_cycle(self, cycle: int | None = None, estimator: str = "velocity") -> float:
+    def displacement_per_cycle(self, cycle: int | None = None, estimator: str = "auto") -> float:
         """``D = x_mid((cycle + 1) T) - x_mid(cycle T)``; default the last cycle.
 
         With the default 25 periods this is the seed's protocol, ``D`` after ``t = 24 T``.
 
-        ``estimator="velocity"`` (default) integrates the midpoint's x-velocity over the
-        cycle with the trapezoidal rule; ``"positions"`` subtracts the two sampled
-        positions. They are equal in exact arithmetic. The velocity is a function of the
-        shape only, whose integration error is damped by the dynamics, whereas the sampled
-        position carries the integration error accumulated by every step since ``t = 0``
-        (translation is a neutral direction); on a periodic motion the trapezoidal rule is
-        spectrally accurate, so the velocity estimator reaches the tolerance limit of ``D``
-        at a 100x looser tolerance (``docs/convergence.md``).
+        ``estimator="velocity"`` integrates the midpoint's x-velocity over the cycle with
+        the trapezoidal rule; ``"positions"`` subtracts the two sampled positions. They are
+        equal in exact arithmetic. The velocity is a function of the shape only, whose
+        integration error is damped by the dynamics, whereas the sampled position carries
+        the error accumulated by every step since ``t = 0`` (translation is a neutral
+        direction); on a periodic motion the trapezoidal rule is spectrally accurate, so the
+        velocity estimator reaches the tolerance limit of ``D`` at a 100x looser tolerance
+        (``docs/convergence.md``) - given enough samples. ``"auto"`` (default) uses it when
+        there are at least ``MIN_VELOCITY_SAMPLES`` samples per period, positions otherwise.
         """
         if cycle is None:
             cycle = self.periods - 1
         if not 0 <= cycle < self.periods:
             raise ValueError(f"cycle must lie in [0, {self.periods - 1}], got {cycle!r}.")
+        if estimator not in ("auto", "velocity", "positions"):
+            raise ValueError(f"estimator must be 'auto', 'velocity' or 'positions', got {estimator!r}.")
+        if estimator == "auto":
+            enough = self.samples_per_period >= MIN_VELOCITY_SAMPLES
+            estimator = "velocity" if enough and self.midpoint_velocity is not None else "positions"
+        if estimator == "velocity" and self.midpoint_velocity is None:
+            raise ValueError("this result has no midpoint velocity; use estimator='positions'.")
         a, b = self.cycle_index(cycle), self.cycle_index(cycle + 1)
-        if estimator == "positions" or (estimator == "velocity" and self.midpoint_velocity is None):
+        if estimator == "positions":
             x = self.midpoint[:, 0]
             return float(x[b] - x[a])
-        if estimator != "velocity":
-            raise ValueError(f"estimator must be 'velocity' or 'positions', got {estimator!r}.")
         return float(np.trapezoid(self.midpoint_velocity[a : b + 1, 0], self.times[a : b + 1]))
 
-    def cycle_displacements(self, estimator: str = "velocity") -> np.ndarray:
+    def cycle_displacements(self, estimator: str = "auto") -> np.ndarray:
         """``D`` of every cycle, ``(periods,)``."""
         return np.array([self.displacement_per_cycle(k, estimator) for k in range(self.periods)])
 

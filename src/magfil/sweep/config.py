@@ -11,7 +11,7 @@ The TOML layout (see ``docs/sweeps.md`` and ``examples/``)::
 
     name = "fig3a"
     periods = 25
-    samples_per_period = 20
+    samples_per_period = 50
     [grid]
     sperm_number = {start = 0.5, stop = 6, num = 56}   # or a list of values
     m0_fraction = [0.0, 0.05, 0.1, 0.3, 0.5]
@@ -91,7 +91,7 @@ class SweepConfig:
     grid: dict[str, tuple]
     fixed: dict[str, Any] = field(default_factory=dict)
     periods: int = 25
-    samples_per_period: int = 20
+    samples_per_period: int = 50
     solver: SolverOptions = SolverOptions()
     output: Path = Path("sweep.nc")
     name: str = "sweep"

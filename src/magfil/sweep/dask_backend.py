@@ -17,8 +17,13 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import json
+import signal
+import threading
+import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
 from typing import Any
 
 try:
@@ -32,6 +37,41 @@ CONNECT_TIMEOUT = 10.0  # seconds to reach a scheduler before giving up with one
 RETRIES = 2  # re-runs of a task that raised (a bug, or a transient error on a worker)
 MAX_IN_FLIGHT = 10_000  # futures held by the client at once: bounds its memory on 10^5 points
 TASK_PREFIX = "magfil-point"  # task key prefix, as shown on the Dask dashboard
+
+
+def _address_in_file(path: str, timeout: float) -> str:
+    """The address in a ``dask scheduler --scheduler-file``, waiting up to ``timeout`` for it."""
+    deadline = time.monotonic() + timeout
+    while not Path(path).is_file():
+        if time.monotonic() > deadline:
+            raise SweepError(
+                f"no Dask scheduler file {path} appeared within {timeout:g} s; is the scheduler started?"
+            )
+        time.sleep(0.1)
+    try:
+        address = json.loads(Path(path).read_text())["address"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path} is not a Dask scheduler file ({type(exc).__name__}: {exc}).") from None
+    if not isinstance(address, str):
+        raise ValueError(f"{path} is not a Dask scheduler file (its address is {address!r}).")
+    return address
+
+
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Start processes that ignore Ctrl-C (they inherit it), as the local pool's do.
+
+    Ctrl-C reaches the whole process group; only this process should act on it, cancel the
+    pending points and close the cluster in order, without a traceback from every worker.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class DaskBackend:
@@ -89,11 +129,9 @@ class DaskBackend:
         """
         if not isinstance(scheduler, str) or not scheduler:
             raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, got {scheduler!r}.")
+        address = _address_in_file(scheduler, timeout) if scheduler.endswith(".json") else scheduler
         try:
-            if scheduler.endswith(".json"):
-                client = distributed.Client(scheduler_file=scheduler, timeout=timeout)
-            else:
-                client = distributed.Client(scheduler, timeout=timeout)
+            client = distributed.Client(address, timeout=timeout)
         except ValueError as exc:
             raise ValueError(
                 f"scheduler {scheduler!r} is not an address like tcp://HOST:PORT or a scheduler file ({exc})."
@@ -111,15 +149,16 @@ class DaskBackend:
     def local(cls, n_workers: int, **kwargs: Any) -> DaskBackend:
         """Start a local cluster of ``n_workers`` processes with one thread each."""
         _check_count("dask_workers", n_workers)
-        cluster = distributed.LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=1,  # the points are single-threaded; one process per core
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            # No dashboard; its HTTP server (health checks) on any free port, not on 8787.
-            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-        )
+        with _workers_ignore_sigint():
+            cluster = distributed.LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,  # the points are single-threaded; one process per core
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                # No dashboard; its HTTP server (health checks) on any free port, not on 8787.
+                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+            )
         try:
             client = distributed.Client(cluster)
         except BaseException:

@@ -429,7 +429,7 @@ def sweep(
     workers: int | None = None,
     progress: bool = True,
     solver: SolverOptions | Mapping[str, Any] | None = None,
-    samples_per_period: int = 20,
+    samples_per_period: int = 50,
     name: str = "sweep",
     executor: cf.Executor | Backend | None = None,
     *,
