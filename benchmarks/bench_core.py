@@ -50,8 +50,13 @@ def time_baseline(params: FilamentParams):
     t_eval = sample_times(25, 50)
     t0 = time.perf_counter()
     sol = solve_ivp(
-        model.rhs_dense, (0, t_eval[-1]), geometry.straight(params.n_links), method="BDF",
-        t_eval=t_eval, rtol=TOL, atol=TOL,
+        model.rhs_dense,
+        (0, t_eval[-1]),
+        geometry.straight(params.n_links),
+        method="BDF",
+        t_eval=t_eval,
+        rtol=TOL,
+        atol=TOL,
     )
     wall = time.perf_counter() - t0
     x = geometry.point_at(sol.y.T, 0.5)[:, 0]
@@ -62,7 +67,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N up to 200 only")
     args = ap.parse_args()
-    print(f"# magfil core benchmark on {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    print(
+        f"# magfil core benchmark on {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
     base = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=100)
     simulate(base.replace(n_links=10), periods=1)  # compile / load the numba kernels
 
@@ -71,8 +78,12 @@ def main() -> None:
     print("\n## N = 100, Sp = 2.5, M0 = 0, 25 periods, rtol = atol = 1e-7\n")
     print("| path | wall [s] | D | rhs evals | Jacobians |")
     print("|---|---|---|---|---|")
-    print(f"| fast (O(N) kernel, exact Jacobian, CVODE) | {fast_s:.3f} | {fast_D:.6f} | {fast_nfev} | {fast_njev} |")
-    print(f"| baseline (dense eqs. 5-7, solve_ivp BDF, FD Jacobian) | {base_s:.3f} | {base_D:.6f} | {base_nfev} | {base_njev} |")
+    print(
+        f"| fast (O(N) kernel, exact Jacobian, CVODE) | {fast_s:.3f} | {fast_D:.6f} | {fast_nfev} | {fast_njev} |"
+    )
+    print(
+        f"| baseline (dense eqs. 5-7, solve_ivp BDF, FD Jacobian) | {base_s:.3f} | {base_D:.6f} | {base_nfev} | {base_njev} |"
+    )
     print(f"\nspeed-up: {base_s / fast_s:.1f}x   |D_fast - D_baseline| = {abs(fast_D - base_D):.1e}")
 
     ns = [25, 50, 100, 200] if args.quick else [25, 50, 100, 200, 400, 800]

@@ -51,6 +51,7 @@ SWEEPS = {  # name -> (config table, what it stands for)
     "realistic": (
         {
             "periods": 25,
+            "samples_per_period": 20,  # as measured for docs/throughput.md; costs little either way
             "grid": {"sperm_number": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]},
             "fixed": {"n_links": 100, "m0_fraction": 0.3},
         },

@@ -27,8 +27,22 @@ def test_version_and_help():
 
 def test_run_json_prints_one_object(tmp_path):
     path = tmp_path / "run.nc"
-    out = run("run", "--sp", "2.5", "--m0", "0.05", "--polarity", "opposite", "--links", "20", "--periods", "4",
-              "--json", "--save", str(path))
+    out = run(
+        "run",
+        "--sp",
+        "2.5",
+        "--m0",
+        "0.05",
+        "--polarity",
+        "opposite",
+        "--links",
+        "20",
+        "--periods",
+        "4",
+        "--json",
+        "--save",
+        str(path),
+    )
     assert out.returncode == 0, out.stderr
     payload = json.loads(out.stdout)  # exactly one JSON document on stdout
     assert isinstance(payload["D"], float) and isinstance(payload["wall_seconds"], float)

@@ -154,7 +154,10 @@ def test_power_of_magnets_equals_dissipation_plus_elastic_rate(model_and_state):
     ydot = model.rhs(t, y)
     h = 1e-5 / np.abs(ydot).max()
     k = model.spring_constant
-    dE = (elastic.elastic_energy(geometry.unpack(y + h * ydot)[1], k) - elastic.elastic_energy(geometry.unpack(y - h * ydot)[1], k)) / (2 * h)
+    dE = (
+        elastic.elastic_energy(geometry.unpack(y + h * ydot)[1], k)
+        - elastic.elastic_energy(geometry.unpack(y - h * ydot)[1], k)
+    ) / (2 * h)
     assert pb["elastic_rate"] == pytest.approx(dE, rel=1e-5, abs=1e-8 * scale)
 
 
@@ -204,7 +207,11 @@ def test_end_magnets_torque_jacobian():
     h = 1e-7
     fd = np.column_stack(
         [
-            (magnets.torques(0.5, y + h * e, field_model.field) - magnets.torques(0.5, y - h * e, field_model.field)) / (2 * h)
+            (
+                magnets.torques(0.5, y + h * e, field_model.field)
+                - magnets.torques(0.5, y - h * e, field_model.field)
+            )
+            / (2 * h)
             for e in np.eye(8)
         ]
     )

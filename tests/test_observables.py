@@ -16,8 +16,14 @@ def test_alignment_of_straight_and_folded_shapes():
 
 @pytest.mark.parametrize(
     "D, alignment, mode",
-    [(0.05, 0.9, "forward"), (-0.05, 0.4, "backward"), (0.01, -0.5, "horseshoe"),
-     (-0.01, -0.5, "horseshoe"), (1e-6, 1.0, "stationary"), (-1e-6, 0.9, "stationary")],
+    [
+        (0.05, 0.9, "forward"),
+        (-0.05, 0.4, "backward"),
+        (0.01, -0.5, "horseshoe"),
+        (-0.01, -0.5, "horseshoe"),
+        (1e-6, 1.0, "stationary"),
+        (-1e-6, 0.9, "stationary"),
+    ],
 )
 def test_classify_rules(D, alignment, mode):
     assert classify(D, alignment) == mode
@@ -29,5 +35,8 @@ def test_classify_rules(D, alignment, mode):
 )
 def test_modes_of_seed_fig4_panels(sp, m0, expected):
     """Seed Fig. 4(b)-(c): the panels the paper labels forward, backward and horseshoe."""
-    r = simulate(FilamentParams(sperm_number=sp, m0_fraction=m0, polarity="opposite", n_links=50), samples_per_period=20)
+    r = simulate(
+        FilamentParams(sperm_number=sp, m0_fraction=m0, polarity="opposite", n_links=50),
+        samples_per_period=20,
+    )
     assert classify_mode(r) == expected

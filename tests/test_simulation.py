@@ -50,7 +50,11 @@ def _rigid_rod_angle(effective_moment, times):
     theta' = 12 (Mn_L +- Mn_0) (cos theta sin t - sin theta)."""
     sol = solve_ivp(
         lambda t, th: 12 * effective_moment * (np.cos(th) * np.sin(t) - np.sin(th)),
-        (0, times[-1]), [0.0], t_eval=times, rtol=1e-11, atol=1e-12,
+        (0, times[-1]),
+        [0.0],
+        t_eval=times,
+        rtol=1e-11,
+        atol=1e-12,
     )
     return sol.y[0]
 
@@ -126,7 +130,9 @@ def test_same_polarity_half_and_half_does_not_swim():
 def test_same_polarity_m0_and_one_minus_m0_swim_opposite_ways():
     base = FilamentParams(sperm_number=2.0, m0_fraction=0.3, n_links=20)
     d1 = simulate(base, periods=25, samples_per_period=10, options=TIGHT).displacement_per_cycle()
-    d2 = simulate(base.replace(m0_fraction=0.7), periods=25, samples_per_period=10, options=TIGHT).displacement_per_cycle()
+    d2 = simulate(
+        base.replace(m0_fraction=0.7), periods=25, samples_per_period=10, options=TIGHT
+    ).displacement_per_cycle()
     assert abs(d1) > 0.005
     assert d2 == pytest.approx(-d1, abs=1e-6)
 
@@ -137,7 +143,10 @@ def test_displacement_converges_with_tolerance_and_links():
     loose = simulate(p, samples_per_period=10).displacement_per_cycle()
     tight = simulate(p, samples_per_period=10, options=TIGHT).displacement_per_cycle()
     assert abs(loose - tight) < 1e-5  # the default tolerance is good to 1e-5 in D
-    d = {n: simulate(p.replace(n_links=n), samples_per_period=10, options=TIGHT).displacement_per_cycle() for n in (25, 50, 100)}
+    d = {
+        n: simulate(p.replace(n_links=n), samples_per_period=10, options=TIGHT).displacement_per_cycle()
+        for n in (25, 50, 100)
+    }
     e1, e2 = abs(d[25] - d[50]), abs(d[50] - d[100])
     assert e2 < e1 / 1.7  # first order in 1/N (docs/convergence.md gives the observed order)
     assert abs(d[100] - d[50]) < 3e-3
@@ -166,7 +175,10 @@ def test_single_magnet_optimum_is_about_a_tenth():
 
 def test_opposite_polarity_swims_backward_somewhere():
     ds = [
-        simulate(FilamentParams(sperm_number=sp, m0_fraction=0.1, polarity="opposite", n_links=50), samples_per_period=10).displacement_per_cycle()
+        simulate(
+            FilamentParams(sperm_number=sp, m0_fraction=0.1, polarity="opposite", n_links=50),
+            samples_per_period=10,
+        ).displacement_per_cycle()
         for sp in (1.5, 1.8, 2.1, 2.5)
     ]
     assert min(ds) < -0.02  # seed §3.2: the backward mode for M0 = 0.1
@@ -174,7 +186,11 @@ def test_opposite_polarity_swims_backward_somewhere():
 
 # ----------------------------------------------------------------- results
 def test_result_roundtrip_netcdf(tmp_path):
-    r = simulate(FilamentParams(sperm_number=2.0, n_links=10, m0_fraction=0.2, polarity="opposite"), periods=3, samples_per_period=8)
+    r = simulate(
+        FilamentParams(sperm_number=2.0, n_links=10, m0_fraction=0.2, polarity="opposite"),
+        periods=3,
+        samples_per_period=8,
+    )
     path = r.save(tmp_path / "run.nc")
     back = SimulationResult.load(path)
     assert back.params == r.params and back.options == r.options
@@ -201,3 +217,18 @@ def test_velocity_estimator_of_d_is_robust_to_tolerance():
     default = simulate(p)
     assert abs(default.displacement_per_cycle() - reference) < 1e-6
     assert default.nfev < tight.nfev
+
+
+@pytest.mark.parametrize("n", [20, 21])
+def test_midpoint_velocity_is_the_rate_of_the_midpoint(n):
+    """The stored velocity of s = 1/2 equals the finite-difference rate of the midpoint
+    position along the motion, for even N (a node) and odd N (inside the middle link)."""
+    p = FilamentParams(sperm_number=2.0, m0_fraction=0.2, polarity="opposite", n_links=n)
+    r = simulate(p, periods=2)
+    model = FilamentModel.from_params(p)
+    for k in (13, 40, 77):
+        t, y = r.times[k], r.states[k]
+        ydot = model.rhs(t, y)
+        h = 1e-6
+        fd = (geometry.point_at(y + h * ydot, 0.5) - geometry.point_at(y - h * ydot, 0.5)) / (2 * h)
+        np.testing.assert_allclose(r.midpoint_velocity[k], fd, rtol=1e-6, atol=1e-9)

@@ -165,16 +165,21 @@ class SimulationResult:
         )
 
 
-def midpoint_velocity(model: FilamentModel, t: float, y) -> np.ndarray:
-    """Velocity ``(2,)`` of the centreline point ``s = 1/2`` at state ``y``."""
-    vel, omega, _ = model.state_velocities(t, y)
+def midpoint_velocities(model: FilamentModel, times, states) -> np.ndarray:
+    """Velocity ``(T, 2)`` of the centreline point ``s = 1/2`` at states ``(T, N + 2)``.
+
+    ``u(1/2) = v_1 + l sum_{i < N/2} omega_i n_i`` (the chain, seed eq. 2), plus half a
+    link of the middle link for odd ``N``; ``(v_1, omega)`` from the compiled balance solve.
+    """
+    rates = np.array([model.rhs(t, y) for t, y in zip(times, states, strict=True)])
+    v1, omega = geometry.unpack(rates)
+    normal = geometry.normals(geometry.unpack(np.asarray(states))[1])
     n = model.n_links
-    j, frac = divmod(n, 2)  # s = 1/2 is node n/2, or the middle of link (n+1)/2 for odd n
-    if frac == 0:
-        return vel[j]
-    _, theta = geometry.unpack(y)
-    normal = np.array([-np.sin(theta[j]), np.cos(theta[j])])
-    return vel[j] + 0.5 / n * omega[j] * normal
+    half, odd = divmod(n, 2)
+    u = v1 + np.einsum("ti,tik->tk", omega[:, :half], normal[:, :half]) / n
+    if odd:
+        u += 0.5 / n * omega[:, half, None] * normal[:, half]
+    return u
 
 
 def sample_times(periods: int, samples_per_period: int) -> np.ndarray:
@@ -236,9 +241,7 @@ def simulate(
         ) from None
     wall = time.perf_counter() - start
     return SimulationResult(
-        midpoint_velocity=np.array(
-            [midpoint_velocity(model, t, y) for t, y in zip(out.t, out.y, strict=True)]
-        ),
+        midpoint_velocity=midpoint_velocities(model, out.t, out.y),
         params=params,
         options=options,
         times=out.t,

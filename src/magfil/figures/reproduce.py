@@ -1233,7 +1233,7 @@ def _command(out, quick, workers, movies) -> str:
     if quick:
         cmd += " --quick"
     if workers is not None:
-        cmd += f" --workers {workers}"
+        cmd += f" --processes {workers}"
     if not movies:
         cmd += " --no-movies"
     return cmd
