@@ -107,7 +107,7 @@ def test_the_left_magnet_is_the_mirror_of_the_right_one():
     D = {}
     for m0 in (0.0, 1.0):
         p = FilamentParams(sperm_number=2.5, m0_fraction=m0, n_links=20)
-        D[m0] = simulate(p, periods=6, samples_per_period=8, options=BUDGET).displacement_per_cycle()
+        D[m0] = simulate(p, periods=6, options=BUDGET).displacement_per_cycle()
     assert abs(D[0.0]) > 1e-2
     np.testing.assert_allclose(D[1.0], -D[0.0], rtol=1e-4)
 

@@ -110,8 +110,8 @@ def test_energy_budget_along_a_trajectory():
 # ----------------------------------------------------------------- symmetries of D
 def test_same_polarity_half_and_half_does_not_swim():
     p = FilamentParams(sperm_number=2.5, m0_fraction=0.5, n_links=20)
-    r = simulate(p, periods=25, samples_per_period=10, options=TIGHT)
-    reference = simulate(p.replace(m0_fraction=0.0), periods=25, samples_per_period=10, options=TIGHT)
+    r = simulate(p, periods=25, options=TIGHT)
+    reference = simulate(p.replace(m0_fraction=0.0), periods=25, options=TIGHT)
     assert abs(reference.displacement_per_cycle()) > 0.05
     # the shape is antisymmetric about the midpoint at every sample (seed §3.1) ...
     np.testing.assert_allclose(r.angles, r.angles[:, ::-1], atol=1e-10)
@@ -122,31 +122,27 @@ def test_same_polarity_half_and_half_does_not_swim():
         vel, _, _ = model.state_velocities(t, geometry.pack(origin, 0.5 * (theta + theta[::-1])))
         assert np.abs(vel).max() > 1e-3
         assert abs(vel[10, 0]) < 1e-12 * np.abs(vel).max()
-    # ... and D vanishes to the integration tolerance: the midpoint is rebuilt from the
-    # integrated left end and angles, whose errors do not cancel exactly.
-    assert abs(r.displacement_per_cycle()) < 1e-6
+    # ... so D, the integral of that velocity, vanishes to round-off, while the difference
+    # of sampled positions carries the integration error of the left end (convergence.md).
+    assert abs(r.displacement_per_cycle()) < 1e-12
+    assert abs(r.displacement_per_cycle(estimator="positions")) < 1e-6
 
 
 def test_same_polarity_m0_and_one_minus_m0_swim_opposite_ways():
     base = FilamentParams(sperm_number=2.0, m0_fraction=0.3, n_links=20)
-    d1 = simulate(base, periods=25, samples_per_period=10, options=TIGHT).displacement_per_cycle()
-    d2 = simulate(
-        base.replace(m0_fraction=0.7), periods=25, samples_per_period=10, options=TIGHT
-    ).displacement_per_cycle()
+    d1 = simulate(base, options=TIGHT).displacement_per_cycle()
+    d2 = simulate(base.replace(m0_fraction=0.7), options=TIGHT).displacement_per_cycle()
     assert abs(d1) > 0.005
-    assert d2 == pytest.approx(-d1, abs=1e-6)
+    assert d2 == pytest.approx(-d1, abs=1e-7)
 
 
 # ----------------------------------------------------------------- accuracy and work
 def test_displacement_converges_with_tolerance_and_links():
     p = FilamentParams(sperm_number=2.5, n_links=25)
-    loose = simulate(p, samples_per_period=10).displacement_per_cycle()
-    tight = simulate(p, samples_per_period=10, options=TIGHT).displacement_per_cycle()
+    loose = simulate(p).displacement_per_cycle()
+    tight = simulate(p, options=TIGHT).displacement_per_cycle()
     assert abs(loose - tight) < 1e-5  # the default tolerance is good to 1e-5 in D
-    d = {
-        n: simulate(p.replace(n_links=n), samples_per_period=10, options=TIGHT).displacement_per_cycle()
-        for n in (25, 50, 100)
-    }
+    d = {n: simulate(p.replace(n_links=n), options=TIGHT).displacement_per_cycle() for n in (25, 50, 100)}
     e1, e2 = abs(d[25] - d[50]), abs(d[50] - d[100])
     assert e2 < e1 / 1.7  # first order in 1/N (docs/convergence.md gives the observed order)
     assert abs(d[100] - d[50]) < 3e-3
