@@ -213,7 +213,12 @@ def _fast_rhs_jacobian(theta, k, xi_perp, xi_par, tau_ext, dtau_ext, prescribed,
 
 
 @njit(cache=True)
-def _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
+def _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
+    """Factorize the shape and solve the physical loads (no extra ``force``/``kappa``).
+
+    Returns everything a later load solve reuses: ``ct, st, K, g, d`` (the shape) and
+    ``vel, omega, lam`` (the solution) plus the work arrays ``c, b``.
+    """
     n = theta.shape[0]
     ell = 1.0 / n
     ct, st = np.cos(theta), np.sin(theta)
@@ -228,6 +233,12 @@ def _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
     b = np.empty(n)
     zeros2 = np.zeros((n, 2))
     _solve_loads(ct, st, ell, K, g, d, tau, zeros2, zeros2, prescribed, v0, vel, omega, lam, c, b)
+    return ct, st, K, g, d, vel, omega, lam, c, b
+
+
+@njit(cache=True)
+def _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
+    _, _, _, _, _, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
     return vel, omega, lam
 
 
@@ -236,19 +247,9 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
     """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``; ``dtau (N, N+2)``."""
     n = theta.shape[0]
     ell = 1.0 / n
-    ct, st = np.cos(theta), np.sin(theta)
-    K = np.empty((n + 1, 3))
-    g = np.empty((n, 2))
-    d = np.empty(n)
-    _factorize(ct, st, ell, xi_perp, xi_par, K, g, d)
-    vel = np.empty((n + 1, 2))
-    lam = np.empty((n + 1, 2))
-    omega = np.empty(n)
-    c = np.empty((n + 1, 2))
-    b = np.empty(n)
-    force = np.zeros((n, 2))
+    ct, st, K, g, d, vel, omega, lam, c, b = _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
+    force = np.zeros((n, 2))  # extra loads of one column, reset after it
     kappa = np.zeros((n, 2))
-    _solve_loads(ct, st, ell, K, g, d, tau, force, kappa, prescribed, v0, vel, omega, lam, c, b)
     dvel = np.empty((n + 1, 2))
     dlam = np.empty((n + 1, 2))
     domega = np.empty(n)
