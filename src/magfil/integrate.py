@@ -144,6 +144,23 @@ def _c_stdout_captured():
             box.append(buffer.read().decode(errors="replace"))
 
 
+@contextlib.contextmanager
+def _single_threaded_blas(active: bool):
+    """One BLAS thread while CVODE's LAPACK solver runs.
+
+    The factorisations are small (a few hundred unknowns) and runs are usually many
+    processes side by side (sweeps); a multi-threaded BLAS per process then oversubscribes
+    the cores. Measured: docs/performance.md.
+    """
+    if not active:
+        yield
+        return
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
 def _libc_fflush() -> None:
     try:
         ctypes.CDLL(None).fflush(None)
@@ -187,7 +204,7 @@ def _integrate_cvode(rhs, y0, t_eval, options, jac, guard: _Guard) -> Integratio
             JJ[:, :] = jac(t, y)
 
         kwargs["jacfn"] = jacfn
-    with _c_stdout_captured() as printed:
+    with _c_stdout_captured() as printed, _single_threaded_blas(kwargs["linsolver"] == "lapackdense"):
         try:
             solver = CVODE(rhsfn, **kwargs)
             sol = solver.solve(t_eval, y0)
