@@ -16,3 +16,11 @@ def test_example_runs(script, tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "D = " in out.stdout or "opposite:" in out.stdout
+
+
+@pytest.mark.parametrize("config", sorted(p.name for p in EXAMPLES.glob("*.toml")))
+def test_example_configs_are_valid(config):
+    from magfil.sweep import load_config
+
+    cfg = load_config(EXAMPLES / config)
+    assert cfg.n_points >= 1
