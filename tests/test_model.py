@@ -216,3 +216,18 @@ def test_end_magnets_torque_jacobian():
         ]
     )
     np.testing.assert_allclose(magnets.torque_jacobian(0.5, y, field_model.field), fd, atol=1e-8)
+
+
+def test_public_mobility_jacobian_matches_the_model_kernel(model_and_state):
+    """``mobility.fast_jacobian`` with the numpy spring derivative equals the model's fused
+    kernel, whose spring derivative is a separate compiled loop."""
+    from magfil.model import mobility
+
+    model, y, t = model_and_state
+    _, theta = geometry.unpack(y)
+    dtau = model.source_torque_jacobian(t, y)
+    dtau[:, 2:] += elastic.joint_torque_derivative(model.n_links, model.spring_constant)
+    J = mobility.fast_jacobian(
+        theta, model.drag.xi_perp, model.drag.xi_par, model.applied_torques(t, y), dtau
+    )
+    np.testing.assert_allclose(J, model.jacobian(t, y), rtol=1e-12, atol=1e-12 * np.abs(J).max())
