@@ -71,6 +71,29 @@ class FilamentModel:
             d += source.torque_jacobian(t, y, self.field)
         return d
 
+    def source_forces(self, t: float, y) -> np.ndarray:
+        """External force of the sources on each link ``(N, 2)``, at the link's left node.
+
+        Zero in a uniform field; a source without a ``forces`` method exerts none.
+        """
+        f = np.zeros((self.n_links, 2))
+        if getattr(self.field, "uniform", False):
+            return f
+        for source in self.sources:
+            if hasattr(source, "forces"):
+                f += source.forces(t, y, self.field)
+        return f
+
+    def source_force_jacobian(self, t: float, y) -> np.ndarray:
+        """``d f / d y`` of :meth:`source_forces`, shape ``(N, 2, N + 2)``."""
+        d = np.zeros((self.n_links, 2, self.n_links + 2))
+        if getattr(self.field, "uniform", False):
+            return d
+        for source in self.sources:
+            if hasattr(source, "force_jacobian"):
+                d += source.force_jacobian(t, y, self.field)
+        return d
+
     def _left(self, t: float):
         v0 = self.left_end.left_velocity(t)
         return (False, _NO_VELOCITY) if v0 is None else (True, np.asarray(v0, dtype=float))
@@ -87,6 +110,7 @@ class FilamentModel:
             self.drag.xi_perp,
             self.drag.xi_par,
             self.source_torques(t, y),
+            self.source_forces(t, y),
             prescribed,
             v0,
             out,
@@ -98,7 +122,12 @@ class FilamentModel:
         _, theta = geometry.unpack(y)
         tau = self.applied_torques(t, y)
         v1, omega = mobility.dense_velocities(
-            theta, self.drag.xi_perp, self.drag.xi_par, tau, self.left_end.left_velocity(t)
+            theta,
+            self.drag.xi_perp,
+            self.drag.xi_par,
+            tau,
+            self.left_end.left_velocity(t),
+            self.source_forces(t, y),
         )
         return geometry.pack(v1, omega)
 
@@ -113,7 +142,9 @@ class FilamentModel:
             self.drag.xi_perp,
             self.drag.xi_par,
             self.source_torques(t, y),
+            self.source_forces(t, y),
             self.source_torque_jacobian(t, y),
+            self.source_force_jacobian(t, y),
             prescribed,
             v0,
             J,
@@ -126,7 +157,12 @@ class FilamentModel:
         _, theta = geometry.unpack(y)
         tau = self.applied_torques(t, y)
         v1, omega, lam = mobility.fast_velocities(
-            theta, self.drag.xi_perp, self.drag.xi_par, tau, self.left_end.left_velocity(t)
+            theta,
+            self.drag.xi_perp,
+            self.drag.xi_par,
+            tau,
+            self.left_end.left_velocity(t),
+            self.source_forces(t, y),
         )
         ell = 1.0 / self.n_links
         vel = np.zeros((self.n_links + 1, 2))
@@ -148,6 +184,8 @@ class FilamentModel:
         ell = 1.0 / self.n_links
         source_tau = self.source_torques(t, y)
         input_power = float(source_tau @ omega)
+        # external forces act at the left node of their link
+        input_power += float(np.sum(self.source_forces(t, y) * vel[:-1]))
         # A prescribed end does work through its reaction force on node 0.
         input_power += float(lam[0] @ vel[0])
         dissipation = float(self.drag.link_dissipation(theta, vel[:-1], omega, ell).sum())

@@ -39,7 +39,7 @@ from .geometry import normals, tangents
 
 
 # --------------------------------------------------------------------------- dense path
-def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None):
+def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None, force=None):
     """Reference solve of seed eqs. 5-7, dense.
 
     Parameters
@@ -49,6 +49,8 @@ def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=No
     tau : (N,) applied torque on each link (elastic + magnetic).
     left_velocity : None for a free left end, else the prescribed ``(2,)`` velocity of
         node 0; the force balance (eq. 5) is then replaced by this constraint.
+    force : None or ``(N, 2)`` external force on each link, applied at its left node
+        (magnets in a field gradient); eqs. 5-7 then include it and its moment.
 
     Returns
     -------
@@ -83,17 +85,23 @@ def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=No
     S_T = np.cumsum((Th + xF)[::-1], axis=0)[::-1]  # (N, m)
     S_F = np.cumsum(F[::-1], axis=0)[::-1]  # (N, 2, m)
     S_tau = np.cumsum(np.asarray(tau, dtype=float)[::-1])[::-1]
+    f = np.zeros((n, 2)) if force is None else np.asarray(force, dtype=float)
+    S_f = np.cumsum(f[::-1], axis=0)[::-1]  # (N, 2) external force on links p..N-1
+    xf = x[:n, 0] * f[:, 1] - x[:n, 1] * f[:, 0]
+    S_xf = np.cumsum(xf[::-1])[::-1]  # moment of those forces about the origin
 
     A = np.zeros((m, m))
     b = np.zeros(m)
     if left_velocity is None:
-        A[0:2] = S_F[0]  # eq. 5: sum of hydrodynamic forces vanishes
+        A[0:2] = S_F[0]  # eq. 5: hydrodynamic plus external forces vanish
+        b[0:2] = -S_f[0]
     else:
         A[0, 0] = A[1, 1] = 1.0
         b[0:2] = left_velocity
     # p = 0: eq. 6 (total torque about x_1); p >= 1: eq. 7 (assembly right of joint p).
     A[2:] = S_T - (x[:n, 0, None] * S_F[:, 1, :] - x[:n, 1, None] * S_F[:, 0, :])
-    b[2:] = -S_tau
+    moment_f = S_xf - (x[:n, 0] * S_f[:, 1] - x[:n, 1] * S_f[:, 0])  # about node p
+    b[2:] = -S_tau - moment_f
     u = np.linalg.solve(A, b)
     return u[:2], u[2:]
 
@@ -192,29 +200,30 @@ def _add_spring_jacobian(n, k, dtau):
 
 
 @njit(cache=True)
-def _fast_rhs(theta, k, xi_perp, xi_par, tau_ext, prescribed, v0, out):
-    """``out (N+2,) = (v1, omega)`` for springs ``k`` plus external torques ``tau_ext``."""
+def _fast_rhs(theta, k, xi_perp, xi_par, tau_ext, f_ext, prescribed, v0, out):
+    """``out (N+2,) = (v1, omega)`` for springs ``k`` plus external torques ``tau_ext (N,)``
+    and forces ``f_ext (N, 2)`` (each at its link's left node)."""
     tau = tau_ext.copy()
     _add_spring_torques(theta, k, tau)
-    vel, omega, _ = _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
+    vel, omega, _ = _fast_solve(theta, xi_perp, xi_par, tau, f_ext, prescribed, v0)
     out[0] = vel[0, 0]
     out[1] = vel[0, 1]
     out[2:] = omega
 
 
 @njit(cache=True)
-def _fast_rhs_jacobian(theta, k, xi_perp, xi_par, tau_ext, dtau_ext, prescribed, v0, J):
-    """Exact Jacobian of :func:`_fast_rhs` into ``J``; ``dtau_ext (N, N+2)``."""
+def _fast_rhs_jacobian(theta, k, xi_perp, xi_par, tau_ext, f_ext, dtau_ext, df_ext, prescribed, v0, J):
+    """Exact Jacobian of :func:`_fast_rhs` into ``J``; ``dtau_ext (N, N+2)``, ``df_ext (N, 2, N+2)``."""
     tau = tau_ext.copy()
     _add_spring_torques(theta, k, tau)
     dtau = dtau_ext.copy()
     _add_spring_jacobian(theta.shape[0], k, dtau)
-    _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J)
+    _fast_jacobian(theta, xi_perp, xi_par, tau, f_ext, dtau, df_ext, prescribed, v0, J)
 
 
 @njit(cache=True)
-def _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
-    """Factorize the shape and solve the physical loads (no extra ``force``/``kappa``).
+def _base_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0):
+    """Factorize the shape and solve the physical loads (torques, external forces; no ``kappa``).
 
     Returns everything a later load solve reuses: ``ct, st, K, g, d`` (the shape) and
     ``vel, omega, lam`` (the solution) plus the work arrays ``c, b``.
@@ -232,24 +241,28 @@ def _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
     c = np.empty((n + 1, 2))
     b = np.empty(n)
     zeros2 = np.zeros((n, 2))
-    _solve_loads(ct, st, ell, K, g, d, tau, zeros2, zeros2, prescribed, v0, vel, omega, lam, c, b)
+    _solve_loads(ct, st, ell, K, g, d, tau, force, zeros2, prescribed, v0, vel, omega, lam, c, b)
     return ct, st, K, g, d, vel, omega, lam, c, b
 
 
 @njit(cache=True)
-def _fast_solve(theta, xi_perp, xi_par, tau, prescribed, v0):
-    _, _, _, _, _, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
+def _fast_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0):
+    _, _, _, _, _, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0)
     return vel, omega, lam
 
 
 @njit(cache=True)
-def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
-    """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``; ``dtau (N, N+2)``."""
+def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
+    """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``.
+
+    ``f (N, 2)`` external forces, ``dtau (N, N+2)`` and ``df (N, 2, N+2)`` the derivatives
+    of the applied torques and forces with respect to the state.
+    """
     n = theta.shape[0]
     ell = 1.0 / n
-    ct, st, K, g, d, vel, omega, lam, c, b = _base_solve(theta, xi_perp, xi_par, tau, prescribed, v0)
-    force = np.zeros((n, 2))  # extra loads of one column, reset after it
-    kappa = np.zeros((n, 2))
+    ct, st, K, g, d, vel, omega, lam, c, b = _base_solve(theta, xi_perp, xi_par, tau, f, prescribed, v0)
+    force = np.empty((n, 2))  # force loads of one column: df plus link j's own term
+    kappa = np.zeros((n, 2))  # extra kinematic load of one column, reset after it
     dvel = np.empty((n + 1, 2))
     dlam = np.empty((n + 1, 2))
     domega = np.empty(n)
@@ -259,6 +272,8 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
     for col in range(n + 2):
         for i in range(n):
             dtau_col[i] = dtau[i, col]
+            force[i, 0] = df[i, 0, col]
+            force[i, 1] = df[i, 1, col]
         j = col - 2
         if j >= 0:
             # Partial derivatives of link j's residuals with respect to theta_j at fixed
@@ -270,8 +285,8 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
             tv = tx * vx + ty * vy
             nv = nx * vx + ny * vy
             dxi = xi_par - xi_perp
-            force[j, 0] = -ell * dxi * (nx * tv + tx * nv) + h2 * omega[j] * tx
-            force[j, 1] = -ell * dxi * (ny * tv + ty * nv) + h2 * omega[j] * ty
+            force[j, 0] += -ell * dxi * (nx * tv + tx * nv) + h2 * omega[j] * tx
+            force[j, 1] += -ell * dxi * (ny * tv + ty * nv) + h2 * omega[j] * ty
             dtau_col[j] += h2 * tv + ell * (tx * lam[j + 1, 0] + ty * lam[j + 1, 1])
             kappa[j, 0] = -ell * omega[j] * tx
             kappa[j, 1] = -ell * omega[j] * ty
@@ -283,47 +298,49 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, dtau, prescribed, v0, J):
         for i in range(n):
             J[2 + i, col] = domega[i]
         if j >= 0:
-            force[j, 0] = 0.0
-            force[j, 1] = 0.0
             kappa[j, 0] = 0.0
             kappa[j, 1] = 0.0
 
 
-def fast_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None):
+def fast_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=None, force=None):
     """``O(N)`` solve of the same problem as :func:`dense_velocities`.
 
     Returns ``(v1 (2,), omega (N,), joint_forces (N+1, 2))``; ``joint_forces[0]`` is the
     external force on node 0 (zero for a free end, the reaction for a prescribed one).
     """
+    theta = np.ascontiguousarray(theta, dtype=float)
     prescribed = left_velocity is not None
     v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    f = np.zeros((theta.size, 2)) if force is None else np.ascontiguousarray(force, dtype=float)
     vel, omega, lam = _fast_solve(
-        np.ascontiguousarray(theta, dtype=float),
-        float(xi_perp),
-        float(xi_par),
-        np.ascontiguousarray(tau, dtype=float),
-        prescribed,
-        v0,
+        theta, float(xi_perp), float(xi_par), np.ascontiguousarray(tau, dtype=float), f, prescribed, v0
     )
     return vel[0].copy(), omega, lam
 
 
-def fast_jacobian(theta, xi_perp: float, xi_par: float, tau, dtau, left_velocity=None):
+def fast_jacobian(
+    theta, xi_perp: float, xi_par: float, tau, dtau, left_velocity=None, force=None, dforce=None
+):
     """Exact Jacobian ``(N+2, N+2)`` of ``(v1, omega)`` with respect to the state.
 
-    ``dtau (N, N+2)`` is the derivative of the applied torques with respect to the state.
+    ``dtau (N, N+2)`` and ``dforce (N, 2, N+2)`` are the derivatives of the applied torques
+    and forces with respect to the state.
     """
     theta = np.ascontiguousarray(theta, dtype=float)
     n = theta.size
     J = np.empty((n + 2, n + 2))
     prescribed = left_velocity is not None
     v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    f = np.zeros((n, 2)) if force is None else np.ascontiguousarray(force, dtype=float)
+    df = np.zeros((n, 2, n + 2)) if dforce is None else np.ascontiguousarray(dforce, dtype=float)
     _fast_jacobian(
         theta,
         float(xi_perp),
         float(xi_par),
         np.ascontiguousarray(tau, dtype=float),
+        f,
         np.ascontiguousarray(dtau, dtype=float),
+        df,
         prescribed,
         v0,
         J,
