@@ -52,12 +52,18 @@ class FilamentModel:
         )
 
     # ------------------------------------------------------------------ applied loads
+    def _sum_of_sources(self, method: str, shape: tuple, t: float, y) -> np.ndarray:
+        """Sum of ``source.<method>(t, y, field)`` over the sources that have it."""
+        total = np.zeros(shape)
+        for source in self.sources:
+            load = getattr(source, method, None)
+            if load is not None:
+                total += load(t, y, self.field)
+        return total
+
     def source_torques(self, t: float, y) -> np.ndarray:
         """Torque of the sources (magnets...) on each link ``(N,)``, springs excluded."""
-        tau = np.zeros(self.n_links)
-        for source in self.sources:
-            tau += source.torques(t, y, self.field)
-        return tau
+        return self._sum_of_sources("torques", (self.n_links,), t, y)
 
     def applied_torques(self, t: float, y) -> np.ndarray:
         """Elastic plus source torque on each link ``(N,)``."""
@@ -66,33 +72,23 @@ class FilamentModel:
 
     def source_torque_jacobian(self, t: float, y) -> np.ndarray:
         """``d tau / d y`` of :meth:`source_torques`, shape ``(N, N + 2)``."""
-        d = np.zeros((self.n_links, self.n_links + 2))
-        for source in self.sources:
-            d += source.torque_jacobian(t, y, self.field)
-        return d
+        return self._sum_of_sources("torque_jacobian", (self.n_links, self.n_links + 2), t, y)
 
     def source_forces(self, t: float, y) -> np.ndarray:
         """External force of the sources on each link ``(N, 2)``, at the link's left node.
 
-        Zero in a uniform field; a source without a ``forces`` method exerts none.
+        Zero in a uniform field (skipped there: it is on the hot path).
         """
-        f = np.zeros((self.n_links, 2))
         if getattr(self.field, "uniform", False):
-            return f
-        for source in self.sources:
-            if hasattr(source, "forces"):
-                f += source.forces(t, y, self.field)
-        return f
+            return np.zeros((self.n_links, 2))
+        return self._sum_of_sources("forces", (self.n_links, 2), t, y)
 
     def source_force_jacobian(self, t: float, y) -> np.ndarray:
         """``d f / d y`` of :meth:`source_forces`, shape ``(N, 2, N + 2)``."""
-        d = np.zeros((self.n_links, 2, self.n_links + 2))
+        shape = (self.n_links, 2, self.n_links + 2)
         if getattr(self.field, "uniform", False):
-            return d
-        for source in self.sources:
-            if hasattr(source, "force_jacobian"):
-                d += source.force_jacobian(t, y, self.field)
-        return d
+            return np.zeros(shape)
+        return self._sum_of_sources("force_jacobian", shape, t, y)
 
     def _left(self, t: float):
         v0 = self.left_end.left_velocity(t)
