@@ -113,18 +113,22 @@ class FilamentModel:
         )
         return out
 
-    def rhs_dense(self, t: float, y) -> np.ndarray:
-        """``dy/dt`` by the dense reference formulation of seed eqs. 5-7."""
+    def _mobility_problem(self, t: float, y) -> tuple:
+        """Arguments of the public mobility solvers at ``(t, y)``: angles, drag, all applied
+        torques, the left-end condition and the external forces."""
         _, theta = geometry.unpack(y)
-        tau = self.applied_torques(t, y)
-        v1, omega = mobility.dense_velocities(
+        return (
             theta,
             self.drag.xi_perp,
             self.drag.xi_par,
-            tau,
+            self.applied_torques(t, y),
             self.left_end.left_velocity(t),
             self.source_forces(t, y),
         )
+
+    def rhs_dense(self, t: float, y) -> np.ndarray:
+        """``dy/dt`` by the dense reference formulation of seed eqs. 5-7."""
+        v1, omega = mobility.dense_velocities(*self._mobility_problem(t, y))
         return geometry.pack(v1, omega)
 
     def jacobian(self, t: float, y) -> np.ndarray:
@@ -150,16 +154,9 @@ class FilamentModel:
     # ------------------------------------------------------------------ diagnostics
     def state_velocities(self, t: float, y):
         """Node velocities ``(N+1, 2)``, ``omega (N,)`` and joint forces ``(N+1, 2)``."""
-        _, theta = geometry.unpack(y)
-        tau = self.applied_torques(t, y)
-        v1, omega, lam = mobility.fast_velocities(
-            theta,
-            self.drag.xi_perp,
-            self.drag.xi_par,
-            tau,
-            self.left_end.left_velocity(t),
-            self.source_forces(t, y),
-        )
+        problem = self._mobility_problem(t, y)
+        theta = problem[0]
+        v1, omega, lam = mobility.fast_velocities(*problem)
         ell = 1.0 / self.n_links
         vel = np.zeros((self.n_links + 1, 2))
         vel[0] = v1
