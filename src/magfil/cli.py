@@ -12,7 +12,7 @@ import math
 import sys
 
 from ._version import __version__
-from .errors import ComputationError, MagfilError
+from .errors import ComputationError, InputError, MagfilError
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -44,7 +44,7 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_USAGE)
 
 
-class UsageError(MagfilError, ValueError):
+class UsageError(InputError):
     """Bad input detected by the CLI itself."""
 
 
@@ -170,7 +170,24 @@ def build_parser() -> argparse.ArgumentParser:
     ani.add_argument("--out", default="magfil.gif", help="output .gif or .mp4 (default magfil.gif)")
     ani.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
     ani.set_defaults(handler=_cmd_animate)
+    _register_command_modules(sub)
     return parser
+
+
+def _register_command_modules(sub) -> None:
+    """Add the subcommands that live in :mod:`magfil.commands`, one module each.
+
+    Each module there defines ``register(subparsers)``, which adds its parser and sets
+    ``handler``; it imports its heavy dependencies inside the handler, so that ``magfil``
+    starts fast whatever the number of commands.
+    """
+    import importlib
+    import pkgutil
+
+    from . import commands
+
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        importlib.import_module(f"{commands.__name__}.{info.name}").register(sub)
 
 
 # ------------------------------------------------------------------------- commands

@@ -11,3 +11,11 @@ class ComputationError(MagfilError, RuntimeError):
 
 class SolverError(ComputationError):
     """The time integrator could not reach the requested end time."""
+
+
+class InputError(MagfilError, ValueError):
+    """A value given by the user is not allowed (CLI exit code 2).
+
+    A :class:`ValueError`, so ``except ValueError`` still catches it; every other
+    ``ValueError`` that escapes magfil is a bug and is reported as an internal error.
+    """

@@ -10,11 +10,20 @@ All quantities are dimensionless as in the seed paper §2.3: lengths by the fila
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, dataclass, fields
 from typing import Any, Literal
+
+from .errors import InputError
+from .validation import (
+    require_at_most,
+    require_choice,
+    require_in,
+    require_int,
+    require_positive,
+    require_real,
+    show,
+)
 
 Polarity = Literal["same", "opposite"]
 POLARITIES = ("same", "opposite")
@@ -29,74 +38,6 @@ MAX_LINKS = 2000  # each CVODE step then factorises a dense 2002 x 2002 matrix (
 MAX_STEPS_LIMIT = 2**31 - 1  # CVODE stores max_num_steps in a C long; keep it portable
 
 
-def _show(value: Any) -> str:
-    """``repr(value)`` short enough for a one-line message (huge ints cannot even be printed)."""
-    if isinstance(value, int) and value.bit_length() > 128:
-        return f"an integer of {value.bit_length()} bits"
-    text = repr(value)
-    return text if len(text) <= 80 else text[:76] + "..."
-
-
-def _require_real(name: str, value: Any) -> float:
-    # numbers.Real admits numpy floats and ints; bool is an int but never a magnitude.
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number, got {_show(value)}.")
-    try:
-        value = float(value)
-    except OverflowError:  # an int beyond the float range
-        raise ValueError(f"{name} must be finite, got {_show(value)}.") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {_show(value)}.")
-    return value
-
-
-def _require_positive(name: str, value: Any) -> float:
-    value = _require_real(name, value)
-    if value <= 0:
-        raise ValueError(f"{name} must be > 0, got {_show(value)}.")
-    return value
-
-
-def _require_at_most(name: str, value: float, maximum: float) -> float:
-    if value > maximum:
-        raise ValueError(f"{name} must be <= {maximum:g} (see docs/supported.md), got {_show(value)}.")
-    return value
-
-
-def _require_in(name: str, value: Any, bounds: tuple[float, float]) -> float:
-    """A real in ``[lo, hi]`` with ``lo > 0``; non-positive values get the plain ``> 0`` message."""
-    value = _require_positive(name, value)
-    lo, hi = bounds
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must lie in [{lo:g}, {hi:g}] (see docs/supported.md), got {_show(value)}.")
-    return value
-
-
-def _require_int(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
-    """``value`` as an ``int`` in ``[minimum, maximum]``; integral floats (``3.0``) pass."""
-    allowed = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum}]"
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
-    value = int(value)
-    if value < minimum or (maximum is not None and value > maximum):
-        raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
-    return value
-
-
-def _require_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    # isinstance first: ``array in tuple`` would raise an ambiguous-truth error instead.
-    if not isinstance(value, str) or value not in choices:
-        if len(choices) == 2:
-            allowed = f"{choices[0]!r} or {choices[1]!r}"
-        else:
-            allowed = f"one of {', '.join(choices)}"
-        raise ValueError(f"{name} must be {allowed}, got {_show(value)}.")
-    return value
-
-
 class _Frozen:
     """Shared helpers of the parameter dataclasses."""
 
@@ -106,17 +47,17 @@ class _Frozen:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]):
         if not isinstance(data, Mapping):
-            raise ValueError(f"{cls.__name__} needs a mapping of field names, got {type(data).__name__}.")
+            raise InputError(f"{cls.__name__} needs a mapping of field names, got {type(data).__name__}.")
         known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
         unknown = sorted((k for k in data if k not in known), key=repr)
         if unknown:
-            raise ValueError(
+            raise InputError(
                 f"unknown {cls.__name__} key(s) {', '.join(map(repr, unknown))}; "
                 f"allowed keys are {', '.join(sorted(known))}."
             )
         for f in fields(cls):  # type: ignore[arg-type]
             if f.name not in data and f.default is MISSING and f.default_factory is MISSING:
-                raise ValueError(f"{f.name} is required ({cls.__name__} has no default for it).")
+                raise InputError(f"{f.name} is required ({cls.__name__} has no default for it).")
         return cls(**data)
 
     def replace(self, **changes: Any):
@@ -161,18 +102,18 @@ class FilamentParams(_Frozen):
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "sperm_number", _require_in("sperm_number", self.sperm_number, SPERM_NUMBER_RANGE))
-        mn = _require_real("mason_number", self.mason_number)
+        set_(self, "sperm_number", require_in("sperm_number", self.sperm_number, SPERM_NUMBER_RANGE))
+        mn = require_real("mason_number", self.mason_number)
         if mn < 0:
-            raise ValueError(f"mason_number must be >= 0, got {_show(mn)}.")
-        set_(self, "mason_number", _require_at_most("mason_number", mn, MASON_NUMBER_MAX))
-        m0 = _require_real("m0_fraction", self.m0_fraction)
+            raise InputError(f"mason_number must be >= 0, got {show(mn)}.")
+        set_(self, "mason_number", require_at_most("mason_number", mn, MASON_NUMBER_MAX))
+        m0 = require_real("m0_fraction", self.m0_fraction)
         if not 0.0 <= m0 <= 1.0:
-            raise ValueError(f"m0_fraction must lie in [0, 1], got {_show(m0)}.")
+            raise InputError(f"m0_fraction must lie in [0, 1], got {show(m0)}.")
         set_(self, "m0_fraction", m0)
-        _require_choice("polarity", self.polarity, POLARITIES)
-        set_(self, "n_links", _require_int("n_links", self.n_links, 2, MAX_LINKS))
-        set_(self, "drag_ratio", _require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
+        require_choice("polarity", self.polarity, POLARITIES)
+        set_(self, "n_links", require_int("n_links", self.n_links, 2, MAX_LINKS))
+        set_(self, "drag_ratio", require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
 
     @property
     def spring_constant(self) -> float:
@@ -225,12 +166,12 @@ class SolverOptions(_Frozen):
 
     def __post_init__(self) -> None:
         for name in ("rtol", "atol"):
-            value = _require_positive(name, getattr(self, name))
+            value = require_positive(name, getattr(self, name))
             if value >= 1:
-                raise ValueError(f"{name} must lie in (0, 1), got {_show(value)}.")
+                raise InputError(f"{name} must lie in (0, 1), got {show(value)}.")
             object.__setattr__(self, name, value)
-        _require_choice("method", self.method, SOLVER_METHODS)
-        object.__setattr__(self, "max_steps", _require_int("max_steps", self.max_steps, 1, MAX_STEPS_LIMIT))
+        require_choice("method", self.method, SOLVER_METHODS)
+        object.__setattr__(self, "max_steps", require_int("max_steps", self.max_steps, 1, MAX_STEPS_LIMIT))
         if self.max_wall_seconds is not None:
-            budget = _require_positive("max_wall_seconds", self.max_wall_seconds)
+            budget = require_positive("max_wall_seconds", self.max_wall_seconds)
             object.__setattr__(self, "max_wall_seconds", budget)

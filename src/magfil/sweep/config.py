@@ -34,7 +34,9 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from ..params import FilamentParams, SolverOptions, _require_int, _show
+from ..params import FilamentParams, SolverOptions
+from ..validation import require_int as _require_int
+from ..validation import show as _show
 
 FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams))
 SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
