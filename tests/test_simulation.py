@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.integrate import solve_ivp, trapezoid
 
 from magfil.integrate import integrate
 from magfil.model import FilamentModel, NoField, geometry
@@ -101,8 +101,8 @@ def test_energy_budget_along_a_trajectory():
     k = r.cycle_index(1)
     times, states = r.times[k:], r.states[k:]
     rates = [model.power_balance(t, y) for t, y in zip(times, states, strict=True)]
-    work = np.trapezoid([q["input"] for q in rates], times)
-    dissipated = np.trapezoid([q["dissipation"] for q in rates], times)
+    work = trapezoid([q["input"] for q in rates], times)
+    dissipated = trapezoid([q["dissipation"] for q in rates], times)
     dE = elastic_energy(r.angles[-1], p.spring_constant) - elastic_energy(r.angles[k], p.spring_constant)
     assert work == pytest.approx(dissipated + dE, rel=1e-4)
 

@@ -141,6 +141,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="run on the Dask cluster of this scheduler, tcp://HOST:PORT or a scheduler file (magfil[dask])",
     )
     sweep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sweep.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="recompute the points stored as failed (by default they are kept as failed)",
+    )
     sweep.set_defaults(handler=_cmd_sweep)
 
     rep = sub.add_parser("reproduce", help="reproduce the seed paper's figures, movies and report")
@@ -284,9 +289,19 @@ def _cmd_sweep(args) -> int:
         progress=not args.no_progress,
         scheduler=args.scheduler,
         dask_workers=args.workers,
+        retry_failed=args.retry_failed,
     )
     failed = int((ds["status"] != "ok").sum())
+    stale = int(ds.attrs.get("n_recomputed_stale", 0))
+    if stale:
+        print(
+            f"{stale} stored point(s) were from model version other than {ds.attrs['model_version']} "
+            "(stale) and were recomputed",
+            file=sys.stderr,
+        )
     print(f"{ds.attrs.get('n_points', ds['D'].size)} points, {failed} failed -> {config.output}")
+    if failed:
+        print(f"rerun with --retry-failed to recompute the {failed} failed point(s)", file=sys.stderr)
     return 0 if failed == 0 else EXIT_FAILED
 
 
@@ -343,6 +358,9 @@ def _failure_kind(exc: Exception) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    parser.add_argument(
+        "--debug", action="store_true", help="show the full traceback of an internal error"
+    )
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):
         parser.print_help()
@@ -352,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
     except ComputationError as exc:
         print(f"magfil {args.command}: {_failure_kind(exc)}: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    except (ValueError, MagfilError) as exc:
+    except (InputError, MagfilError) as exc:  # bad input, or a bad file named by it
         print(f"magfil {args.command}: error: {_flagged(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # a missing or unreadable file named on the command line
@@ -364,6 +382,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"magfil {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug in magfil, not the user's input
+        if args.debug:
+            raise
+        print(
+            f"magfil {args.command}: internal error: {type(exc).__name__}: {exc} "
+            "(this is a bug in magfil; run again with --debug to see the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -115,6 +116,13 @@ class _Guard:
             )
 
 
+# File descriptor 1 belongs to the whole process: two threads redirecting it at once would
+# restore each other's buffers and leave stdout pointing at a closed file. CVODE runs hold
+# this lock for the whole solve, so under a thread pool they take turns (their Python
+# callbacks hold the GIL anyway, so threads could not run them side by side).
+_STDOUT_LOCK = threading.RLock()
+
+
 @contextlib.contextmanager
 def _c_stdout_captured():
     """Route what SUNDIALS prints on the C-level stdout into a buffer.
@@ -122,7 +130,16 @@ def _c_stdout_captured():
     SUNDIALS writes its error lines to ``stdout``, which would corrupt machine-readable
     output such as ``magfil run --json``; the text is kept and put into the
     :class:`SolverError` message instead. Yields a list that holds the text afterwards.
+    Holds :data:`_STDOUT_LOCK` throughout, so it is safe under threads; text other threads
+    print to the C-level stdout meanwhile lands in the buffer too.
     """
+    with _STDOUT_LOCK:
+        with _c_stdout_redirected() as box:
+            yield box
+
+
+@contextlib.contextmanager
+def _c_stdout_redirected():
     box: list[str] = []
     try:
         fd = sys.stdout.fileno()

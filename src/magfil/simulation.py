@@ -8,15 +8,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import trapezoid
 
 from ._version import __version__
-from .errors import SolverError
+from .errors import InputError, SolverError
 from .integrate import integrate
 from .model import FilamentModel, geometry
 from .params import FilamentParams, SolverOptions
 
 PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
-MIN_VELOCITY_SAMPLES = 40  # samples per period for the velocity estimator of D to beat positions
+MIN_VELOCITY_SAMPLES = 40  # output samples per period for the trapezoidal velocity estimator of D
+# Gauss-Legendre nodes per period at which the midpoint velocity is integrated into D,
+# whatever the output sampling (docs/convergence.md: 32 nodes are within 1e-12 of 64).
+D_QUADRATURE_NODES = 32
+ESTIMATORS = ("auto", "quadrature", "velocity", "positions")
 MAX_OUTPUT_VALUES = 50_000_000  # samples x (N + 2) floats kept in memory: 0.4 GB
 
 
@@ -36,6 +41,7 @@ class SimulationResult:
     njev: int
     wall_seconds: float
     midpoint_velocity: np.ndarray | None = None  # (T, 2), from the balance equations
+    cycle_quadrature: np.ndarray | None = None  # (periods,) D of each cycle, Gauss-Legendre
     version: str = __version__
     attrs: dict = field(default_factory=dict)
 
@@ -62,7 +68,7 @@ class SimulationResult:
     def cycle_index(self, cycle: int) -> int:
         """Sample index of ``t = cycle T``."""
         if not 0 <= cycle <= self.periods:
-            raise ValueError(f"cycle must lie in [0, {self.periods}], got {cycle!r}.")
+            raise InputError(f"cycle must lie in [0, {self.periods}], got {cycle!r}.")
         return cycle * self.samples_per_period
 
     def displacement_per_cycle(self, cycle: int | None = None, estimator: str = "auto") -> float:
@@ -70,32 +76,45 @@ class SimulationResult:
 
         With the default 25 periods this is the seed's protocol, ``D`` after ``t = 24 T``.
 
-        ``estimator="velocity"`` integrates the midpoint's x-velocity over the cycle with
-        the trapezoidal rule; ``"positions"`` subtracts the two sampled positions. They are
-        equal in exact arithmetic. The velocity is a function of the shape only, whose
-        integration error is damped by the dynamics, whereas the sampled position carries
-        the error accumulated by every step since ``t = 0`` (translation is a neutral
-        direction); on a periodic motion the trapezoidal rule is spectrally accurate, so the
-        velocity estimator reaches the tolerance limit of ``D`` at a 100x looser tolerance
-        (``docs/convergence.md``) - given enough samples. ``"auto"`` (default) uses it when
-        there are at least ``MIN_VELOCITY_SAMPLES`` samples per period, positions otherwise.
+        The estimators are equal in exact arithmetic:
+
+        ``"quadrature"`` (what ``"auto"`` uses whenever the run has it, i.e. every run of
+        :func:`simulate`) integrates the midpoint's x-velocity over the cycle at
+        ``D_QUADRATURE_NODES`` Gauss-Legendre nodes that the solver is sampled at besides the
+        output, so ``D`` does not depend on ``samples_per_period``. The velocity is a
+        function of the shape, whose integration error is damped by the dynamics.
+
+        ``"velocity"`` applies the trapezoidal rule to the velocity at the output samples
+        (accurate with ``>= MIN_VELOCITY_SAMPLES`` per period); ``"positions"`` subtracts two
+        sampled positions, which carry the error accumulated since ``t = 0`` (translation is
+        a neutral direction): ~1e3 x rtol (``docs/convergence.md``). Results saved before
+        the quadrature existed fall back to ``"velocity"`` with enough samples, else
+        ``"positions"``.
         """
         if cycle is None:
             cycle = self.periods - 1
         if not 0 <= cycle < self.periods:
-            raise ValueError(f"cycle must lie in [0, {self.periods - 1}], got {cycle!r}.")
-        if estimator not in ("auto", "velocity", "positions"):
-            raise ValueError(f"estimator must be 'auto', 'velocity' or 'positions', got {estimator!r}.")
+            raise InputError(f"cycle must lie in [0, {self.periods - 1}], got {cycle!r}.")
+        if estimator not in ESTIMATORS:
+            raise InputError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {estimator!r}.")
         if estimator == "auto":
-            enough = self.samples_per_period >= MIN_VELOCITY_SAMPLES
-            estimator = "velocity" if enough and self.midpoint_velocity is not None else "positions"
+            if self.cycle_quadrature is not None:
+                estimator = "quadrature"
+            elif self.samples_per_period >= MIN_VELOCITY_SAMPLES and self.midpoint_velocity is not None:
+                estimator = "velocity"
+            else:
+                estimator = "positions"
+        if estimator == "quadrature":
+            if self.cycle_quadrature is None:
+                raise InputError("this result has no quadrature of D; use estimator='positions'.")
+            return float(self.cycle_quadrature[cycle])
         if estimator == "velocity" and self.midpoint_velocity is None:
-            raise ValueError("this result has no midpoint velocity; use estimator='positions'.")
+            raise InputError("this result has no midpoint velocity; use estimator='positions'.")
         a, b = self.cycle_index(cycle), self.cycle_index(cycle + 1)
         if estimator == "positions":
             x = self.midpoint[:, 0]
             return float(x[b] - x[a])
-        return float(np.trapezoid(self.midpoint_velocity[a : b + 1, 0], self.times[a : b + 1]))
+        return float(trapezoid(self.midpoint_velocity[a : b + 1, 0], self.times[a : b + 1]))
 
     def cycle_displacements(self, estimator: str = "auto") -> np.ndarray:
         """``D`` of every cycle, ``(periods,)``."""
@@ -117,8 +136,18 @@ class SimulationResult:
                     if self.midpoint_velocity is not None
                     else {}
                 ),
+                **(
+                    {"cycle_D": (("cycle",), self.cycle_quadrature)}
+                    if self.cycle_quadrature is not None
+                    else {}
+                ),
             },
-            coords={"time": self.times, "link": np.arange(1, n + 1), "xy": ["x", "y"]},
+            coords={
+                "time": self.times,
+                "link": np.arange(1, n + 1),
+                "xy": ["x", "y"],
+                "cycle": np.arange(self.periods),
+            },
         )
         ds.attrs.update(
             {
@@ -160,6 +189,7 @@ class SimulationResult:
             njev=int(a["njev"]),
             wall_seconds=float(a["wall_seconds"]),
             midpoint_velocity=ds["midpoint_velocity"].values if "midpoint_velocity" in ds else None,
+            cycle_quadrature=ds["cycle_D"].values if "cycle_D" in ds else None,
             version=str(a["magfil_version"]),
             attrs=json.loads(a.get("attrs", "{}")),
         )
@@ -186,6 +216,18 @@ def sample_times(periods: int, samples_per_period: int) -> np.ndarray:
     """``periods * samples_per_period + 1`` instants from 0 to ``periods T``, cycle ends exact."""
     k = np.arange(periods * samples_per_period + 1)
     return k * (PERIOD / samples_per_period)
+
+
+def quadrature_rule(periods: int, nodes: int = D_QUADRATURE_NODES) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes ``(periods, nodes)`` in each cycle ``[k T, (k + 1) T]`` and weights ``(nodes,)``.
+
+    ``sum(w * u(t_k))`` integrates ``u`` over one cycle, exact for polynomials of degree
+    ``2 nodes - 1``; the nodes are interior, so they never coincide with a cycle end.
+    """
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    local = 0.5 * (x + 1.0) * PERIOD
+    starts = PERIOD * np.arange(periods)[:, None]
+    return starts + local[None, :], 0.5 * PERIOD * w
 
 
 def simulate(
@@ -215,23 +257,27 @@ def simulate(
     True
     """
     if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
-        raise ValueError(f"periods must be an integer >= 1, got {periods!r}.")
+        raise InputError(f"periods must be an integer >= 1, got {periods!r}.")
     if (
         isinstance(samples_per_period, bool)
         or not isinstance(samples_per_period, int)
         or samples_per_period < 1
     ):
-        raise ValueError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}.")
+        raise InputError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}.")
     n_values = (periods * samples_per_period + 1) * (params.n_links + 2)
     if n_values > MAX_OUTPUT_VALUES:
-        raise ValueError(
+        raise InputError(
             f"periods = {periods} with samples_per_period = {samples_per_period} would keep "
             f"{n_values:.3g} floats of output (N = {params.n_links}); at most {MAX_OUTPUT_VALUES:.3g} "
             "are allowed, so use fewer periods or samples."
         )
     model = model or FilamentModel.from_params(params)
     y0 = geometry.straight(params.n_links) if initial_state is None else np.asarray(initial_state, float)
-    t_eval = sample_times(periods, samples_per_period)
+    t_out = sample_times(periods, samples_per_period)
+    t_quad, weights = quadrature_rule(periods)
+    # The solver is sampled at the output instants and at the quadrature nodes of D; CVODE
+    # interpolates to them, so neither set changes its steps.
+    t_eval, where = np.unique(np.concatenate([t_out, t_quad.ravel()]), return_inverse=True)
     start = time.perf_counter()
     try:
         out = integrate(model.rhs, y0, t_eval, options, jac=model.jacobian)
@@ -240,12 +286,15 @@ def simulate(
             f"{exc} (parameters: {params.to_dict()}, rtol={options.rtol}, atol={options.atol})"
         ) from None
     wall = time.perf_counter() - start
+    out_rows, quad_rows = where[: t_out.size], where[t_out.size :]
+    u_quad = midpoint_velocities(model, out.t[quad_rows], out.y[quad_rows])[:, 0]
     return SimulationResult(
-        midpoint_velocity=midpoint_velocities(model, out.t, out.y),
+        midpoint_velocity=midpoint_velocities(model, out.t[out_rows], out.y[out_rows]),
+        cycle_quadrature=u_quad.reshape(periods, -1) @ weights,
         params=params,
         options=options,
-        times=out.t,
-        states=out.y,
+        times=out.t[out_rows],
+        states=out.y[out_rows],
         samples_per_period=samples_per_period,
         nfev=out.nfev,
         njev=out.njev,

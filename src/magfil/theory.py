@@ -37,6 +37,8 @@ import math
 
 import numpy as np
 
+from .errors import InputError
+
 _SERIES_BELOW = 1.0  # Sp below which the power-series basis replaces the exponentials.
 _SERIES_TERMS = 30  # Terms of the Krylov series; |q| <= 1 makes 30 far more than enough.
 _DRIVEN_VALUE = -1j  # h(0) for y(0, t) = sin t = Re[-i e^{it}].
@@ -44,10 +46,10 @@ _DRIVEN_VALUE = -1j  # h(0) for y(0, t) = sin t = Re[-i e^{it}].
 
 def _require_sp(sp) -> float:
     if isinstance(sp, bool) or not isinstance(sp, (int, float, np.floating, np.integer)):
-        raise ValueError(f"sp must be a real number, got {sp!r}.")
+        raise InputError(f"sp must be a real number, got {sp!r}.")
     sp = float(sp)
     if not (math.isfinite(sp) and sp > 0):
-        raise ValueError(f"sp must be a finite number > 0, got {sp!r}.")
+        raise InputError(f"sp must be a finite number > 0, got {sp!r}.")
     return sp
 
 
@@ -146,10 +148,10 @@ def continuum_shape(s, sp: float, derivative: int = 0) -> np.ndarray:
     """
     sp = _require_sp(sp)
     if derivative not in (0, 1, 2, 3, 4):
-        raise ValueError(f"derivative must be an integer in 0..4, got {derivative!r}.")
+        raise InputError(f"derivative must be an integer in 0..4, got {derivative!r}.")
     s = np.asarray(s, dtype=float)
     if np.any((s < 0) | (s > 1)):
-        raise ValueError("s must lie in [0, 1].")
+        raise InputError("s must lie in [0, 1].")
     p = derivative
     if sp < _SERIES_BELOW:
         q, b, d = _series_coefficients(sp)
@@ -190,7 +192,7 @@ def continuum_thrust(sp: float, drag_ratio: float = 2.0) -> float:
     """
     sp = _require_sp(sp)
     if isinstance(drag_ratio, bool) or not (isinstance(drag_ratio, (int, float)) and drag_ratio > 0):
-        raise ValueError(f"drag_ratio must be a number > 0, got {drag_ratio!r}.")
+        raise InputError(f"drag_ratio must be a number > 0, got {drag_ratio!r}.")
     dxi = 1.0 - 1.0 / float(drag_ratio)
     h1 = continuum_shape(0.0, sp, derivative=1)
     h3 = continuum_shape(0.0, sp, derivative=3)

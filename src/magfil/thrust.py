@@ -14,6 +14,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from .errors import InputError
 from .integrate import integrate
 from .model import FilamentModel, HeavingEnd, NoField, ResistiveForceTheory, straight
 from .params import SolverOptions
@@ -26,10 +27,10 @@ _ATOL_PER_EPS = 1e-8  # Absolute tolerance per unit amplitude.
 
 def _require_positive(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a real number > 0, got {value!r}.")
+        raise InputError(f"{name} must be a real number > 0, got {value!r}.")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}.")
+        raise InputError(f"{name} must be a finite number > 0, got {value!r}.")
     return value
 
 
@@ -37,9 +38,9 @@ def _require_int(name: str, value, minimum: int) -> int:
     # Integer-valued floats are accepted, as in magfil.params.
     integral = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
     if isinstance(value, bool) or not integral:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
     return int(value)
 
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MagfilError
+from ..errors import InputError, MagfilError
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, SimulationResult, simulate
 
@@ -140,9 +140,9 @@ def animate_comparison(
     """
     params_list = list(params_list)
     if not params_list:
-        raise ValueError("params_list must hold at least one FilamentParams, got none.")
+        raise InputError("params_list must hold at least one FilamentParams, got none.")
     if labels is not None and len(labels) != len(params_list):
-        raise ValueError(f"labels must give one label per run ({len(params_list)}), got {len(labels)}.")
+        raise InputError(f"labels must give one label per run ({len(params_list)}), got {len(labels)}.")
     periods = _require_count("periods", periods, 1)
     skip = _require_count("skip", skip, 0)
     fps = _require_count("fps", fps, 1)
@@ -269,7 +269,7 @@ def make_paper_movies(
 # ----------------------------------------------------------------------------- internals
 def _require_count(name: str, value, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}.")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
     return value
 
 
@@ -278,7 +278,7 @@ def _output_paths(out: str | Path) -> list[Path]:
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4"):
-        raise ValueError(f"out must end in .gif or .mp4, got {str(out)!r}.")
+        raise InputError(f"out must end in .gif or .mp4, got {str(out)!r}.")
     if suffix == ".mp4" and not mp4_encoder_available():
         raise VideoEncoderMissing(
             f"writing {out.name} needs the MP4 encoder imageio-ffmpeg, which is not installed: "

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from .style import (
     MODE_COLORS,
     SHAPE_CMAP,
@@ -137,7 +138,7 @@ def find_case(shapes, m0: float, sp: float) -> int:
         np.isclose(shapes["m0_fraction"].values, m0) & np.isclose(shapes["sperm_number"].values, sp)
     )
     if hit.size == 0:
-        raise ValueError(f"no run with M0 = {m0:g} and Sp = {sp:g} in the shape table.")
+        raise InputError(f"no run with M0 = {m0:g} and Sp = {sp:g} in the shape table.")
     return int(hit[0])
 
 

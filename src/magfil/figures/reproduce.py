@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..errors import InputError
 from ..observables import STATIONARY_THRESHOLD, classify_mode, end_alignment, last_cycle_angles
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, simulate
@@ -196,7 +197,7 @@ class _Runner:
     def __init__(self, workers: int | None):
         self.workers = workers if workers is not None else (os.cpu_count() or 1)
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
-            raise ValueError(f"workers must be an integer >= 1, got {workers!r}.")
+            raise InputError(f"workers must be an integer >= 1, got {workers!r}.")
         self.pool = cf.ProcessPoolExecutor(self.workers) if self.workers > 1 else None
 
     def map(self, fn: Callable, tasks: Sequence) -> list:
@@ -496,7 +497,7 @@ class _Evidence:
         sp, D, modes = _curve(table, m0)
         sel = np.ones(sp.size, bool) if mode is None else modes == mode
         if not sel.any():
-            raise ValueError(f"no {mode} point for M0 = {m0:g}")
+            raise InputError(f"no {mode} point for M0 = {m0:g}")
         i = np.flatnonzero(sel)[np.argmax(D[sel])]
         return float(sp[i]), float(D[i])
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
 from ..params import FilamentParams, SolverOptions
 from ..validation import require_int as _require_int
 from ..validation import show as _show
@@ -101,7 +102,7 @@ class SweepConfig:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: must be a non-empty string, got {self.name!r}.")
+            raise InputError(f"name: must be a non-empty string, got {self.name!r}.")
         set_(self, "periods", _checked("periods", _require_int, "periods", self.periods, MIN_PERIODS))
         set_(
             self,
@@ -115,19 +116,19 @@ class SweepConfig:
             ),
         )
         if not isinstance(self.solver, SolverOptions):
-            raise ValueError(f"solver: must be a SolverOptions, got {type(self.solver).__name__}.")
+            raise InputError(f"solver: must be a SolverOptions, got {type(self.solver).__name__}.")
         if not isinstance(self.output, (str, Path)):
-            raise ValueError(f"output.path: must be a path, got {self.output!r}.")
+            raise InputError(f"output.path: must be a path, got {self.output!r}.")
         set_(self, "output", Path(self.output))
         set_(self, "fixed", _checked_fixed(self.fixed))
         set_(self, "grid", _checked_grid(self.grid, self.fixed))
         if math.prod(len(v) for v in self.grid.values()) > MAX_POINTS:
-            raise ValueError(
+            raise InputError(
                 f"grid: {' x '.join(str(len(v)) for v in self.grid.values())} points exceed the "
                 f"limit of {MAX_POINTS}; split the sweep."
             )
         if "sperm_number" not in self.grid and "sperm_number" not in self.fixed:
-            raise ValueError("sperm_number: must be given in [grid] or [fixed] (it has no default).")
+            raise InputError("sperm_number: must be given in [grid] or [fixed] (it has no default).")
         # Build every point now so that no combination can fail once the sweep has started.
         points = []
         for index, values in zip(self._indices(), self._combinations(), strict=True):
@@ -136,7 +137,7 @@ class SweepConfig:
             try:
                 params = FilamentParams(**self.fixed, **point)
             except ValueError as exc:
-                raise ValueError(f"grid point {point}: {exc}") from None
+                raise InputError(f"grid point {point}: {exc}") from None
             points.append(GridPoint(index=index, params=params, periods=periods))
         set_(self, "_points", tuple(points))
 
@@ -194,15 +195,15 @@ class SweepConfig:
         folder). Without ``[output]`` the output is ``<base_dir>/<name>.nc``.
         """
         if not isinstance(data, Mapping):
-            raise ValueError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
+            raise InputError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
         _reject_unknown(data, TOP_LEVEL_KEYS, "the top level")
         base = Path(base_dir) if base_dir is not None else Path()
         grid = data.get("grid")
         if not isinstance(grid, Mapping) or not grid:
-            raise ValueError("grid: a sweep needs a [grid] table with at least one swept key.")
+            raise InputError("grid: a sweep needs a [grid] table with at least one swept key.")
         _reject_unknown(grid, GRID_KEYS, "[grid]")
         if "periods" in grid and "periods" in data:
-            raise ValueError("periods: is both a grid axis and a top-level key; give it once.")
+            raise InputError("periods: is both a grid axis and a top-level key; give it once.")
         fixed = _table(data, "fixed")
         _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
         solver_table = _table(data, "solver")
@@ -210,13 +211,13 @@ class SweepConfig:
         try:
             solver = SolverOptions(**solver_table)
         except ValueError as exc:
-            raise ValueError(_with_key_path("solver", SOLVER_FIELDS, str(exc))) from None
+            raise InputError(_with_key_path("solver", SOLVER_FIELDS, str(exc))) from None
         name = data.get("name", "sweep")
         output_table = _table(data, "output")
         _reject_unknown(output_table, OUTPUT_KEYS, "[output]")
         path = output_table.get("path", f"{name}.nc" if isinstance(name, str) and name else "sweep.nc")
         if not isinstance(path, (str, Path)) or not str(path):
-            raise ValueError(f"output.path: must be a non-empty string, got {path!r}.")
+            raise InputError(f"output.path: must be a non-empty string, got {path!r}.")
         output = Path(path).expanduser()
         if not output.is_absolute():
             output = base / output
@@ -245,9 +246,9 @@ def load_config(path: str | Path) -> SweepConfig:
         with path.open("rb") as fh:
             data = tomllib.load(fh)
     except FileNotFoundError:
-        raise ValueError(f"config file {path} does not exist.") from None
+        raise InputError(f"config file {path} does not exist.") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:  # TOML is UTF-8 text
-        raise ValueError(f"config file {path} is not valid TOML: {exc}.") from None
+        raise InputError(f"config file {path} is not valid TOML: {exc}.") from None
     data.setdefault("name", path.stem)
     return SweepConfig.from_dict(data, base_dir=path.parent)
 
@@ -256,13 +257,13 @@ def load_config(path: str | Path) -> SweepConfig:
 def _reject_unknown(table: Mapping, allowed: tuple[str, ...], where: str) -> None:
     unknown = [k for k in table if k not in allowed]
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}.")
+        raise InputError(f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}.")
 
 
 def _table(data: Mapping, key: str) -> Mapping:
     value = data.get(key, {})
     if not isinstance(value, Mapping):
-        raise ValueError(f"{key}: must be a table ([{key}]), got {value!r}.")
+        raise InputError(f"{key}: must be a table ([{key}]), got {value!r}.")
     return value
 
 
@@ -272,7 +273,7 @@ def _grid_values(key: str, spec: Any) -> tuple:
         _reject_unknown(spec, LINSPACE_KEYS, f"grid.{key}")
         missing = [k for k in LINSPACE_KEYS if k not in spec]
         if missing:
-            raise ValueError(
+            raise InputError(
                 f"grid.{key}: a linspace table needs start, stop and num; {missing[0]} is missing."
             )
         start = _checked(f"grid.{key}.start", _real, spec["start"])
@@ -284,22 +285,22 @@ def _grid_values(key: str, spec: Any) -> tuple:
         # Rounded so that coordinates print, compare and hash as the values a user would type.
         return tuple(float(f"{start + i * step:.{LINSPACE_DIGITS}g}") for i in range(num))
     if isinstance(spec, (str, bytes)) or not hasattr(spec, "__iter__"):
-        raise ValueError(
+        raise InputError(
             f"grid.{key}: must be a list of values or a {{start, stop, num}} table, got {spec!r}; "
             "put single values in [fixed]."
         )
     values = tuple(v.item() if hasattr(v, "item") else v for v in spec)  # numpy scalars -> Python
     if not values:
-        raise ValueError(f"grid.{key}: must hold at least one value.")
+        raise InputError(f"grid.{key}: must hold at least one value.")
     return values
 
 
 def _real(value: Any) -> float:
     # An int past the float range makes math.isfinite raise OverflowError: check the float.
     if isinstance(value, bool) or not isinstance(value, (int, float)) or abs(value) > sys.float_info.max:
-        raise ValueError(f"must be a finite real number, got {_show(value)}.")
+        raise InputError(f"must be a finite real number, got {_show(value)}.")
     if not math.isfinite(value):
-        raise ValueError(f"must be a finite real number, got {value!r}.")
+        raise InputError(f"must be a finite real number, got {value!r}.")
     return float(value)
 
 
@@ -308,7 +309,7 @@ def _checked(key_path: str, check, *args):
     try:
         return check(*args)
     except ValueError as exc:
-        raise ValueError(f"{key_path}: {exc}") from None
+        raise InputError(f"{key_path}: {exc}") from None
 
 
 def _with_key_path(table: str, names: tuple[str, ...], message: str) -> str:
@@ -327,19 +328,19 @@ def _one_field(name: str, value: Any) -> Any:
 
 def _checked_fixed(fixed: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(fixed, Mapping):
-        raise ValueError(f"fixed: must be a table of filament parameters, got {fixed!r}.")
+        raise InputError(f"fixed: must be a table of filament parameters, got {fixed!r}.")
     _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
     return {k: _checked(f"fixed.{k}", _one_field, k, v) for k, v in fixed.items()}
 
 
 def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str, tuple]:
     if not isinstance(grid, Mapping) or not grid:
-        raise ValueError("grid: a sweep needs at least one swept key.")
+        raise InputError("grid: a sweep needs at least one swept key.")
     _reject_unknown(grid, GRID_KEYS, "[grid]")
     out: dict[str, tuple] = {}
     for key, values in grid.items():
         if key in fixed:
-            raise ValueError(f"{key}: is in both [grid] and [fixed]; give it in one of them.")
+            raise InputError(f"{key}: is in both [grid] and [fixed]; give it in one of them.")
         values = _grid_values(key, values)
         checked = []
         for i, value in enumerate(values):
@@ -348,7 +349,7 @@ def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str
             else:
                 value = _checked(f"grid.{key}[{i}]", _one_field, key, value)
             if value in checked:
-                raise ValueError(
+                raise InputError(
                     f"grid.{key}[{i}]: value {value!r} repeats grid.{key}[{checked.index(value)}]; "
                     "grid values must be distinct."
                 )

@@ -26,6 +26,8 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
+
 try:
     import distributed
 except ImportError as exc:  # pragma: no cover - exercised by a subprocess test
@@ -51,9 +53,9 @@ def _address_in_file(path: str, timeout: float) -> str:
     try:
         address = json.loads(Path(path).read_text())["address"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path} is not a Dask scheduler file ({type(exc).__name__}: {exc}).") from None
+        raise InputError(f"{path} is not a Dask scheduler file ({type(exc).__name__}: {exc}).") from None
     if not isinstance(address, str):
-        raise ValueError(f"{path} is not a Dask scheduler file (its address is {address!r}).")
+        raise InputError(f"{path} is not a Dask scheduler file (its address is {address!r}).")
     return address
 
 
@@ -128,12 +130,12 @@ class DaskBackend:
         reached within ``timeout`` seconds.
         """
         if not isinstance(scheduler, str) or not scheduler:
-            raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, got {scheduler!r}.")
+            raise InputError(f"scheduler must be an address like tcp://HOST:PORT, got {scheduler!r}.")
         address = _address_in_file(scheduler, timeout) if scheduler.endswith(".json") else scheduler
         try:
             client = distributed.Client(address, timeout=timeout)
         except ValueError as exc:
-            raise ValueError(
+            raise InputError(
                 f"scheduler {scheduler!r} is not an address like tcp://HOST:PORT or a scheduler file ({exc})."
             ) from None
         except (OSError, TimeoutError) as exc:

@@ -37,7 +37,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from ..errors import ComputationError, SolverError
+from ..errors import ComputationError, InputError
+from ..model.version import MODEL_VERSION
 from ..observables import classify_mode
 from ..params import FilamentParams, SolverOptions
 from ..simulation import simulate
@@ -73,9 +74,10 @@ class PointTask:
 def compute_point(task: PointTask) -> PointRecord:
     """Simulate one point and read off ``D`` and the mode.
 
-    A :class:`~magfil.errors.SolverError` or :class:`ValueError` from the simulation, or a
-    non-finite ``D``, gives a ``"failed"`` record carrying the message; anything else is a
-    bug and propagates.
+    A :class:`~magfil.errors.ComputationError` (a solver failure) or an
+    :class:`~magfil.errors.InputError` from the simulation, or a non-finite ``D``, gives a
+    ``"failed"`` record carrying the message; anything else is a bug and propagates, so
+    that it is never stored as a property of the point.
     """
     start = time.perf_counter()
     common = dict(
@@ -90,7 +92,7 @@ def compute_point(task: PointTask) -> PointRecord:
         )
         D = result.displacement_per_cycle()
         mode = classify_mode(result)
-    except (SolverError, ValueError) as exc:
+    except (ComputationError, InputError) as exc:
         message = str(exc) or type(exc).__name__
         return PointRecord(
             status="failed", message=message, wall_seconds=time.perf_counter() - start, **common
@@ -241,7 +243,7 @@ def _ignore_sigint() -> None:
 
 def _check_count(name: str, value: Any) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}.")
+        raise InputError(f"{name} must be an integer >= 1, got {value!r}.")
 
 
 def local_backend(workers: int | None, n_tasks: int) -> SerialBackend | ExecutorBackend:
@@ -261,7 +263,7 @@ def _as_backend(executor: Any) -> Backend:
         return executor
     if callable(getattr(executor, "submit", None)):
         return ExecutorBackend(executor)
-    raise ValueError(
+    raise InputError(
         f"executor must be a concurrent.futures.Executor or a Backend, got {type(executor).__name__}."
     )
 
@@ -359,21 +361,31 @@ def run_sweep(
         if value is not None
     ]
     if len(given) > 1:
-        raise ValueError(
+        raise InputError(
             f"{given[0]}: give one of workers, executor, scheduler and dask_workers, not {given[1]} too."
         )
     store = PointStore(config.store_path)
     present = store.keys()
     records: dict[str, PointRecord] = {}
     tasks: list[PointTask] = []
+    stale = 0
     for point in config.points():
         task = PointTask(point.params, point.periods, config.samples_per_period, config.solver)
         key = task.key
         record = store.read(key) if key in present else None  # validates every stored record
+        if record is not None and record.stale:
+            stale += 1  # other physics: recomputed, and its record replaced
+            record = None
         if record is None or (retry_failed and record.status == "failed"):
             tasks.append(task)
         else:
             records[key] = record
+    if stale:
+        _log.warning(
+            "%d stored point(s) were computed with model version other than %s; recomputing them",
+            stale,
+            MODEL_VERSION,
+        )
     backend: Backend
     if executor is not None:
         backend = _as_backend(executor)
@@ -417,6 +429,7 @@ def run_sweep(
         if owns_backend:
             backend.close()
     ds = gather(config, records)
+    ds.attrs["n_recomputed_stale"] = stale
     write_dataset(ds, config.output)
     return ds
 

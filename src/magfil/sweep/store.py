@@ -36,7 +36,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._version import __version__
-from ..errors import MagfilError
+from ..errors import InputError, MagfilError
+from ..model.version import MODEL_VERSION
 from ..params import FilamentParams, SolverOptions
 
 if TYPE_CHECKING:
@@ -67,7 +68,8 @@ _RECORD_KEYS = (
     "finished",
 )
 # Keys added to format /1 later; a record without them reads with these values.
-_OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": ""}
+# A record made before model versions were stored reads as version "", which is stale.
+_OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": "", "model_version": ""}
 
 
 class StoreError(MagfilError):
@@ -139,6 +141,7 @@ class PointRecord:
     wall_seconds: float = math.nan
     nfev: int = -1
     version: str = __version__
+    model_version: str = MODEL_VERSION
     hostname: str = field(default_factory=socket.gethostname)
     finished: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="milliseconds"))
     pid: int = field(default_factory=os.getpid)
@@ -146,11 +149,16 @@ class PointRecord:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}.")
+            raise InputError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}.")
 
     @property
     def key(self) -> str:
         return point_key(self.params, self.periods, self.samples_per_period, self.solver)
+
+    @property
+    def stale(self) -> bool:
+        """Computed with other physics than this magfil's (:data:`MODEL_VERSION`)."""
+        return self.model_version != MODEL_VERSION
 
     def to_json(self) -> dict[str, Any]:
         wall = self.wall_seconds
@@ -168,6 +176,7 @@ class PointRecord:
             "wall_seconds": None if wall is None or not math.isfinite(wall) else wall,
             "nfev": self.nfev,
             "version": self.version,
+            "model_version": self.model_version,
             "hostname": self.hostname,
             "pid": self.pid,
             "worker": self.worker,
@@ -178,15 +187,15 @@ class PointRecord:
     def from_json(cls, data: Any) -> PointRecord:
         """Inverse of :meth:`to_json`; raises ValueError on anything else."""
         if not isinstance(data, dict):
-            raise ValueError(f"expected a JSON object, got {type(data).__name__}")
+            raise InputError(f"expected a JSON object, got {type(data).__name__}")
         if data.get("format") != RECORD_FORMAT:
-            raise ValueError(f"format tag is {data.get('format')!r}, expected {RECORD_FORMAT!r}")
+            raise InputError(f"format tag is {data.get('format')!r}, expected {RECORD_FORMAT!r}")
         missing = [k for k in _RECORD_KEYS if k not in data]
         if missing:
-            raise ValueError(f"key {missing[0]!r} is missing")
+            raise InputError(f"key {missing[0]!r} is missing")
         D = data["D"]
         if D is not None and (isinstance(D, bool) or not isinstance(D, (int, float))):
-            raise ValueError(f"D must be a number or null, got {D!r}")
+            raise InputError(f"D must be a number or null, got {D!r}")
         record = cls(
             params=FilamentParams.from_dict(data["params"]),
             periods=int(data["periods"]),
@@ -199,13 +208,14 @@ class PointRecord:
             wall_seconds=math.nan if data["wall_seconds"] is None else float(data["wall_seconds"]),
             nfev=int(data["nfev"]),
             version=str(data["version"]),
+            model_version=str(data.get("model_version", _OPTIONAL_RECORD_KEYS["model_version"])),
             hostname=str(data["hostname"]),
             finished=str(data["finished"]),
             pid=int(data.get("pid", _OPTIONAL_RECORD_KEYS["pid"])),
             worker=str(data.get("worker", _OPTIONAL_RECORD_KEYS["worker"])),
         )
         if record.key != data["key"]:
-            raise ValueError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
+            raise InputError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
         return record
 
 
@@ -309,14 +319,17 @@ def _point_keys(config: SweepConfig) -> list[str]:
 def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None) -> xr.Dataset:
     """The sweep's results on its grid, from ``records`` or else from the config's store.
 
-    Points without a record have ``status == "missing"`` and ``D = NaN``. See
-    ``docs/sweeps.md`` for the layout.
+    Points without a current record have ``status == "missing"`` and ``D = NaN``: a
+    record of another model version (:attr:`PointRecord.stale`) is never mixed in, only
+    counted (``attrs["n_stale"]``). See ``docs/sweeps.md`` for the layout.
     """
     import xarray as xr
 
     if records is None:
         store = PointStore(config.store_path)
         records = {k: r for k, r in store.records(_point_keys(config)) if r is not None}
+    n_stale = sum(r.stale for r in records.values())
+    records = {k: r for k, r in records.items() if not r.stale}
     shape = config.shape
     D = np.full(shape, np.nan)
     wall = np.full(shape, np.nan)
@@ -362,7 +375,9 @@ def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None
     attrs |= {
         "samples_per_period": config.samples_per_period,
         "magfil_version": __version__,
+        "model_version": MODEL_VERSION,
         "point_versions": json.dumps(sorted(versions)),
+        "n_stale": n_stale,
         "n_points": config.n_points,
         "n_ok": n_ok,
         "n_failed": n_failed,
@@ -393,6 +408,6 @@ def open_results(path: str | Path) -> xr.Dataset:
 
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"sweep results {path} do not exist.")
+        raise InputError(f"sweep results {path} do not exist.")
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         return ds.load()
