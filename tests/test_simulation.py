@@ -228,3 +228,17 @@ def test_midpoint_velocity_is_the_rate_of_the_midpoint(n):
         h = 1e-6
         fd = (geometry.point_at(y + h * ydot, 0.5) - geometry.point_at(y - h * ydot, 0.5)) / (2 * h)
         np.testing.assert_allclose(r.midpoint_velocity[k], fd, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("sp", "m0", "polarity"), [(2.5, 0.0, "same"), (2.3, 0.05, "opposite"), (5.0, 0.05, "opposite")]
+)
+def test_D_does_not_depend_on_the_output_sampling(sp, m0, polarity):
+    # D comes from quadrature nodes of its own (docs/convergence.md): 5, 20 and 50 samples
+    # per period give D within 1e-6 of each other at the default tolerance (issue #7).
+    params = FilamentParams(sperm_number=sp, m0_fraction=m0, polarity=polarity, n_links=30)
+    ds = [simulate(params, periods=6, samples_per_period=s).displacement_per_cycle() for s in (5, 20, 50)]
+    assert max(ds) - min(ds) <= 1e-6
+    # ... and it is the cycle's displacement: the positions of a tight run agree.
+    tight = simulate(params, periods=6, samples_per_period=5, options=SolverOptions(rtol=1e-11, atol=1e-11))
+    assert abs(ds[0] - tight.displacement_per_cycle(estimator="positions")) < 2e-5

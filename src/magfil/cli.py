@@ -217,9 +217,11 @@ def _options_from(args):
     )
 
 
-def _require_periods(args, minimum: int = 2) -> None:
-    if args.periods < minimum:
-        raise UsageError(f"--periods must be an integer >= {minimum}, got {args.periods}.")
+def _require_periods(args) -> None:
+    from .validation import MIN_PERIODS
+
+    if args.periods < MIN_PERIODS:
+        raise UsageError(f"--periods must be an integer >= {MIN_PERIODS}, got {args.periods}.")
 
 
 def _cmd_run(args) -> int:
@@ -229,8 +231,10 @@ def _cmd_run(args) -> int:
     params = _params_from(args)
     options = _options_from(args)
     _require_periods(args)
-    if args.samples < 4:
-        raise UsageError(f"--samples must be an integer >= 4, got {args.samples}.")
+    from .validation import MIN_SAMPLES_PER_PERIOD
+
+    if args.samples < MIN_SAMPLES_PER_PERIOD:
+        raise UsageError(f"--samples must be an integer >= {MIN_SAMPLES_PER_PERIOD}, got {args.samples}.")
     result = simulate(params, periods=args.periods, samples_per_period=args.samples, options=options)
     D = result.displacement_per_cycle()
     mode = classify_mode(result)

@@ -15,6 +15,7 @@ from .errors import InputError, SolverError
 from .integrate import integrate
 from .model import FilamentModel, geometry
 from .params import FilamentParams, SolverOptions
+from .validation import require_periods, require_samples
 
 PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
 MIN_VELOCITY_SAMPLES = 40  # output samples per period for the trapezoidal velocity estimator of D
@@ -246,9 +247,11 @@ def simulate(
         The physical system; ``model`` overrides how it is built (default
         :meth:`FilamentModel.from_params`).
     periods
-        Number of field periods ``T = 2 pi`` (>= 1; >= 2 to have ``D`` after a transient).
+        Number of field periods ``T = 2 pi``, >= 2 (``MIN_PERIODS``: ``D`` is read off the
+        last one, after at least one of transient).
     samples_per_period
-        Output samples per period (the solver's steps are independent of it).
+        Output samples per period, >= 4; neither the solver's steps nor ``D`` depend on
+        it (``D`` has quadrature nodes of its own), only what the run keeps.
 
     Examples
     --------
@@ -256,14 +259,8 @@ def simulate(
     >>> round(r.displacement_per_cycle(), 2) > 0
     True
     """
-    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 1:
-        raise InputError(f"periods must be an integer >= 1, got {periods!r}.")
-    if (
-        isinstance(samples_per_period, bool)
-        or not isinstance(samples_per_period, int)
-        or samples_per_period < 1
-    ):
-        raise InputError(f"samples_per_period must be an integer >= 1, got {samples_per_period!r}.")
+    periods = require_periods(periods)
+    samples_per_period = require_samples(samples_per_period)
     n_values = (periods * samples_per_period + 1) * (params.n_links + 2)
     if n_values > MAX_OUTPUT_VALUES:
         raise InputError(

@@ -14,34 +14,15 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .errors import InputError
 from .integrate import integrate
 from .model import FilamentModel, HeavingEnd, NoField, ResistiveForceTheory, straight
 from .params import SolverOptions
+from .validation import require_int, require_periods, require_positive, require_samples
 
 # Tolerances for the heaving problem: the state is O(eps) and the thrust O(eps**2), so the
 # absolute tolerance is set relative to eps (see heaving_thrust).
 _RTOL = 1e-8  # Relative tolerance of the default solver options.
 _ATOL_PER_EPS = 1e-8  # Absolute tolerance per unit amplitude.
-
-
-def _require_positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"{name} must be a real number > 0, got {value!r}.")
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{name} must be a finite number > 0, got {value!r}.")
-    return value
-
-
-def _require_int(name: str, value, minimum: int) -> int:
-    # Integer-valued floats are accepted, as in magfil.params.
-    integral = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
-    if isinstance(value, bool) or not integral:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    if value < minimum:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    return int(value)
 
 
 def heaving_model(
@@ -65,10 +46,10 @@ def heaving_model(
     >>> heaving_model(3.0, amplitude=0.05).left_end
     HeavingEnd(amplitude=0.05, frequency=1.0)
     """
-    sp = _require_positive("sp", sp)
-    amplitude = _require_positive("amplitude", amplitude)
-    n_links = _require_int("n_links", n_links, 2)
-    drag_ratio = _require_positive("drag_ratio", drag_ratio)
+    sp = require_positive("sp", sp)
+    amplitude = require_positive("amplitude", amplitude)
+    n_links = require_int("n_links", n_links, 2)
+    drag_ratio = require_positive("drag_ratio", drag_ratio)
     return FilamentModel(
         n_links=n_links,
         spring_constant=n_links / sp**4,
@@ -94,7 +75,7 @@ def _last_period(model: FilamentModel, periods: int, samples_per_period: int, op
 
 
 def _check_samples(periods, samples_per_period) -> tuple[int, int]:
-    return _require_int("periods", periods, 2), _require_int("samples_per_period", samples_per_period, 4)
+    return require_periods(periods), require_samples(samples_per_period)
 
 
 def _default_options(amplitude: float) -> SolverOptions:
@@ -163,7 +144,7 @@ def heaving_thrust(
     >>> round(heaving_thrust(3.0, amplitude=0.01, periods=3), 4)  # theory: 0.0598
     0.0598
     """
-    amplitude = _require_positive("amplitude", amplitude)
+    amplitude = require_positive("amplitude", amplitude)
     _, hydro, _ = heaving_forces(sp, amplitude, n_links, drag_ratio, periods, samples_per_period, options)
     return float(-hydro[:, 0].mean() / amplitude**2)
 

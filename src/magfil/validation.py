@@ -16,8 +16,9 @@ from .errors import InputError
 
 # The fewest periods a run may have: one cycle of transient, one measured (seed §3.1 uses 25).
 MIN_PERIODS = 2
-# The fewest output samples per period that draw a cycle (D does not depend on it).
-MIN_SAMPLES_PER_PERIOD = 1
+# The fewest output samples per period: the mode criterion averages over the last cycle's
+# samples (D does not depend on them, see magfil.simulation).
+MIN_SAMPLES_PER_PERIOD = 4
 
 
 def show(value: Any) -> str:
@@ -96,3 +97,8 @@ def require_periods(value: Any) -> int:
 def require_samples(value: Any) -> int:
     """Output samples per period: an integer >= ``MIN_SAMPLES_PER_PERIOD``."""
     return require_int("samples_per_period", value, MIN_SAMPLES_PER_PERIOD)
+
+
+def require_count(name: str, value: Any, minimum: int) -> int:
+    """A count (frames, periods shown, workers): an integer >= ``minimum``."""
+    return require_int(name, value, minimum)

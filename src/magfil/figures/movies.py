@@ -34,6 +34,7 @@ import numpy as np
 from ..errors import InputError, MagfilError
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, SimulationResult, simulate
+from ..validation import MIN_PERIODS, MIN_SAMPLES_PER_PERIOD, require_count
 
 FRAMES_PER_PERIOD = 30  # frames drawn per field period by default
 DPI = 100  # pixels per inch of the frames
@@ -143,13 +144,15 @@ def animate_comparison(
         raise InputError("params_list must hold at least one FilamentParams, got none.")
     if labels is not None and len(labels) != len(params_list):
         raise InputError(f"labels must give one label per run ({len(params_list)}), got {len(labels)}.")
-    periods = _require_count("periods", periods, 1)
-    skip = _require_count("skip", skip, 0)
-    fps = _require_count("fps", fps, 1)
-    frames_per_period = _require_count("frames_per_period", frames_per_period, 2)
+    periods = require_count("periods", periods, 1)
+    skip = require_count("skip", skip, 0)
+    fps = require_count("fps", fps, 1)
+    frames_per_period = require_count("frames_per_period", frames_per_period, MIN_SAMPLES_PER_PERIOD)
     paths = _output_paths(out)  # fails early on a bad suffix or a missing encoder
     results = [
-        simulate(p, periods=skip + periods, samples_per_period=frames_per_period, options=options)
+        simulate(
+            p, periods=max(skip + periods, MIN_PERIODS), samples_per_period=frames_per_period, options=options
+        )
         for p in params_list
     ]
     first = skip * frames_per_period
@@ -267,12 +270,6 @@ def make_paper_movies(
 
 
 # ----------------------------------------------------------------------------- internals
-def _require_count(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}.")
-    return value
-
-
 def _output_paths(out: str | Path) -> list[Path]:
     """``[gif]`` or ``[gif, mp4]`` for ``out``; checks the suffix and the MP4 encoder."""
     out = Path(out)

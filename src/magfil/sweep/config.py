@@ -36,6 +36,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..params import FilamentParams, SolverOptions
+from ..validation import MIN_PERIODS, MIN_SAMPLES_PER_PERIOD
 from ..validation import require_int as _require_int
 from ..validation import show as _show
 
@@ -45,8 +46,6 @@ GRID_KEYS = FILAMENT_FIELDS + ("periods",)  # fields that may span a grid axis
 TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "output")
 OUTPUT_KEYS = ("path",)
 LINSPACE_KEYS = ("start", "stop", "num")
-MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
-MIN_SAMPLES_PER_PERIOD = 4  # the mode criterion averages over the samples of the last cycle
 LINSPACE_DIGITS = 12  # linspace values are rounded to this many significant digits
 MAX_POINTS = 1_000_000  # every point is built (and checked) up front: ~10 s at this size
 _PLACEHOLDER_SP = 1.0  # a valid sperm_number, to check one other field on its own
