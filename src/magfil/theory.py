@@ -86,7 +86,7 @@ def _krylov(s: np.ndarray, q: complex, m: int) -> np.ndarray:
     out = np.zeros(s.shape, dtype=complex)
     for n in range(_SERIES_TERMS):
         p = 4 * n + m
-        out += q**n * s**p / math.factorial(p)
+        out += q**n * s**p / float(math.factorial(p))  # a float: numpy < 2 makes a big int an object
     return out
 
 

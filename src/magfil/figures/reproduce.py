@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import json
 import math
 import os
 import platform
@@ -438,6 +439,7 @@ class Claim:
     verdict: str  # "✓", "✗", "partly" or "n/a"
     probe: dict | None = None  # FilamentParams fields of the point to check numerically
     check: str = ""
+    id: str = ""  # stable name (the claim's function), used by claims.json and the tests
 
 
 def _verdict(ok: bool, partly: bool = False) -> str:
@@ -526,7 +528,7 @@ def _claims(ev: _Evidence) -> list[Claim]:
             ours, verdict, probe = fn()
         except Exception as exc:  # a tiny test plan may lack the data for a claim
             ours, verdict, probe = f"not computable from this run's data ({exc})", "n/a", None
-        out.append(Claim(section, paper, ours, verdict, probe))
+        out.append(Claim(section, paper, ours, verdict, probe, id=fn.__name__.removeprefix("c_")))
 
     same, opp = ev.same, ev.opp
 
@@ -716,6 +718,7 @@ def _claims(ev: _Evidence) -> list[Claim]:
                 dict(sperm_number=sp, m0_fraction=m0, polarity="opposite"),
             )
 
+        fn.__name__ = f"c_fwd_opt_{m0:g}"
         return fn
 
     add("3.2", "opposite polarity, M0 = 0.05: forward optimum at Sp ≈ 2", c_fwd_opt(0.05, 2.0))
@@ -949,14 +952,22 @@ def _claims(ev: _Evidence) -> list[Claim]:
         eps = th["eps"].values
         small = int(np.argmin(eps))
         gap_small = np.abs(F[:, small] / th["theory_conv"].values - 1.0)
-        why = (
-            "; at ε = {:g} the gap is {} — it shrinks as ε², so it is the finite-amplitude correction".format(
-                eps[small],
-                ", ".join(
-                    f"{100 * g:.2f} % (Sp = {x:g})"
-                    for g, x in zip(gap_small, th["sp_conv"].values, strict=True)
-                ),
-            )
+        big = int(np.argmax(eps))
+        gap_big = np.abs(F[:, big] / th["theory_conv"].values - 1.0)
+        # The gap is the finite-amplitude correction only if it falls as eps**2: its ratio
+        # between the largest and smallest amplitude must be (eps_big / eps_small)**2,
+        # within a factor of 2 either way.
+        ratio = gap_big / np.maximum(gap_small, 1e-300)
+        expected = (eps[big] / eps[small]) ** 2
+        as_eps2 = bool(np.all((ratio > 0.5 * expected) & (ratio < 2.0 * expected)))
+        gaps = ", ".join(
+            f"{100 * g:.2f} % (Sp = {x:g})" for g, x in zip(gap_small, th["sp_conv"].values, strict=True)
+        )
+        why = f"; at ε = {eps[small]:g} the gap is {gaps}" + (
+            f" — it shrinks as ε² (ratio {', '.join(f'{r:.0f}' for r in ratio)} for {expected:.0f} expected), "
+            "so it is the finite-amplitude correction"
+            if as_eps2
+            else f" — it does not shrink as ε² (ratio {', '.join(f'{r:.3g}' for r in ratio)} for {expected:.0f} expected)"
         )
         return (
             f"max relative difference {100 * rel[low].max():.1f} % for Sp ≤ 6 (at Sp = {sp[low][np.argmax(rel[low])]:g}), "
@@ -1161,10 +1172,17 @@ def _report(
         "",
         _table_md(
             [
-                [str(i + 1), c.section, c.paper, c.ours + (f" — {c.check}" if c.check else ""), c.verdict]
+                [
+                    str(i + 1),
+                    f"`{c.id}`",
+                    c.section,
+                    c.paper,
+                    c.ours + (f" — {c.check}" if c.check else ""),
+                    c.verdict,
+                ]
                 for i, c in enumerate(claims)
             ],
-            ["#", "§", "paper", "this reproduction", "holds"],
+            ["#", "id", "§", "paper", "this reproduction", "holds"],
         ),
         "",
         "Tolerances of the verdicts: an optimum Sp within ±0.25 is ✓ (±0.5 partly); D within 15 % of "
@@ -1245,6 +1263,13 @@ def _report(
     lines.append("")
     path = out / "REPRODUCTION.md"
     path.write_text("\n".join(lines), encoding="utf-8")
+    verdicts = [
+        {"id": c.id, "section": c.section, "paper": c.paper, "ours": c.ours, "verdict": c.verdict}
+        for c in claims
+    ]
+    (out / "claims.json").write_text(
+        json.dumps(verdicts, indent=1, ensure_ascii=False) + "\n", encoding="utf-8"
+    )
     return path
 
 
