@@ -7,6 +7,7 @@ claims, numerical checks, report). The real ``--quick`` run is marked slow.
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -14,6 +15,14 @@ import sys
 import pytest
 
 from magfil.figures.reproduce import QUICK, reproduce
+
+# The claims that `magfil reproduce --quick` confirms (✓), by id. A change that turns one of
+# them into "partly" or ✗ fails the suite; a claim that starts to hold is added here.
+QUICK_CONFIRMED = (
+    "50pct antisym decay deteriorate dmax enh eps2 fig6 fwd_opt_0.05 fwd_opt_0.3 fwd_small "
+    "horse_align horse_small limit local minus015 mirror_opp mirror_same monotone narrow onset "
+    "opt opt_all positive rank similar stiff_limit stiff_shape stronger zero zero_only_fwd"
+).split()
 
 TINY = QUICK.scaled(
     name="tiny",
@@ -91,6 +100,26 @@ def test_tiny_reproduce_writes_every_file_and_claim(tmp_path):
     # Resumable: the sweep stores are reused, and the report is regenerated identically in shape.
     again = reproduce(out, workers=1, movies=False, _plan=TINY)
     assert len(_claim_rows(again.read_text(encoding="utf-8"))) == len(rows)
+
+
+@pytest.fixture(scope="module")
+def quick_claims(tmp_path_factory):
+    """The claims of the real --quick plan (about a minute on 2 cores; no movies)."""
+    out = tmp_path_factory.mktemp("quick")
+    report = reproduce(out, quick=True, movies=False)
+    return report, json.loads((out / "claims.json").read_text(encoding="utf-8"))
+
+
+def test_the_quick_plan_confirms_every_claim_it_confirmed(quick_claims):
+    report, claims = quick_claims
+    verdicts = {c["id"]: c["verdict"] for c in claims}
+    assert len(verdicts) == len(claims), "claim ids must be unique"
+    turned = {cid: verdicts.get(cid, "missing") for cid in QUICK_CONFIRMED if verdicts.get(cid) != "✓"}
+    assert not turned, f"claims that no longer hold in the --quick plan: {turned}"
+    # The report's table says the same as claims.json.
+    rows = _claim_rows(report.read_text(encoding="utf-8"))
+    assert [r.split("|")[2].strip().strip("`") for r in rows] == [c["id"] for c in claims]
+    assert [r.rstrip(" |").split("|")[-1].strip() for r in rows] == [c["verdict"] for c in claims]
 
 
 @pytest.mark.slow
