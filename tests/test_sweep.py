@@ -488,3 +488,67 @@ def test_cli_reports_a_bad_config_in_one_line(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "grid.sperm_number[1]" in lines[0], proc.stderr
     assert not (tmp_path / "sweep.nc.points").exists()
+
+
+# ---------------------------------------------------------------------- model versions
+def test_records_of_another_model_version_are_recomputed_never_mixed(tmp_path, counted, monkeypatch):
+    from magfil.sweep import store as store_module
+
+    cfg = small_config(tmp_path)
+    first = run_sweep(cfg, workers=1, progress=False)
+    assert first.attrs["model_version"] == store_module.MODEL_VERSION and first.attrs["n_stale"] == 0
+    # Age two records: they were "computed with other physics" (and one from before versions).
+    files = point_files(cfg)
+    for path, version in zip(files[:2], ("0-old-physics", None), strict=True):
+        data = json.loads(path.read_text())
+        data["D"] = 123.0  # what the old physics gave: must never reach the dataset
+        if version is None:
+            del data["model_version"]
+        else:
+            data["model_version"] = version
+        path.write_text(json.dumps(data))
+    stale_gathered = store_module.gather(cfg)
+    assert stale_gathered.attrs["n_stale"] == 2 and int((stale_gathered["status"] == "missing").sum()) == 2
+    assert not (stale_gathered["D"] == 123.0).any()
+    counted.calls.clear()
+    again = run_sweep(cfg, workers=1, progress=False)
+    assert len(counted.calls) == 2 and again.attrs["n_recomputed_stale"] == 2
+    np.testing.assert_array_equal(again["D"].values, first["D"].values)
+    assert all(json.loads(p.read_text())["model_version"] == store_module.MODEL_VERSION for p in point_files(cfg))
+
+
+def test_a_bug_is_not_cached_as_a_failed_point(tmp_path, counted):
+    def bug(params, n):
+        raise ValueError("an internal slip")  # not an InputError: a bug in magfil
+
+    counted.hooks["before"] = bug
+    cfg = small_config(tmp_path)
+    with pytest.raises(ValueError, match="internal slip"):
+        run_sweep(cfg, workers=1, progress=False)
+    assert not cfg.store_path.exists() or point_files(cfg) == []
+
+
+def test_cli_sweep_retry_failed_and_stale_report(tmp_path):
+    cfg_path = write_toml(
+        tmp_path,
+        """
+        name = "retry"
+        periods = 2
+        samples_per_period = 4
+        [grid]
+        sperm_number = [2.0]
+        [fixed]
+        n_links = 6
+        [solver]
+        max_steps = 1
+        """,
+    )
+    cmd = [sys.executable, "-m", "magfil.cli", "sweep", str(cfg_path), "--processes", "1", "--no-progress"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1 and "--retry-failed" in done.stderr
+    (record,) = [p for p in (tmp_path / "retry.nc.points").iterdir()]
+    data = json.loads(record.read_text())
+    data["model_version"] = "0-old-physics"
+    record.write_text(json.dumps(data))
+    done = subprocess.run([*cmd, "--retry-failed"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1 and "1 stored point(s) were from model version other than" in done.stderr

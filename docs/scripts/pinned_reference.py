@@ -16,7 +16,7 @@ with a finite-difference Jacobian. ``D = x_mid(25 T) - x_mid(24 T)`` of the midp
 ``s = 1/2`` from the positions (§3.1). Units: xi_perp = 1, lengths by L, time by 1/omega.
 
 Run: ``python docs/scripts/pinned_reference.py [--out tests/data/pinned_reference.json]``
-(about 10 minutes on two cores). The production path is compared against the output in
+(about 15 minutes on two idle cores). The production path is compared against the output in
 ``tests/test_pinned.py``.
 """
 
@@ -50,7 +50,7 @@ POINTS = [
     (3.0, 0.1, "same", 20, 2.0, 2.0),
     (1.7, 0.05, "opposite", 20, 1.0, 2.0),
     (2.3, 0.05, "opposite", 100, 1.0, 2.0),
-    (5.0, 0.05, "opposite", 100, 1.0, 2.0),
+    (5.0, 0.05, "opposite", 20, 1.0, 2.0),
     (1.8, 0.1, "opposite", 20, 1.0, 2.0),
     (1.1, 0.3, "opposite", 20, 1.0, 2.0),
     (2.0, 0.3, "opposite", 20, 1.0, 2.0),
@@ -110,6 +110,7 @@ def velocities(t, y, n, sp, m0, sign, mn, gamma):
     moment = tq + px[:, :, None] * fy - py[:, :, None] * fx
     rows[:, 2] = moment.sum(axis=1)
     rhs[:, 2] = -(t0 + tl)
+
     # eq. 7 for n = 1 .. N-1 (0-based j: links j .. N-1 about x_j, the left end of link j):
     # sum_{i>=j} [T_i + (x_i - x_j) x F_i], with suffix sums over i.
     def suffix(a):
@@ -173,9 +174,18 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     with ProcessPoolExecutor(args.workers) as pool:
-        for r in pool.map(reference, POINTS):
+        for r in pool.map(reference, sorted(POINTS, key=lambda p: -p[3])):  # the long N = 100 runs first
             print(json.dumps(r), flush=True)
             rows.append(r)
+    order = {p: i for i, p in enumerate(POINTS)}
+    rows.sort(
+        key=lambda r: order[
+            tuple(
+                r[k]
+                for k in ("sperm_number", "m0_fraction", "polarity", "n_links", "mason_number", "drag_ratio")
+            )
+        ]
+    )
     meta = {
         "what": "D after 24 periods by an independent dense eqs. 5-7 + scipy Radau route",
         "script": "docs/scripts/pinned_reference.py",
