@@ -20,6 +20,8 @@ from .validation import (
     require_choice,
     require_in,
     require_int,
+    require_json_value,
+    require_known_keys,
     require_positive,
     require_real,
     show,
@@ -66,6 +68,59 @@ class _Frozen:
         return type(self).from_dict(data)
 
 
+def _frozen_value(value: Any) -> Any:
+    """Lists as tuples, so that a spec is hashable like the params holding it."""
+    return tuple(_frozen_value(v) for v in value) if isinstance(value, list) else value
+
+
+def _json_value(value: Any) -> Any:
+    return [_json_value(v) for v in value] if isinstance(value, tuple) else value
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """A field named by its registered kind and JSON parameters (:func:`magfil.model.fields.make_field`).
+
+    ``FieldSpec("rotating", {"frequency": 2.0})`` or ``FieldSpec.of("rotating", frequency=2.0)``.
+    Checked on construction by building the field once: an unknown kind or parameter, or a
+    bad value, is an :class:`~magfil.errors.InputError`. Its dict form is
+    ``{"kind": "rotating", "frequency": 2.0}``.
+    """
+
+    kind: str
+    params: Any = ()
+
+    def __post_init__(self) -> None:
+        params = dict(self.params)
+        require_known_keys(f"{self.kind!r} field parameter", [k for k in params if k == "kind"], ())
+        frozen = tuple(
+            sorted((k, _frozen_value(require_json_value(f"field.{k}", v))) for k, v in params.items())
+        )
+        object.__setattr__(self, "params", frozen)
+        self.build()  # validates the kind, the parameter names and their values
+
+    @classmethod
+    def of(cls, kind: str, **params: Any) -> FieldSpec:
+        return cls(kind, params)
+
+    def build(self):
+        """The field object."""
+        from .model.fields import make_field
+
+        return make_field(self.kind, **{k: _json_value(v) for k, v in self.params})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, **{k: _json_value(v) for k, v in self.params}}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> FieldSpec:
+        if isinstance(data, FieldSpec):
+            return data
+        if not isinstance(data, Mapping) or "kind" not in data:
+            raise InputError(f"field must be a table with a 'kind' key, got {show(data)}.")
+        return cls(data["kind"], {k: v for k, v in data.items() if k != "kind"})
+
+
 @dataclass(frozen=True)
 class FilamentParams(_Frozen):
     """The two-magnet filament of seed §2.
@@ -86,6 +141,11 @@ class FilamentParams(_Frozen):
         Number of rigid links ``N`` in [2, 2000] (seed uses 100; see ``docs/supported.md``).
     drag_ratio
         ``gamma = xi_perp / xi_par`` in [1e-3, 1e3] (seed uses 2, the slender limit).
+    field
+        ``None`` (default): the seed's ``B = (1, sin t)``; else a :class:`FieldSpec` (or its
+        dict, ``{"kind": "rotating", "frequency": 2.0}``). A spec equal to the seed's field
+        is stored as ``None``, and ``to_dict`` leaves the key out when it is ``None``, so the
+        seed's parameters keep their dict, JSON and sweep hash of before fields had names.
 
     Examples
     --------
@@ -99,9 +159,15 @@ class FilamentParams(_Frozen):
     polarity: Polarity = "same"
     n_links: int = 100
     drag_ratio: float = 2.0
+    field: FieldSpec | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.field is not None:
+            spec = FieldSpec.from_dict(self.field)
+            from .model.fields import PAPER_FIELD
+
+            set_(self, "field", None if spec.build() == PAPER_FIELD else spec)
         set_(self, "sperm_number", require_in("sperm_number", self.sperm_number, SPERM_NUMBER_RANGE))
         mn = require_real("mason_number", self.mason_number)
         if mn < 0:
@@ -114,6 +180,13 @@ class FilamentParams(_Frozen):
         require_choice("polarity", self.polarity, POLARITIES)
         set_(self, "n_links", require_int("n_links", self.n_links, 2, MAX_LINKS))
         set_(self, "drag_ratio", require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain fields; ``field`` only when it is not the seed's (see the class docstring)."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "field"}
+        if self.field is not None:
+            data["field"] = self.field.to_dict()
+        return data
 
     @property
     def spring_constant(self) -> float:

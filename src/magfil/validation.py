@@ -96,3 +96,52 @@ def require_periods(value: Any) -> int:
 def require_samples(value: Any) -> int:
     """Output samples per period: an integer >= ``MIN_SAMPLES_PER_PERIOD``."""
     return require_int("samples_per_period", value, MIN_SAMPLES_PER_PERIOD)
+
+
+def require_real_vector(name: str, value: Any, length: int = 2) -> tuple[float, ...]:
+    """A sequence of ``length`` finite reals, as a tuple of floats (a field amplitude, a position)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != length:
+        raise InputError(f"{name} must be a sequence of {length} real numbers, got {show(value)}.")
+    return tuple(require_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+
+
+def require_real_sequence(name: str, value: Any) -> tuple[float, ...]:
+    """A (possibly empty) sequence of finite reals, as a tuple of floats (Fourier coefficients)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise InputError(f"{name} must be a list of real numbers, got {show(value)}.")
+    return tuple(require_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+
+
+def require_known_keys(what: str, keys, allowed) -> None:
+    """Every key in ``keys`` is one of ``allowed``: unknown keys are errors, not warnings."""
+    unknown = sorted((k for k in keys if k not in allowed), key=repr)
+    if unknown:
+        listed = ", ".join(sorted(allowed)) or "none"
+        raise InputError(f"unknown {what} key(s) {', '.join(map(repr, unknown))}; allowed keys are {listed}.")
+
+
+def require_missing(role: str, piece: Any, missing: list[str]) -> None:
+    """Refuse an extension piece (field, load source, end condition, hydrodynamics) that
+    lacks required members, naming all of them in one message."""
+    if missing:
+        raise InputError(
+            f"{role} {type(piece).__name__} lacks {', '.join(missing)}, "
+            f"which a {role} must provide (see docs/extending.md)."
+        )
+
+
+def require_json_value(name: str, value: Any) -> Any:
+    """A value that JSON and TOML carry: a real, a string, a bool or a (nested) list of them.
+
+    Tuples become lists, so that a value reads back as it was written.
+    """
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, numbers.Real):
+        return require_real(name, value)
+    if isinstance(value, (list, tuple)):
+        return [require_json_value(f"{name}[{i}]", v) for i, v in enumerate(value)]
+    raise InputError(
+        f"{name} must be a number, a string or a list of them (a value JSON can store), got {show(value)}; "
+        "build the model with FilamentModel(field=...) for Python objects."
+    )

@@ -1,22 +1,47 @@
 """Physics of the multi-link filament: pure functions and small pieces, no solver."""
 
-from .actuation import EndMagnets, FreeEnd, HeavingEnd
+from .actuation import (
+    EndMagnets,
+    FreeEnd,
+    HeavingEnd,
+    LinkMoment,
+    LinkMoments,
+    MagnetisedSegment,
+    PinnedEnd,
+    PointMoments,
+)
 from .drag import ResistiveForceTheory
-from .fields import NoField, OscillatingField
+from .fields import PAPER_FIELD, NoField, OscillatingField, make_field, register_field
 from .filament import FilamentModel
 from .geometry import nodes, pack, point_at, state_size, straight, unpack
+from .heads import HeadedDrag, SphereHead
+from .protocols import EndCondition, Field, Hydrodynamics, LoadSource
 
 __all__ = [
+    "PAPER_FIELD",
+    "EndCondition",
     "EndMagnets",
+    "Field",
     "FilamentModel",
     "FreeEnd",
+    "HeadedDrag",
     "HeavingEnd",
+    "Hydrodynamics",
+    "LinkMoment",
+    "LinkMoments",
+    "LoadSource",
+    "MagnetisedSegment",
     "NoField",
     "OscillatingField",
+    "PinnedEnd",
+    "PointMoments",
     "ResistiveForceTheory",
+    "SphereHead",
+    "make_field",
     "nodes",
     "pack",
     "point_at",
+    "register_field",
     "state_size",
     "straight",
     "unpack",

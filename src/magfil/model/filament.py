@@ -1,10 +1,17 @@
 """The multi-link filament: state -> velocities (seed §2.1-2.2).
 
-:class:`FilamentModel` combines separate, swappable pieces: a drag law
-(:mod:`~magfil.model.drag`), the springs (:mod:`~magfil.model.elastic`), a field
-(:mod:`~magfil.model.fields`), torque sources such as end magnets and a left-end condition
-(:mod:`~magfil.model.actuation`). It knows nothing about time integration: it offers
-``rhs(t, y)`` and ``jacobian(t, y)`` on the state layout of :mod:`~magfil.model.geometry`.
+:class:`FilamentModel` combines separate, swappable pieces, each typed by a protocol of
+:mod:`~magfil.model.protocols` and checked when the model is built: the hydrodynamics
+(:mod:`~magfil.model.drag`, :mod:`~magfil.model.heads`), the springs
+(:mod:`~magfil.model.elastic`), a field (:mod:`~magfil.model.fields`), load sources such as
+magnets and a left-end condition (:mod:`~magfil.model.actuation`). It knows nothing about
+time integration: it offers ``rhs(t, y)`` and ``jacobian(t, y)`` on the state layout of
+:mod:`~magfil.model.geometry`.
+
+Which balance solve runs is chosen once, from the hydrodynamics: exactly
+:class:`~magfil.model.drag.ResistiveForceTheory` - the seed's compiled kernels; another
+local model (heads) - the same recursion on its link blocks; a non-local one - the dense
+solve on its resistance matrix, with a finite-difference Jacobian (``docs/extending.md``).
 """
 
 from __future__ import annotations
@@ -18,10 +25,37 @@ import numpy as np
 from ..params import FilamentParams
 from . import elastic, geometry, mobility
 from .actuation import EndMagnets, FreeEnd
-from .drag import ResistiveForceTheory
-from .fields import OscillatingField
+from .drag import ResistiveForceTheory, link_loads
+from .fields import PAPER_FIELD
+from .protocols import EndCondition, Field, Hydrodynamics, LoadSource, UniformFieldProtocol, check_piece
 
 _NO_VELOCITY = np.zeros(2)
+FD_STEP = 1e-7  # Relative step of the difference Jacobian of a non-local hydrodynamics.
+UNIFORM_PROBES = np.array([[0.0, 0.0], [1.0, 0.5], [-3.0, 2.0]])  # where a uniform field must have no gradient
+
+
+def _declares_uniform(field) -> bool:
+    return bool(getattr(field, "uniform", False))
+
+
+def _check_uniform(field) -> None:
+    """A field that says it is uniform must have no gradient: otherwise the model would
+    silently drop the magnet forces it skips for uniform fields."""
+    from ..errors import InputError
+
+    for t in (0.0, 1.0):
+        if np.any(np.asarray(field.gradient(t, UNIFORM_PROBES)) != 0):
+            raise InputError(
+                f"field {type(field).__name__} declares uniform = True but its gradient is not zero; "
+                "a field that varies in space must say uniform = False."
+            )
+
+
+def elastic_jacobian(n_links: int, k: float) -> np.ndarray:
+    """``d tau_springs / d y``, ``(N, N + 2)`` (no dependence on the position)."""
+    d = np.zeros((n_links, n_links + 2))
+    d[:, 2:] = elastic.joint_torque_derivative(n_links, k)
+    return d
 
 
 @dataclass(frozen=True)
@@ -34,31 +68,47 @@ class FilamentModel:
 
     n_links: int
     spring_constant: float
-    drag: ResistiveForceTheory = dc_field(default_factory=ResistiveForceTheory)
-    field: object = dc_field(default_factory=OscillatingField)
-    sources: Sequence[object] = ()
-    left_end: object = dc_field(default_factory=FreeEnd)
+    drag: Hydrodynamics = dc_field(default_factory=ResistiveForceTheory)
+    field: Field = PAPER_FIELD
+    sources: Sequence[LoadSource] = ()
+    left_end: EndCondition = dc_field(default_factory=FreeEnd)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sources", tuple(self.sources))
+        check_piece(self.drag, Hydrodynamics, "hydrodynamics")
+        check_piece(self.field, UniformFieldProtocol if _declares_uniform(self.field) else Field, "field")
+        if _declares_uniform(self.field):
+            _check_uniform(self.field)
+        for source in self.sources:
+            check_piece(source, LoadSource, "load source")
+        check_piece(self.left_end, EndCondition, "end condition")
+        if type(self.drag) is ResistiveForceTheory:
+            solver = "rft"  # the seed's filament: its own kernels, bit for bit
+        elif self.drag.local:
+            solver = "blocks"
+        else:
+            solver = "dense"
+        object.__setattr__(self, "_solver", solver)
 
     @classmethod
     def from_params(cls, params: FilamentParams) -> FilamentModel:
-        """The two-magnet filament of seed §2 in the field ``B = (1, sin t)``."""
+        """The two-magnet filament of seed §2 in ``params``' field (default the seed's,
+        ``B = (1, sin t)``)."""
         magnets = EndMagnets(left=params.left_moment, right=params.right_moment)
         return cls(
             n_links=params.n_links,
             spring_constant=params.spring_constant,
             drag=ResistiveForceTheory(params.drag_ratio),
-            field=OscillatingField(),
+            field=PAPER_FIELD if params.field is None else params.field.build(),
             sources=(magnets,),
         )
 
     # ------------------------------------------------------------------ applied loads
     def _sum_of_sources(self, method: str, shape: tuple, t: float, y) -> np.ndarray:
-        """Sum of ``source.<method>(t, y, field)`` over the sources that have it."""
+        """Sum of ``source.<method>(t, y, field)`` over the sources (all have it: checked)."""
         total = np.zeros(shape)
         for source in self.sources:
-            load = getattr(source, method, None)
-            if load is not None:
-                total += load(t, y, self.field)
+            total += getattr(source, method)(t, y, self.field)
         return total
 
     def source_torques(self, t: float, y) -> np.ndarray:
@@ -79,14 +129,14 @@ class FilamentModel:
 
         Zero in a uniform field (skipped there: it is on the hot path).
         """
-        if getattr(self.field, "uniform", False):
+        if self.field.uniform:
             return np.zeros((self.n_links, 2))
         return self._sum_of_sources("forces", (self.n_links, 2), t, y)
 
     def source_force_jacobian(self, t: float, y) -> np.ndarray:
         """``d f / d y`` of :meth:`source_forces`, shape ``(N, 2, N + 2)``."""
         shape = (self.n_links, 2, self.n_links + 2)
-        if getattr(self.field, "uniform", False):
+        if self.field.uniform:
             return np.zeros(shape)
         return self._sum_of_sources("force_jacobian", shape, t, y)
 
@@ -98,6 +148,8 @@ class FilamentModel:
     def rhs(self, t: float, y) -> np.ndarray:
         """``dy/dt`` by the ``O(N)`` mobility solve (compiled; springs added in the kernel)."""
         y = np.asarray(y, dtype=float)
+        if self._solver != "rft":
+            return self._rhs_general(t, y)
         out = np.empty(self.n_links + 2)
         prescribed, v0 = self._left(t)
         mobility._fast_rhs(
@@ -127,13 +179,48 @@ class FilamentModel:
         )
 
     def rhs_dense(self, t: float, y) -> np.ndarray:
-        """``dy/dt`` by the dense reference formulation of seed eqs. 5-7."""
-        v1, omega = mobility.dense_velocities(*self._mobility_problem(t, y))
+        """``dy/dt`` by the dense reference formulation of seed eqs. 5-7 (any hydrodynamics)."""
+        if self._solver == "rft":
+            v1, omega = mobility.dense_velocities(*self._mobility_problem(t, y))
+        else:
+            theta, _, _, tau, left, force = self._mobility_problem(t, y)
+            v1, omega = mobility.resistance_velocities(theta, self.drag.resistance(theta), tau, left, force)
         return geometry.pack(v1, omega)
+
+    def _rhs_general(self, t: float, y) -> np.ndarray:
+        if self._solver == "dense":
+            return self.rhs_dense(t, y)
+        theta, _, _, tau, left, force = self._mobility_problem(t, y)
+        v1, omega, _ = mobility.block_velocities(theta, self.drag.link_blocks(theta), tau, left, force)
+        return geometry.pack(v1, omega)
+
+    def _jacobian_general(self, t: float, y) -> np.ndarray:
+        if self._solver == "dense":
+            # A non-local mobility has no exact Jacobian here yet: central differences.
+            cols = []
+            for j in range(y.size):
+                h = FD_STEP * max(1.0, abs(y[j]))
+                e = np.zeros_like(y)
+                e[j] = h
+                cols.append((self.rhs_dense(t, y + e) - self.rhs_dense(t, y - e)) / (2 * h))
+            return np.stack(cols, axis=-1)
+        theta, _, _, tau, left, force = self._mobility_problem(t, y)
+        dtau = elastic_jacobian(self.n_links, self.spring_constant) + self.source_torque_jacobian(t, y)
+        return mobility.block_jacobian(
+            theta,
+            self.drag.link_blocks(theta),
+            tau,
+            dtau,
+            left,
+            force,
+            self.source_force_jacobian(t, y),
+        )
 
     def jacobian(self, t: float, y) -> np.ndarray:
         """Exact ``d(dy/dt)/dy``, ``(N + 2, N + 2)``, in ``O(N**2)``."""
         y = np.asarray(y, dtype=float)
+        if self._solver != "rft":
+            return self._jacobian_general(t, y)
         J = np.empty((self.n_links + 2, self.n_links + 2))
         prescribed, v0 = self._left(t)
         mobility._fast_rhs_jacobian(
@@ -156,31 +243,47 @@ class FilamentModel:
         """Node velocities ``(N+1, 2)``, ``omega (N,)`` and joint forces ``(N+1, 2)``."""
         problem = self._mobility_problem(t, y)
         theta = problem[0]
-        v1, omega, lam = mobility.fast_velocities(*problem)
+        _, _, _, tau, left, force = problem
+        if self._solver == "rft":
+            v1, omega, lam = mobility.fast_velocities(*problem)
+        elif self._solver == "blocks":
+            v1, omega, lam = mobility.block_velocities(theta, self.drag.link_blocks(theta), tau, left, force)
+        else:
+            v1, omega, lam = *geometry.unpack(self.rhs_dense(t, y)), None
         ell = 1.0 / self.n_links
         vel = np.zeros((self.n_links + 1, 2))
         vel[0] = v1
         vel[1:] = v1 + np.cumsum(ell * omega[:, None] * geometry.normals(theta), axis=0)
+        if lam is None:  # only the external force on node 0 (the reaction) is known here
+            lam = np.zeros((self.n_links + 1, 2))
+            lam[0] = -(self._link_loads(theta, vel[:-1], omega)[0].sum(axis=0) + force.sum(axis=0))
         return vel, omega, lam
 
+    def _link_loads(self, theta, v, omega):
+        """Hydrodynamic force ``(N, 2)`` and torque about the left node ``(N,)`` per link."""
+        if self.drag.local:
+            return link_loads(self.drag.link_blocks(theta), v, omega)
+        q = np.concatenate([v, omega[:, None]], axis=1).ravel()
+        loads = -(self.drag.resistance(theta) @ q).reshape(-1, 3)
+        return loads[:, :2], loads[:, 2]
+
     def hydrodynamic_force(self, t: float, y) -> np.ndarray:
-        """Total RFT force on the filament ``int f^h ds``, shape ``(2,)``."""
+        """Total hydrodynamic force on the filament (and heads) ``int f^h ds``, shape ``(2,)``."""
         _, theta = geometry.unpack(y)
         vel, omega, _ = self.state_velocities(t, y)
-        f, _ = self.drag.link_force_torque(theta, vel[:-1], omega, 1.0 / self.n_links)
+        f, _ = self._link_loads(theta, vel[:-1], omega)
         return f.sum(axis=0)
 
     def power_balance(self, t: float, y) -> dict[str, float]:
         """Power of the sources, viscous dissipation and elastic energy rate at ``(t, y)``."""
         _, theta = geometry.unpack(y)
         vel, omega, lam = self.state_velocities(t, y)
-        ell = 1.0 / self.n_links
         source_tau = self.source_torques(t, y)
         input_power = float(source_tau @ omega)
         # external forces act at the left node of their link
         input_power += float(np.sum(self.source_forces(t, y) * vel[:-1]))
         # A prescribed end does work through its reaction force on node 0.
         input_power += float(lam[0] @ vel[0])
-        dissipation = float(self.drag.link_dissipation(theta, vel[:-1], omega, ell).sum())
+        dissipation = float(self.drag.link_dissipation(theta, vel[:-1], omega).sum())
         energy_rate = float(self.spring_constant * np.diff(theta) @ np.diff(omega))
         return {"input": input_power, "dissipation": dissipation, "elastic_rate": energy_rate}

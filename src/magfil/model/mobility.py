@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .drag import block_diagonal, rft_link_blocks, rft_moments
 from .geometry import normals, tangents
 
 
@@ -57,12 +58,25 @@ def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=No
     (v1, omega) : left-end velocity ``(2,)`` and link angular velocities ``(N,)``.
     """
     theta = np.asarray(theta, dtype=float)
+    R = block_diagonal(*rft_link_blocks(theta, 1.0 / theta.size, xi_perp, xi_par)[:3])
+    return resistance_velocities(theta, R, tau, left_velocity, force)
+
+
+def resistance_velocities(theta, resistance, tau, left_velocity=None, force=None):
+    """Dense solve of seed eqs. 5-7 for any hydrodynamics, local or not.
+
+    ``resistance (3N, 3N)`` maps the links' generalised velocities ``q`` (per link: its
+    left node's velocity and its angular velocity) to minus their hydrodynamic force and
+    torque about the left node (:class:`~magfil.model.protocols.Hydrodynamics`); the other
+    arguments and the result are those of :func:`dense_velocities`.
+    """
+    theta = np.asarray(theta, dtype=float)
     n = theta.size
     ell = 1.0 / n
     m = n + 2  # unknowns u = (v1x, v1y, omega_1..omega_N)
-    t, nrm = tangents(theta), normals(theta)
+    nrm = normals(theta)
     x = np.zeros((n + 1, 2))
-    x[1:] = np.cumsum(ell * t, axis=0)
+    x[1:] = np.cumsum(ell * tangents(theta), axis=0)
 
     # Velocity of each link's left end as a linear map of u: E (N, 2, m) (eq. 2).
     E = np.zeros((n, 2, m))
@@ -71,14 +85,12 @@ def dense_velocities(theta, xi_perp: float, xi_par: float, tau, left_velocity=No
     for i in range(1, n):
         E[i] = E[i - 1]
         E[i, :, 2 + i - 1] += ell * nrm[i - 1]
-    W = np.zeros((n, m))
-    W[np.arange(n), 2 + np.arange(n)] = 1.0
-
-    # RFT force (eq. 3) and torque about the link's left end (eq. 4) as maps of u.
-    R = xi_perp * nrm[:, :, None] * nrm[:, None, :] + xi_par * t[:, :, None] * t[:, None, :]
-    F = -ell * np.einsum("iab,ibm->iam", R, E) - 0.5 * ell**2 * xi_perp * nrm[:, :, None] * W[:, None, :]
-    nE = np.einsum("ia,iam->im", nrm, E)
-    Th = -xi_perp * (0.5 * ell**2 * nE + ell**3 / 3.0 * W)
+    Q = np.zeros((n, 3, m))  # q = Q u
+    Q[:, :2] = E
+    Q[np.arange(n), 2, 2 + np.arange(n)] = 1.0
+    # Hydrodynamic force (eq. 3) and torque about each left end (eq. 4) as maps of u.
+    loads = -(np.asarray(resistance, dtype=float) @ Q.reshape(3 * n, m)).reshape(n, 3, m)
+    F, Th = loads[:, :2], loads[:, 2]
 
     # Torque about node p of links p..N-1 = sum_{i>=p} [Th_i + (x_i - x_p) x F_i].
     xF = x[:n, 0, None] * F[:, 1, :] - x[:n, 1, None] * F[:, 0, :]
@@ -118,8 +130,7 @@ def _factorize(ct, st, ell, xi_perp, xi_par, K, g, d):
     K[n, 0] = 0.0
     K[n, 1] = 0.0
     K[n, 2] = 0.0
-    h2 = 0.5 * ell * ell * xi_perp
-    h3 = ell * ell * ell * xi_perp / 3.0
+    h2, h3 = rft_moments(ell, xi_perp)
     for i in range(n - 1, -1, -1):
         tx, ty = ct[i], st[i]
         nx, ny = -ty, tx
@@ -268,7 +279,7 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
     domega = np.empty(n)
     dtau_col = np.empty(n)
     zero_v = np.zeros(2)
-    h2 = 0.5 * ell * ell * xi_perp
+    h2, _ = rft_moments(ell, xi_perp)
     for col in range(n + 2):
         for i in range(n):
             dtau_col[i] = dtau[i, col]
@@ -337,6 +348,139 @@ def fast_jacobian(
         theta,
         float(xi_perp),
         float(xi_par),
+        np.ascontiguousarray(tau, dtype=float),
+        f,
+        np.ascontiguousarray(dtau, dtype=float),
+        df,
+        prescribed,
+        v0,
+        J,
+    )
+    return J
+
+
+# ------------------------------------------------------- fast path, any local hydrodynamics
+# The same recursion with each link's resistance given as blocks (Rvv (N, 2, 2), Rvw (N, 2),
+# Rww (N,)) instead of the RFT formulas: ``g_i = l K_{i+1} n_i + Rvw_i``,
+# ``d_i = Rww_i + l**2 n_i.K_{i+1} n_i``, ``K_i = K_{i+1} + Rvv_i - g g^T / d``.
+# :func:`_solve_loads` only reads ``K, g, d`` and is shared. The seed's RFT filament keeps
+# the kernels above (bit for bit); these serve e.g. a filament with heads (:mod:`.heads`).
+@njit(cache=True)
+def _factorize_blocks(ct, st, ell, Rvv, Rvw, Rww, K, g, d):
+    n = ct.shape[0]
+    K[n, 0] = 0.0
+    K[n, 1] = 0.0
+    K[n, 2] = 0.0
+    for i in range(n - 1, -1, -1):
+        nx, ny = -st[i], ct[i]
+        kxx, kxy, kyy = K[i + 1, 0], K[i + 1, 1], K[i + 1, 2]
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        gx = ell * knx + Rvw[i, 0]
+        gy = ell * kny + Rvw[i, 1]
+        di = Rww[i] + ell * ell * (nx * knx + ny * kny)
+        g[i, 0] = gx
+        g[i, 1] = gy
+        d[i] = di
+        K[i, 0] = kxx + Rvv[i, 0, 0] - gx * gx / di
+        K[i, 1] = kxy + Rvv[i, 0, 1] - gx * gy / di
+        K[i, 2] = kyy + Rvv[i, 1, 1] - gy * gy / di
+
+
+@njit(cache=True)
+def _block_base(theta, Rvv, Rvw, Rww, tau, force, prescribed, v0):
+    n = theta.shape[0]
+    ell = 1.0 / n
+    ct, st = np.cos(theta), np.sin(theta)
+    K = np.empty((n + 1, 3))
+    g = np.empty((n, 2))
+    d = np.empty(n)
+    _factorize_blocks(ct, st, ell, Rvv, Rvw, Rww, K, g, d)
+    vel = np.empty((n + 1, 2))
+    lam = np.empty((n + 1, 2))
+    omega = np.empty(n)
+    c = np.empty((n + 1, 2))
+    b = np.empty(n)
+    _solve_loads(ct, st, ell, K, g, d, tau, force, np.zeros((n, 2)), prescribed, v0, vel, omega, lam, c, b)
+    return ct, st, K, g, d, vel, omega, lam, c, b
+
+
+@njit(cache=True)
+def _block_jacobian(theta, Rvv, Rvw, Rww, dRvv, dRvw, dRww, tau, f, dtau, df, prescribed, v0, J):
+    """Exact ``d(v1, omega)/d(state)`` into ``J``; ``dR*`` are the blocks' derivatives in
+    each link's own angle (local hydrodynamics: link i's resistance depends on theta_i only)."""
+    n = theta.shape[0]
+    ell = 1.0 / n
+    ct, st, K, g, d, vel, omega, lam, c, b = _block_base(theta, Rvv, Rvw, Rww, tau, f, prescribed, v0)
+    force = np.empty((n, 2))
+    kappa = np.zeros((n, 2))
+    dvel = np.empty((n + 1, 2))
+    dlam = np.empty((n + 1, 2))
+    domega = np.empty(n)
+    dtau_col = np.empty(n)
+    zero_v = np.zeros(2)
+    for col in range(n + 2):
+        for i in range(n):
+            dtau_col[i] = dtau[i, col]
+            force[i, 0] = df[i, 0, col]
+            force[i, 1] = df[i, 1, col]
+        j = col - 2
+        if j >= 0:
+            # d/dtheta_j of link j's residuals at fixed velocities and joint forces:
+            # force  -(dRvv v + dRvw omega); torque -(dRvw . v + dRww omega) + l t . Lambda_{j+1}.
+            tx, ty = ct[j], st[j]
+            vx, vy = vel[j, 0], vel[j, 1]
+            w = omega[j]
+            force[j, 0] += -(dRvv[j, 0, 0] * vx + dRvv[j, 0, 1] * vy + dRvw[j, 0] * w)
+            force[j, 1] += -(dRvv[j, 1, 0] * vx + dRvv[j, 1, 1] * vy + dRvw[j, 1] * w)
+            dtau_col[j] += -(dRvw[j, 0] * vx + dRvw[j, 1] * vy + dRww[j] * w)
+            dtau_col[j] += ell * (tx * lam[j + 1, 0] + ty * lam[j + 1, 1])
+            kappa[j, 0] = -ell * w * tx
+            kappa[j, 1] = -ell * w * ty
+        _solve_loads(
+            ct, st, ell, K, g, d, dtau_col, force, kappa, prescribed, zero_v, dvel, domega, dlam, c, b
+        )
+        J[0, col] = dvel[0, 0]
+        J[1, col] = dvel[0, 1]
+        for i in range(n):
+            J[2 + i, col] = domega[i]
+        if j >= 0:
+            kappa[j, 0] = 0.0
+            kappa[j, 1] = 0.0
+
+
+def _blocks_args(blocks):
+    return tuple(np.ascontiguousarray(b, dtype=float) for b in blocks)
+
+
+def block_velocities(theta, blocks, tau, left_velocity=None, force=None):
+    """``O(N)`` solve with local link resistance ``blocks`` (the six arrays of
+    :meth:`~magfil.model.protocols.Hydrodynamics.link_blocks`, the first three used).
+
+    Returns ``(v1 (2,), omega (N,), joint_forces (N+1, 2))`` like :func:`fast_velocities`.
+    """
+    theta = np.ascontiguousarray(theta, dtype=float)
+    prescribed = left_velocity is not None
+    v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    f = np.zeros((theta.size, 2)) if force is None else np.ascontiguousarray(force, dtype=float)
+    Rvv, Rvw, Rww = _blocks_args(blocks[:3])
+    out = _block_base(theta, Rvv, Rvw, Rww, np.ascontiguousarray(tau, dtype=float), f, prescribed, v0)
+    vel, omega, lam = out[5], out[6], out[7]
+    return vel[0].copy(), omega, lam
+
+
+def block_jacobian(theta, blocks, tau, dtau, left_velocity=None, force=None, dforce=None):
+    """Exact Jacobian ``(N+2, N+2)`` of :func:`block_velocities` with respect to the state."""
+    theta = np.ascontiguousarray(theta, dtype=float)
+    n = theta.size
+    J = np.empty((n + 2, n + 2))
+    prescribed = left_velocity is not None
+    v0 = np.zeros(2) if left_velocity is None else np.asarray(left_velocity, dtype=float)
+    f = np.zeros((n, 2)) if force is None else np.ascontiguousarray(force, dtype=float)
+    df = np.zeros((n, 2, n + 2)) if dforce is None else np.ascontiguousarray(dforce, dtype=float)
+    _block_jacobian(
+        theta,
+        *_blocks_args(blocks),
         np.ascontiguousarray(tau, dtype=float),
         f,
         np.ascontiguousarray(dtau, dtype=float),
