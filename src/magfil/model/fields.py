@@ -121,8 +121,8 @@ class SquareField(UniformField):
     """A smoothed square wave: ``B(t) = (bx, by tanh(sin(w t) / delta) / tanh(1 / delta))``.
 
     ``sharpness = delta``: the y-component switches sign at each zero of ``sin w t`` and
-    goes from -0.8 by to +0.8 by in the rise time ``2 artanh(0.8) delta / w ~= 2.197 delta / w``
-    (:meth:`rise_time`). As ``delta -> 0`` it tends to ``by sign(sin w t)``; the peak is
+    goes from -0.8 by to +0.8 by in the rise time (:meth:`rise_time`)
+    ``2 arcsin(delta artanh(0.8 tanh(1/delta))) / w ~= 2 artanh(0.8) delta / w = 2.197 delta / w``. As ``delta -> 0`` it tends to ``by sign(sin w t)``; the peak is
     ``by`` for every ``delta``.
     """
 
@@ -139,7 +139,8 @@ class SquareField(UniformField):
 
     def rise_time(self) -> float:
         """Time for ``B_y`` to go from -80 % to +80 % of its peak at a zero crossing."""
-        return 2.0 * math.atanh(0.8) * self.sharpness / self.frequency
+        x = self.sharpness * math.atanh(0.8 * math.tanh(1.0 / self.sharpness))
+        return 2.0 * math.asin(min(1.0, x)) / self.frequency
 
     def value(self, t: float) -> tuple[float, float]:
         s = math.sin(self.frequency * t)
@@ -243,25 +244,21 @@ class DipoleField:
     def hessian(self, t: float, points) -> np.ndarray:
         """``d2B_i/dx_j dx_k``, shape ``(P, 2, 2, 2)``, symmetric in ``i, j, k`` (B = grad phi)::
 
-            3 (m_i d_jk + m_j d_ik + m_k d_ij) / r**5
-            - 15 [m_i r_j r_k + m_j r_i r_k + m_k r_i r_j + (m . r)(d_ij r_k + d_ik r_j + d_jk r_i)] / r**7
-            + 105 (m . r) r_i r_j r_k / r**9
+        3 (m_i d_jk + m_j d_ik + m_k d_ij) / r**5
+        - 15 [m_i r_j r_k + m_j r_i r_k + m_k r_i r_j + (m . r)(d_ij r_k + d_ik r_j + d_jk r_i)] / r**7
+        + 105 (m . r) r_i r_j r_k / r**9
         """
         m = self.moment(t)
         r, dist = self._relative(points)
         mr = r @ m
         d = np.eye(2)
-        sym_md = (
-            np.einsum("i,jk->ijk", m, d) + np.einsum("j,ik->ijk", m, d) + np.einsum("k,ij->ijk", m, d)
-        )
+        sym_md = np.einsum("i,jk->ijk", m, d) + np.einsum("j,ik->ijk", m, d) + np.einsum("k,ij->ijk", m, d)
         rr_m = (
             np.einsum("i,pj,pk->pijk", m, r, r)
             + np.einsum("j,pi,pk->pijk", m, r, r)
             + np.einsum("k,pi,pj->pijk", m, r, r)
         )
-        dr = (
-            np.einsum("ij,pk->pijk", d, r) + np.einsum("ik,pj->pijk", d, r) + np.einsum("jk,pi->pijk", d, r)
-        )
+        dr = np.einsum("ij,pk->pijk", d, r) + np.einsum("ik,pj->pijk", d, r) + np.einsum("jk,pi->pijk", d, r)
         rrr = np.einsum("pi,pj,pk->pijk", r, r, r)
         inv = dist[:, None, None, None]
         return (

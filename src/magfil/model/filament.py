@@ -31,7 +31,9 @@ from .protocols import EndCondition, Field, Hydrodynamics, LoadSource, UniformFi
 
 _NO_VELOCITY = np.zeros(2)
 FD_STEP = 1e-7  # Relative step of the difference Jacobian of a non-local hydrodynamics.
-UNIFORM_PROBES = np.array([[0.0, 0.0], [1.0, 0.5], [-3.0, 2.0]])  # where a uniform field must have no gradient
+UNIFORM_PROBES = np.array(
+    [[0.0, 0.0], [1.0, 0.5], [-3.0, 2.0]]
+)  # where a uniform field must have no gradient
 
 
 def _declares_uniform(field) -> bool:

@@ -134,4 +134,3 @@ def head_moments(left_moment: float, right_moment: float, heads, n_links: int) -
     return LinkMoments(
         (LinkMoment(0, left_moment, at["left"]), LinkMoment(n_links - 1, right_moment, at["right"]))
     )
-

@@ -1,0 +1,314 @@
+"""Issue #8, the open model: typed pieces, named fields, any magnetisation, heads.
+
+Independent truths used: the seed's numbers recorded before the refactor (bit for bit), a
+rigid rod's rotation in a rotating field (phase lag below step-out, Adler's slip rate above
+it), the rod-plus-sphere rotational resistance in closed form, the power balance, finite
+differences of the loads, and the dense reference solve against the O(N) recursion.
+"""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from magfil import FilamentParams, SolverOptions, simulate
+from magfil.errors import InputError
+from magfil.model import (
+    EndMagnets,
+    FilamentModel,
+    HeadedDrag,
+    LinkMoment,
+    LinkMoments,
+    MagnetisedSegment,
+    PinnedEnd,
+    ResistiveForceTheory,
+    SphereHead,
+    geometry,
+    make_field,
+)
+from magfil.model.fields import PAPER_FIELD, DipoleField, SquareField
+from magfil.model.heads import head_moments
+from magfil.params import FieldSpec
+
+# D after 5 periods, recorded on branch main (14f2f80) before any change of issue #8.
+PAPER_POINTS = [
+    (dict(sperm_number=2.5, n_links=20), 0.10141520927407736),
+    (dict(sperm_number=1.7, m0_fraction=0.05, polarity="opposite", n_links=20), 0.08594505885166885),
+    (dict(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=20), -0.11241870305585752),
+]
+
+
+def bent_state(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return geometry.pack(rng.normal(scale=0.1, size=2), np.cumsum(rng.normal(scale=0.3, size=n)) / np.sqrt(n))
+
+
+def fd_jacobian(fun, y, h=1e-6):
+    return np.stack([(fun(y + h * e) - fun(y - h * e)) / (2 * h) for e in np.eye(y.size)], axis=-1)
+
+
+# ------------------------------------------------------------------ the paper does not move
+@pytest.mark.parametrize(("point", "recorded"), PAPER_POINTS)
+def test_paper_displacements_are_unchanged(point, recorded):
+    D = simulate(FilamentParams(**point), periods=5).displacement_per_cycle()
+    assert abs(D - recorded) <= 1e-12
+
+
+def test_the_general_pieces_reproduce_the_paper_model_bit_for_bit():
+    p = FilamentParams(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=16)
+    paper = FilamentModel.from_params(p)
+    moments = LinkMoments((LinkMoment(0, p.left_moment, 0.0), LinkMoment(-1, p.right_moment, 1.0)))
+    general = dataclasses.replace(paper, field=make_field("oscillating", bx=1.0, by=1.0), sources=(moments,))
+    no_heads = dataclasses.replace(paper, drag=HeadedDrag(ResistiveForceTheory(p.drag_ratio)))
+    for seed in range(3):
+        y, t = bent_state(16, seed), 0.7 + seed
+        assert np.array_equal(general.rhs(t, y), paper.rhs(t, y))
+        assert np.array_equal(general.jacobian(t, y), paper.jacobian(t, y))
+        # a head-less HeadedDrag goes through the block recursion: same numbers to round-off
+        np.testing.assert_allclose(no_heads.rhs(t, y), paper.rhs(t, y), rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(no_heads.jacobian(t, y), paper.jacobian(t, y), rtol=1e-10, atol=1e-11)
+
+
+# ------------------------------------------------------------------ typed extension points
+class _TorqueOnly:
+    def torques(self, t, y, field):
+        return np.zeros(geometry.unpack(y)[1].shape[0])
+
+    def forces(self, t, y, field):
+        return np.zeros((geometry.unpack(y)[1].shape[0], 2))
+
+
+def test_a_source_without_jacobians_is_refused_with_one_message():
+    with pytest.raises(InputError, match="torque_jacobian, force_jacobian") as info:
+        FilamentModel(n_links=4, spring_constant=1.0, sources=(_TorqueOnly(),))
+    assert "load source _TorqueOnly lacks" in str(info.value)
+
+
+def test_pieces_lacking_members_are_refused():
+    with pytest.raises(InputError, match="field object lacks uniform, __call__, gradient, hessian"):
+        FilamentModel(n_links=4, spring_constant=1.0, field=object())
+    with pytest.raises(InputError, match="end condition object lacks left_velocity"):
+        FilamentModel(n_links=4, spring_constant=1.0, left_end=object())
+    with pytest.raises(InputError, match="hydrodynamics object lacks local, resistance"):
+        FilamentModel(n_links=4, spring_constant=1.0, drag=object())
+
+
+def test_a_dipole_cannot_be_declared_uniform():
+    with pytest.raises(TypeError):
+        DipoleField(uniform=True)
+
+    @dataclasses.dataclass(frozen=True)
+    class Lying(DipoleField):
+        uniform = True  # claims uniformity, has a gradient
+
+        def value(self, t):
+            return (1.0, 0.0)
+
+    with pytest.raises(InputError, match="declares uniform = True but its gradient is not zero"):
+        FilamentModel(n_links=4, spring_constant=1.0, field=Lying())
+
+
+# ------------------------------------------------------------------ exact load Jacobians
+def dipole_model(n=10, sources=None):
+    p = FilamentParams(sperm_number=2.0, m0_fraction=0.3, polarity="opposite", n_links=n)
+    field = make_field("dipole", position=[-0.6, 0.4], m_static=[0.3, 0.1], m_oscillating=[0.05, -0.2])
+    model = FilamentModel.from_params(p)
+    return dataclasses.replace(model, field=field, sources=sources or model.sources)
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        EndMagnets(left=-0.3, right=0.7),
+        LinkMoments((LinkMoment(3, 0.4, 0.25), LinkMoment(-1, -0.2, 1.3))),
+        MagnetisedSegment(0.55, 1.0, 0.8, profile=lambda s: 1 + s),
+    ],
+)
+def test_magnet_load_jacobians_are_exact_in_a_dipole_field(source):
+    model = dipole_model(sources=(source,))
+    y, t = bent_state(10, 4), 0.9
+    for exact, fun in (
+        (source.torque_jacobian(t, y, model.field), lambda z: source.torques(t, z, model.field)),
+        (source.force_jacobian(t, y, model.field), lambda z: source.forces(t, z, model.field)),
+    ):
+        fd = fd_jacobian(fun, y)
+        assert np.abs(exact).max() > 1e-3
+        np.testing.assert_allclose(exact, fd, rtol=1e-7, atol=1e-8 * np.abs(exact).max())
+
+
+def test_model_jacobian_in_a_dipole_field_matches_the_dense_reference():
+    model = dipole_model()
+    y, t = bent_state(10, 2), 1.1
+    J = model.jacobian(t, y)
+    fd = fd_jacobian(lambda z: model.rhs_dense(t, z), y)
+    np.testing.assert_allclose(J, fd, rtol=1e-7, atol=1e-8 * np.abs(J).max())
+
+
+# ------------------------------------------------------------------ fields by name
+def test_fieldspec_round_trips_and_the_seed_keeps_its_dict():
+    p = FilamentParams(sperm_number=2.0)
+    assert "field" not in p.to_dict()  # old readers and old sweep hashes see no change
+    assert FilamentParams(sperm_number=2.0, field={"kind": "oscillating"}) == p
+    q = FilamentParams(sperm_number=2.0, field={"kind": "dipole", "position": [-5, 1]})
+    back = FilamentParams.from_dict(json.loads(json.dumps(q.to_dict())))
+    assert back == q and hash(back) == hash(q)
+    assert back.to_dict()["field"] == {"kind": "dipole", "position": [-5.0, 1.0]}
+    with pytest.raises(InputError, match="unknown 'rotating' field key"):
+        FieldSpec.of("rotating", speed=2)
+    with pytest.raises(InputError, match="field kind must be one of"):
+        FieldSpec.of("spiral")
+    with pytest.raises(InputError, match="frequency must be > 0"):
+        FieldSpec.of("rotating", frequency=0)
+
+
+def test_fourier_with_one_harmonic_is_the_seed_field():
+    fourier = make_field("fourier", mean=[1.0, 0.0], sin_y=[1.0])
+    for t in np.linspace(0, 7, 29):
+        assert fourier.value(t) == PAPER_FIELD.value(t)
+    p = FilamentParams(sperm_number=2.5, n_links=20)
+    q = p.replace(field={"kind": "fourier", "mean": [1.0, 0.0], "sin_y": [1.0]})
+    assert simulate(q, periods=3).displacement_per_cycle() == simulate(p, periods=3).displacement_per_cycle()
+
+
+def test_oscillating_with_general_amplitudes():
+    f = make_field("oscillating", bx=0.5, by=2.0, frequency=3.0)
+    assert f.value(0.4) == pytest.approx((0.5, 2.0 * math.sin(1.2)), abs=1e-15)
+    assert make_field("oscillating") == PAPER_FIELD
+
+
+def test_square_field_tends_to_a_square_wave():
+    t = np.linspace(0.0, 2 * np.pi, 4001)[:-1]
+    target = np.sign(np.sin(t))
+    errors = []
+    for delta in (0.1, 0.01):
+        f = SquareField(sharpness=delta)
+        by = np.array([f.value(s)[1] for s in t])
+        assert by.max() == pytest.approx(1.0, abs=1e-3)
+        errors.append(np.mean(np.abs(by - target)))
+    assert errors[1] < 0.15 * errors[0]  # L1 error ~ delta
+    f = SquareField(sharpness=0.05)
+    r = f.rise_time()  # -0.8 -> +0.8 about t = 0
+    assert f.value(-r / 2)[1] == pytest.approx(-0.8, rel=1e-12)
+    assert f.value(r / 2)[1] == pytest.approx(0.8, rel=1e-12)
+    assert r == pytest.approx(2 * math.atanh(0.8) * 0.05, rel=1e-3)  # small-delta estimate
+
+
+# ------------------------------------------------------------------ rotating field, rigid rod
+def rod_angle(result):
+    """Unwrapped angle of the (rigid) rod, from its end-to-end vector."""
+    nodes = result.nodes
+    d = nodes[:, -1] - nodes[:, 0]
+    return np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+
+
+def rigid_rod_run(mason, drag=None, periods=6, samples=40):
+    p = FilamentParams(sperm_number=0.1, mason_number=mason, n_links=4, field={"kind": "rotating"})
+    model = FilamentModel.from_params(p)
+    if drag is not None:
+        model = dataclasses.replace(model, drag=drag)
+    return simulate(p, periods=periods, samples_per_period=samples, model=model)
+
+
+def test_rigid_rod_turns_synchronously_with_the_phase_lag():
+    """Z theta' = Mn sin(t - theta) with Z = 1/12: below step-out (Mn > 1/12) the rod lags
+    the field by arcsin(1 / (12 Mn)); Mn = 1/6 gives pi/6."""
+    r = rigid_rod_run(1 / 6)
+    lag = r.times - rod_angle(r)
+    assert abs(lag[-1] - math.pi / 6) < 1e-3
+
+
+def test_rigid_rod_slips_above_step_out_at_the_adler_rate():
+    """Above step-out, phi' = 1 - 12 Mn sin(phi) is periodic with T_s = 2 pi / sqrt(1 - (12 Mn)**2),
+    and the rod's mean rate is 1 - sqrt(1 - (12 Mn)**2). Mn = sqrt(3)/24: T_s = 4 pi, rate 1/2."""
+    r = rigid_rod_run(math.sqrt(3) / 24, periods=8)
+    theta = rod_angle(r)
+    k = 2 * 40  # samples in T_s = 2 periods
+    rate = (theta[-1] - theta[-1 - k]) / (r.times[-1] - r.times[-1 - k])
+    assert abs(rate - 0.5) < 1e-3
+
+
+def rod_with_sphere(a, aspect=100.0):
+    """Closed form for a straight rod of length 1 with a sphere at s = 1 + a turning force-free:
+    s0 from zero net normal force, Z the rotational resistance about s0."""
+    mu = (math.log(aspect) + 0.5) / (4 * math.pi)
+    zt, zr = 6 * math.pi * a * mu, 8 * math.pi * a**3 * mu
+    s0 = (0.5 + zt * (1 + a)) / (1 + zt)
+    return (1 - s0) ** 3 / 3 + s0**3 / 3 + zt * (1 + a - s0) ** 2 + zr
+
+
+@pytest.mark.parametrize("a", [0.05, 0.1])
+def test_rigid_rod_with_a_head_against_the_closed_form(a):
+    Z = rod_with_sphere(a)
+    drag = HeadedDrag(heads=(SphereHead("right", a),))
+    sync = rigid_rod_run(2 * Z, drag=drag)  # lag arcsin(Z / Mn) = pi/6
+    assert abs((sync.times - rod_angle(sync))[-1] - math.pi / 6) < 1e-3
+    slip = rigid_rod_run(Z * math.sqrt(3) / 2, drag=drag, periods=8)  # T_s = 4 pi, rate 1/2
+    theta = rod_angle(slip)
+    assert abs((theta[-1] - theta[-81]) / (4 * math.pi) - 0.5) < 1e-3
+
+
+# ------------------------------------------------------------------ heads
+def headed_model(p, right=0.0, left=0.0, field=None):
+    heads = tuple(SphereHead(end, r) for end, r in (("left", left), ("right", right)) if r > 0)
+    model = FilamentModel.from_params(p)
+    sources = (head_moments(p.left_moment, p.right_moment, heads, p.n_links),)
+    return dataclasses.replace(
+        model,
+        drag=HeadedDrag(ResistiveForceTheory(p.drag_ratio), heads),
+        sources=sources,
+        field=field or model.field,
+    )
+
+
+def test_heads_fast_path_matches_dense_and_is_exact():
+    p = FilamentParams(sperm_number=2.0, m0_fraction=0.3, polarity="opposite", n_links=10)
+    field = make_field("dipole", position=[-0.6, 0.4], m_static=[0.3, 0.1], m_oscillating=[0.05, -0.2])
+    model = headed_model(p, right=0.08, left=0.05, field=field)
+    y, t = bent_state(10, 5), 0.4
+    np.testing.assert_allclose(model.rhs(t, y), model.rhs_dense(t, y), rtol=1e-11, atol=1e-12)
+    J = model.jacobian(t, y)
+    np.testing.assert_allclose(
+        J, fd_jacobian(lambda z: model.rhs_dense(t, z), y), rtol=1e-7, atol=1e-8 * abs(J).max()
+    )
+    pb = model.power_balance(t, y)
+    assert pb["input"] == pytest.approx(pb["dissipation"] + pb["elastic_rate"], rel=1e-10)
+    F = model.hydrodynamic_force(t, y) + model.source_forces(t, y).sum(axis=0)
+    np.testing.assert_allclose(F, 0.0, atol=1e-12)
+
+
+def test_a_vanishing_head_recovers_the_point_magnets():
+    """D(a) -> D(point magnets) linearly in the head radius a (the drag 6 pi mu a is linear)."""
+    p = FilamentParams(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=20)
+    D0 = simulate(p, periods=4).displacement_per_cycle()
+    dD = [
+        simulate(p, periods=4, model=headed_model(p, right=a)).displacement_per_cycle() - D0
+        for a in (1e-4, 1e-3)
+    ]
+    assert abs(dD[0]) < 5e-3 * abs(D0)
+    assert 8 < dD[1] / dD[0] < 12
+
+
+# ------------------------------------------------------------------ magnetisation, ends
+def test_magnetised_end_segment_in_a_uniform_field():
+    """On a straight filament in a uniform field, a segment's torque is its moment x B
+    whatever the profile, and it sits on the links that the segment covers."""
+    y = geometry.straight(10, angle=0.3)
+    for moment in (0.7, -0.7):
+        seg = MagnetisedSegment(0.75, 1.0, moment, profile=lambda s: s**2)
+        tau = seg.torques(0.5, y, PAPER_FIELD)
+        bx, by = PAPER_FIELD.value(0.5)
+        assert tau.sum() == pytest.approx(moment * (math.cos(0.3) * by - math.sin(0.3) * bx), rel=1e-12)
+        assert np.all(tau[:7] == 0) and np.all(tau[8:] != 0)
+
+
+def test_a_pinned_end_stays_put_and_the_pin_does_no_work():
+    p = FilamentParams(sperm_number=2.0, n_links=12)
+    model = dataclasses.replace(FilamentModel.from_params(p), left_end=PinnedEnd())
+    r = simulate(p, periods=2, model=model, options=SolverOptions(rtol=1e-8, atol=1e-8))
+    assert np.abs(r.nodes[:, 0]).max() == 0.0
+    y, t = r.states[-7], r.times[-7]
+    pb = model.power_balance(t, y)
+    assert pb["input"] == pytest.approx(pb["dissipation"] + pb["elastic_rate"], rel=1e-10)
+    assert np.abs(model.state_velocities(t, y)[0][1:]).max() > 1e-2  # the rest moves
