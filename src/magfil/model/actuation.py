@@ -159,9 +159,16 @@ class PointMoments:
         return tau, f, dtau, df
 
 
-@functools.lru_cache(maxsize=256)
 def _cached_moments(source: PointMoments, n_links: int) -> tuple[LinkMoment, ...]:
-    return source.moments(n_links)
+    """``source.moments(n_links)``, kept on the (frozen) source: it is on the hot path."""
+    cache = source.__dict__.get("_moments_cache")
+    if cache is None:
+        cache = {}
+        object.__setattr__(source, "_moments_cache", cache)
+    moms = cache.get(n_links)
+    if moms is None:
+        moms = cache[n_links] = tuple(source.moments(n_links))
+    return moms
 
 
 @functools.lru_cache(maxsize=256)
