@@ -312,3 +312,39 @@ def test_a_pinned_end_stays_put_and_the_pin_does_no_work():
     pb = model.power_balance(t, y)
     assert pb["input"] == pytest.approx(pb["dissipation"] + pb["elastic_rate"], rel=1e-10)
     assert np.abs(model.state_velocities(t, y)[0][1:]).max() > 1e-2  # the rest moves
+
+
+# ------------------------------------------------------------------ the CLI and sweep configs
+def test_cli_runs_a_named_field(capsys):
+    from magfil import cli
+
+    argv = ["run", "--field", "rotating", "--field-param", "frequency=1.5", "--sp", "2", "--links", "10"]
+    assert cli.main([*argv, "--periods", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["params"]["field"] == {"kind": "rotating", "frequency": 1.5}
+    assert cli.main(["run", "--field", "rotating", "--field-param", "speed=2", "--sp", "2"]) == 2
+    assert "unknown 'rotating' field key(s) 'speed'" in capsys.readouterr().err
+
+
+def test_sweep_config_with_a_dipole_field(tmp_path):
+    from magfil.sweep import SweepConfig
+    from magfil.sweep.store import point_key
+
+    dipole = {
+        "kind": "dipole",
+        "position": [-100.0, 0.0],
+        "m_static": [5e5, 0.0],
+        "m_oscillating": [0.0, -1e6],
+    }
+    data = {"grid": {"sperm_number": [2.0, 2.5]}, "fixed": {"n_links": 10}, "field": dipole, "periods": 2}
+    cfg = SweepConfig.from_dict(data, base_dir=tmp_path)
+    assert all(pt.params.field == FieldSpec.from_dict(dipole) for pt in cfg.points())
+    assert SweepConfig.from_dict(cfg.to_dict()).points() == cfg.points()
+    plain = SweepConfig.from_dict({k: v for k, v in data.items() if k != "field"})
+    assert point_key(cfg.points()[0].params, 2, 50, cfg.solver) != point_key(
+        plain.points()[0].params, 2, 50, cfg.solver
+    )
+    with pytest.raises(ValueError, match="field: unknown 'dipole' field key"):
+        SweepConfig.from_dict({**data, "field": {**dipole, "radius": 1}})
+    r = simulate(cfg.points()[0].params, periods=2)
+    assert np.isfinite(r.displacement_per_cycle())

@@ -33,6 +33,7 @@ _FLAG_OF = {
     "max_wall_seconds": "--max-wall-seconds",
     "sp": "--sp",
     "eps": "--eps",
+    "field": "--field",
 }
 
 
@@ -79,6 +80,43 @@ def _add_filament_args(p: argparse.ArgumentParser, sp_required: bool = True) -> 
     )
 
 
+def _add_field_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--field",
+        metavar="KIND",
+        default=None,
+        help="field by name: oscillating (default, the seed's (1, sin t)), rotating, elliptical, "
+        "square, fourier, dipole, none (docs/model.md)",
+    )
+    p.add_argument(
+        "--field-param",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="a parameter of --field, VALUE in JSON (e.g. frequency=2, position=[-5,0]); repeatable",
+    )
+
+
+def _field_from(args):
+    """The :class:`FieldSpec` named by ``--field`` and ``--field-param`` (``None`` without them)."""
+    from .params import FieldSpec
+
+    if args.field is None:
+        if args.field_param:
+            raise UsageError("--field-param needs --field KIND.")
+        return None
+    params = {}
+    for item in args.field_param:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise UsageError(f"--field-param must be KEY=VALUE, got {item!r}.")
+        try:
+            params[key] = json.loads(text)
+        except json.JSONDecodeError:
+            params[key] = text
+    return FieldSpec(args.field, params)
+
+
 def _add_solver_args(p: argparse.ArgumentParser) -> None:
     from .params import SolverOptions
 
@@ -107,6 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="simulate one filament and print its displacement per cycle D")
     _add_filament_args(run)
+    _add_field_args(run)
     run.add_argument("--periods", type=int, default=25, help="field periods to simulate, >= 2 (default 25)")
     run.add_argument("--samples", type=int, default=50, help="output samples per period (default 50)")
     _add_solver_args(run)
@@ -165,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ani = sub.add_parser("animate", help="make a GIF (and MP4 if possible) of one run")
     _add_filament_args(ani)
+    _add_field_args(ani)
     ani.add_argument("--periods", type=int, default=3, help="periods to show (default 3)")
     ani.add_argument("--skip", type=int, default=0, help="periods to simulate before showing (default 0)")
     ani.add_argument("--out", default="magfil.gif", help="output .gif or .mp4 (default magfil.gif)")
@@ -201,6 +241,7 @@ def _params_from(args):
         polarity=args.polarity,
         n_links=args.links,
         drag_ratio=args.gamma,
+        field=_field_from(args),
     )
 
 
@@ -249,6 +290,7 @@ def _cmd_run(args) -> int:
         print(
             f"Sp={p.sperm_number:g} M0={p.m0_fraction:g} polarity={p.polarity} Mn={p.mason_number:g} "
             f"N={p.n_links} gamma={p.drag_ratio:g}"
+            + ("" if p.field is None else f" field={json.dumps(p.field.to_dict())}")
         )
         print(f"D = {D:+.6f} per cycle (cycle {args.periods - 1}->{args.periods}), mode: {mode}")
         print(

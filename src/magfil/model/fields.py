@@ -386,10 +386,6 @@ def _none():
     return NoField()
 
 
-def _callable(function, gradient=None, hessian=None):
-    return CallableField(function, gradient, hessian)
-
-
 register_field("oscillating", _oscillating)
 register_field("rotating", RotatingField)
 register_field("elliptical", RotatingField)
@@ -397,6 +393,5 @@ register_field("square", SquareField)
 register_field("fourier", _fourier)
 register_field("dipole", _dipole)
 register_field("none", _none)
-register_field("callable", _callable)
 
 PAPER_FIELD = make_field("oscillating")  # seed §2.2: B = b e_x + b sin(wt) e_y, b = 1

@@ -19,6 +19,9 @@ The TOML layout (see ``docs/sweeps.md`` and ``examples/``)::
     n_links = 100
     [solver]
     rtol = 1e-7
+    [field]              # optional: the field of every point (default the seed's B = (1, sin t))
+    kind = "dipole"
+    position = [-10.0, 0.0]
     [output]
     path = "fig3a.nc"    # relative to the config file's folder
 """
@@ -34,14 +37,15 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from ..params import FilamentParams, SolverOptions
+from ..params import FieldSpec, FilamentParams, SolverOptions
 from ..validation import require_int as _require_int
 from ..validation import show as _show
 
-FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams))
+# The field is the [field] table of the whole sweep, not a value to put in [fixed] or [grid].
+FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams) if f.name != "field")
 SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
 GRID_KEYS = FILAMENT_FIELDS + ("periods",)  # fields that may span a grid axis
-TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "output")
+TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "field", "output")
 OUTPUT_KEYS = ("path",)
 LINSPACE_KEYS = ("start", "stop", "num")
 MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
@@ -82,6 +86,9 @@ class SweepConfig:
         The gathered NetCDF file; the point store is the folder ``<output>.points``.
     name
         A label carried into the dataset's attributes.
+    field
+        The field of every point (``None``: the seed's); the ``[field]`` table, a
+        :class:`~magfil.params.FieldSpec` in its dict form (``kind`` plus parameters).
 
     Examples
     --------
@@ -97,9 +104,12 @@ class SweepConfig:
     solver: SolverOptions = SolverOptions()
     output: Path = Path("sweep.nc")
     name: str = "sweep"
+    field: FieldSpec | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.field is not None:
+            set_(self, "field", _checked("field", FieldSpec.from_dict, self.field))
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: must be a non-empty string, got {self.name!r}.")
         set_(self, "periods", _checked("periods", _require_int, "periods", self.periods, MIN_PERIODS))
@@ -134,7 +144,7 @@ class SweepConfig:
             point = dict(zip(self.grid, values, strict=True))
             periods = point.pop("periods", self.periods)
             try:
-                params = FilamentParams(**self.fixed, **point)
+                params = FilamentParams(**self.fixed, **point, field=self.field)
             except ValueError as exc:
                 raise ValueError(f"grid point {point}: {exc}") from None
             points.append(GridPoint(index=index, params=params, periods=periods))
@@ -183,6 +193,8 @@ class SweepConfig:
         data["grid"] = {k: list(v) for k, v in self.grid.items()}
         data["fixed"] = dict(self.fixed)
         data["solver"] = self.solver.to_dict()
+        if self.field is not None:
+            data["field"] = self.field.to_dict()
         data["output"] = {"path": str(self.output)}
         return data
 
@@ -221,6 +233,8 @@ class SweepConfig:
         if not output.is_absolute():
             output = base / output
         kwargs: dict[str, Any] = {}
+        if "field" in data:
+            kwargs["field"] = _table(data, "field")
         for key in ("periods", "samples_per_period"):
             if key in data:
                 kwargs[key] = data[key]
