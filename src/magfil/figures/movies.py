@@ -4,7 +4,7 @@ Each frame shows, per panel, the filament centreline, its end magnets as arrows 
 end tangents (blue: moment along the tangent, orange: against it; length grows with the
 moment's share), the midpoint trajectory since the first shown frame in red, and a
 vertical black line at the midpoint's position in that first frame (seed Figs. 3-4). A
-corner inset shows the field ``B(t) = (1, sin t)`` of seed §2.2; the header gives the time
+corner inset shows the run's field ``B(t)`` (default the seed's ``(1, sin t)``, §2.2); the header gives the time
 in field periods ``T = 2 pi``.
 
 * :func:`animate_run` - one run, the function behind ``magfil animate``;
@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MagfilError
+from ..model.fields import PAPER_FIELD
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, SimulationResult, simulate
 
@@ -331,9 +332,27 @@ def _describe(p: FilamentParams) -> str:
     return f"Sp = {p.sperm_number:g}, M0 = {p.m0_fraction:g}, {p.polarity} polarity"
 
 
-def _field(t: float) -> tuple[float, float]:
-    """``B(t) = (1, sin t)`` of seed §2.2."""
-    return 1.0, math.sin(t)
+FIELD_SCALE_SAMPLES = 64  # samples of one period to find the largest |B| of a field (arrow scale)
+
+
+def _field_of(params: FilamentParams):
+    """``B(t)`` as drawn in the inset and its largest magnitude: the run's field, at the
+    initial midpoint ``(1/2, 0)`` if it varies in space; the seed's ``(1, sin t)`` (|B| <= sqrt 2)
+    by default."""
+    if params.field is None:
+        return PAPER_FIELD.value, math.sqrt(2.0)
+    field = params.field.build()
+    if field.uniform:
+        value = field.value
+    else:
+
+        def value(t: float) -> tuple[float, float]:
+            bx, by = field(t, [[0.5, 0.0]])[0]
+            return float(bx), float(by)
+
+    ts = np.linspace(0.0, PERIOD, FIELD_SCALE_SAMPLES, endpoint=False)
+    scale = max(math.hypot(*value(t)) for t in ts) or 1.0
+    return value, scale
 
 
 class _MovieFigure:
@@ -397,7 +416,7 @@ class _MovieFigure:
             va="center",
             fontsize=11,
         )
-        self.field = _FieldInset(self.fig, width)
+        self.field = _FieldInset(self.fig, width, results[0].params)
         key_x = 1 - 0.15 / width
         self.fig.text(
             key_x, 1 - 0.25 / FIG_HEIGHT, "magnet along t", color=ALONG_COLOR, ha="right", fontsize=8
@@ -499,9 +518,11 @@ class _Panel:
 
 
 class _FieldInset:
-    """A corner inset with the field direction ``B(t)`` against the +-45 degree sweep."""
+    """A corner inset with the field direction ``B(t)`` (against the +-45 degree sweep of the
+    seed's field)."""
 
-    def __init__(self, fig, width: float) -> None:
+    def __init__(self, fig, width: float, params: FilamentParams) -> None:
+        self.value, self.scale = _field_of(params)
         size = HEADER - 0.1
         ax = fig.add_axes([0.08 / width, 1 - (size + 0.05) / FIG_HEIGHT, size / width, size / FIG_HEIGHT])
         ax.set_xlim(-0.25, 1.25)
@@ -509,7 +530,7 @@ class _FieldInset:
         ax.set_aspect("equal")
         ax.axis("off")
         r = 1.0 / math.sqrt(2.0)  # |B| <= sqrt 2: scale the arrow to at most length 1
-        for s in (-1.0, 1.0):
+        for s in (-1.0, 1.0) if params.field is None else ():
             ax.plot([0, r], [0, s * r], color="0.75", lw=0.8, ls="--")
         ax.plot([0, 1.0], [0, 0], color="0.75", lw=0.8)
         ax.text(1.05, 0.55, "B(t)", fontsize=8, ha="center", va="center", color="purple")
@@ -519,8 +540,8 @@ class _FieldInset:
         self.artists = [self.arrow]
 
     def update(self, t: float) -> None:
-        bx, by = _field(t)
-        self.arrow.set_UVC([bx / math.sqrt(2.0)], [by / math.sqrt(2.0)])
+        bx, by = self.value(t)
+        self.arrow.set_UVC([bx / self.scale], [by / self.scale])
 
 
 def _shared_limits(nodes: list[np.ndarray], aspect: float) -> list[tuple[tuple, tuple]]:
