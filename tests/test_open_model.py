@@ -348,3 +348,18 @@ def test_sweep_config_with_a_dipole_field(tmp_path):
         SweepConfig.from_dict({**data, "field": {**dipole, "radius": 1}})
     r = simulate(cfg.points()[0].params, periods=2)
     assert np.isfinite(r.displacement_per_cycle())
+
+
+def test_a_faster_stronger_field_is_the_seed_problem_at_rescaled_groups():
+    """B = 1.5 (1, sin 2t) at (Sp, Mn) is the seed's field at (Sp 2**(1/4), 1.5 Mn / 2) in the
+    time t' = 2t: one 2 pi window of the first run holds the last two cycles of the second."""
+    from magfil.groups import field_groups
+
+    p = FilamentParams(
+        sperm_number=2.0, n_links=16, field={"kind": "oscillating", "bx": 1.5, "by": 1.5, "frequency": 2.0}
+    )
+    sp, mn = field_groups(2.0, 1.0, amplitude=1.5, frequency=2.0)
+    tight = SolverOptions(rtol=1e-9, atol=1e-9)
+    fast = simulate(p, periods=3, options=tight).displacement_per_cycle(estimator="positions")
+    ref = simulate(FilamentParams(sperm_number=sp, mason_number=mn, n_links=16), periods=6, options=tight)
+    assert fast == pytest.approx(ref.cycle_displacements("positions")[-2:].sum(), rel=1e-6, abs=1e-9)

@@ -15,6 +15,7 @@ from dataclasses import MISSING, asdict, dataclass, fields
 from typing import Any, Literal
 
 from .errors import InputError
+from .groups import spring_constant
 from .validation import (
     require_at_most,
     require_choice,
@@ -191,7 +192,7 @@ class FilamentParams(_Frozen):
     @property
     def spring_constant(self) -> float:
         """Dimensionless joint stiffness ``k = A N / L`` -> ``N / Sp**4`` (seed §2.1)."""
-        return self.n_links / self.sperm_number**4
+        return spring_constant(self.sperm_number, self.n_links)
 
     @property
     def left_moment(self) -> float:

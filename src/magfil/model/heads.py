@@ -31,6 +31,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..groups import sphere_drags
 from ..validation import require_choice, require_positive, require_real
 from .actuation import LinkMoment, LinkMoments
 from .drag import ResistiveForceTheory, block_diagonal, quadratic_dissipation
@@ -58,19 +59,14 @@ class SphereHead:
             raise ValueError(f"filament_aspect (L / a_f) must be > 1, got {aspect!r}.")
 
     @property
-    def mu_over_xi_perp(self) -> float:
-        """``mu / xi_perp = (ln(L/a_f) + 1/2) / (4 pi)`` (seed §2.1)."""
-        return (math.log(self.filament_aspect) + 0.5) / (4 * math.pi)
-
-    @property
     def translational_drag(self) -> float:
-        """``zeta_t = 6 pi a mu / xi_perp`` (dimensionless)."""
-        return 6 * math.pi * self.radius * self.mu_over_xi_perp
+        """``zeta_t = 6 pi a mu / xi_perp`` (dimensionless, :func:`magfil.groups.sphere_drags`)."""
+        return sphere_drags(self.radius, self.filament_aspect)[0]
 
     @property
     def rotational_drag(self) -> float:
         """``zeta_r = 8 pi a**3 mu / xi_perp`` (dimensionless)."""
-        return 8 * math.pi * self.radius**3 * self.mu_over_xi_perp
+        return sphere_drags(self.radius, self.filament_aspect)[1]
 
     def link(self, n_links: int) -> int:
         return 0 if self.end == "left" else n_links - 1
