@@ -28,8 +28,8 @@ from magfil.model import (
     geometry,
     make_field,
 )
+from magfil.model import heads as heads_module
 from magfil.model.fields import PAPER_FIELD, DipoleField, SquareField
-from magfil.model.heads import head_moments
 from magfil.params import FieldSpec
 
 # D after 5 periods, recorded on branch main (14f2f80) before any change of issue #8.
@@ -251,15 +251,8 @@ def test_rigid_rod_with_a_head_against_the_closed_form(a):
 
 # ------------------------------------------------------------------ heads
 def headed_model(p, right=0.0, left=0.0, field=None):
-    heads = tuple(SphereHead(end, r) for end, r in (("left", left), ("right", right)) if r > 0)
-    model = FilamentModel.from_params(p)
-    sources = (head_moments(p.left_moment, p.right_moment, heads, p.n_links),)
-    return dataclasses.replace(
-        model,
-        drag=HeadedDrag(ResistiveForceTheory(p.drag_ratio), heads),
-        sources=sources,
-        field=field or model.field,
-    )
+    model = heads_module.headed_model(p, right=right, left=left)
+    return model if field is None else dataclasses.replace(model, field=field)
 
 
 def test_heads_fast_path_matches_dense_and_is_exact():

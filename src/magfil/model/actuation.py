@@ -19,14 +19,15 @@ the balance solve and is not implemented (``docs/extending.md``).
 
 from __future__ import annotations
 
-import functools
+import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..validation import require_int, require_real
+from ..validation import require_choice, require_int, require_known_keys, require_real
 from . import geometry
 
 
@@ -171,9 +172,8 @@ def _cached_moments(source: PointMoments, n_links: int) -> tuple[LinkMoment, ...
     return moms
 
 
-@functools.lru_cache(maxsize=256)
 def _moment_arrays(source: PointMoments, n_links: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(links (K,) in 0..N-1, strengths (K,), at (K,))`` of a source, cached per ``N``."""
+    """``(links (K,) in 0..N-1, strengths (K,), at (K,))`` of a source."""
     moms = _cached_moments(source, n_links)
     links = np.array([m.link % n_links for m in moms], dtype=np.intp)
     return links, np.array([m.strength for m in moms]), np.array([m.at for m in moms])
@@ -253,6 +253,29 @@ class MagnetisedSegment(PointMoments):
         if total <= 0:
             raise ValueError("a segment's profile must have a positive integral over [start, stop].")
         return tuple(LinkMoment(i, self.moment * m / total, a) for i, m, a in parts)
+
+
+# --------------------------------------------------------------------------- registry
+SOURCE_KINDS: dict[str, Callable[..., Any]] = {}
+
+
+def register_source(kind: str, factory: Callable[..., Any]) -> None:
+    """Name a load source: ``make_source(kind, **params)`` then calls ``factory(**params)``."""
+    if kind in SOURCE_KINDS and SOURCE_KINDS[kind] is not factory:
+        raise ValueError(f"source kind {kind!r} is already registered.")
+    SOURCE_KINDS[kind] = factory
+
+
+def make_source(kind: str, **params: Any):
+    """The load source named ``kind``, e.g. ``make_source("end_magnets", left=-0.05, right=0.95)``."""
+    require_choice("source kind", kind, tuple(sorted(SOURCE_KINDS)))
+    factory = SOURCE_KINDS[kind]
+    require_known_keys(f"{kind!r} source", params, inspect.signature(factory).parameters)
+    return factory(**params)
+
+
+register_source("end_magnets", EndMagnets)
+register_source("segment", MagnetisedSegment)
 
 
 # --------------------------------------------------------------------------- end conditions

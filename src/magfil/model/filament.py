@@ -24,7 +24,7 @@ import numpy as np
 
 from ..params import FilamentParams
 from . import elastic, geometry, mobility
-from .actuation import EndMagnets, FreeEnd
+from .actuation import EndMagnets, FreeEnd, PointMoments
 from .drag import ResistiveForceTheory, link_loads
 from .fields import PAPER_FIELD
 from .protocols import EndCondition, Field, Hydrodynamics, LoadSource, UniformFieldProtocol, check_piece
@@ -91,6 +91,9 @@ class FilamentModel:
         else:
             solver = "dense"
         object.__setattr__(self, "_solver", solver)
+        # Moments feel no force in a uniform field; other sources (a body force) may.
+        vanish = bool(self.field.uniform) and all(isinstance(s, PointMoments) for s in self.sources)
+        object.__setattr__(self, "_forces_vanish", vanish)
 
     @classmethod
     def from_params(cls, params: FilamentParams) -> FilamentModel:
@@ -129,16 +132,17 @@ class FilamentModel:
     def source_forces(self, t: float, y) -> np.ndarray:
         """External force of the sources on each link ``(N, 2)``, at the link's left node.
 
-        Zero in a uniform field (skipped there: it is on the hot path).
+        Skipped (zero) when every source is a set of magnetic moments and the field is
+        uniform: it is on the hot path. Any other source is always asked.
         """
-        if self.field.uniform:
+        if self._forces_vanish:
             return np.zeros((self.n_links, 2))
         return self._sum_of_sources("forces", (self.n_links, 2), t, y)
 
     def source_force_jacobian(self, t: float, y) -> np.ndarray:
         """``d f / d y`` of :meth:`source_forces`, shape ``(N, 2, N + 2)``."""
         shape = (self.n_links, 2, self.n_links + 2)
-        if self.field.uniform:
+        if self._forces_vanish:
             return np.zeros(shape)
         return self._sum_of_sources("force_jacobian", shape, t, y)
 

@@ -130,3 +130,21 @@ def head_moments(left_moment: float, right_moment: float, heads, n_links: int) -
     return LinkMoments(
         (LinkMoment(0, left_moment, at["left"]), LinkMoment(n_links - 1, right_moment, at["right"]))
     )
+
+
+def headed_model(params, right: float = 0.0, left: float = 0.0, filament_aspect: float = DEFAULT_ASPECT):
+    """The seed's filament of ``params`` with spheres of radius ``right`` / ``left`` (fractions
+    of L; 0: no head) carrying the end moments; run it with ``simulate(params, model=...)``."""
+    import dataclasses
+
+    from .filament import FilamentModel
+
+    heads = tuple(
+        SphereHead(end, r, filament_aspect) for end, r in (("left", left), ("right", right)) if r > 0
+    )
+    model = FilamentModel.from_params(params)
+    return dataclasses.replace(
+        model,
+        drag=HeadedDrag(ResistiveForceTheory(params.drag_ratio), heads),
+        sources=(head_moments(params.left_moment, params.right_moment, heads, params.n_links),),
+    )
