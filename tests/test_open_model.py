@@ -216,7 +216,7 @@ def test_rigid_rod_turns_synchronously_with_the_phase_lag():
     the field by arcsin(1 / (12 Mn)); Mn = 1/6 gives pi/6."""
     r = rigid_rod_run(1 / 6)
     lag = r.times - rod_angle(r)
-    assert abs(lag[-1] - math.pi / 6) < 1e-3
+    assert abs(lag[-1] - math.pi / 6) < 1e-4
 
 
 def test_rigid_rod_slips_above_step_out_at_the_adler_rate():
@@ -226,7 +226,7 @@ def test_rigid_rod_slips_above_step_out_at_the_adler_rate():
     theta = rod_angle(r)
     k = 2 * 40  # samples in T_s = 2 periods
     rate = (theta[-1] - theta[-1 - k]) / (r.times[-1] - r.times[-1 - k])
-    assert abs(rate - 0.5) < 1e-3
+    assert abs(rate - 0.5) < 1e-4
 
 
 def rod_with_sphere(a, aspect=100.0):
@@ -243,10 +243,10 @@ def test_rigid_rod_with_a_head_against_the_closed_form(a):
     Z = rod_with_sphere(a)
     drag = HeadedDrag(heads=(SphereHead("right", a),))
     sync = rigid_rod_run(2 * Z, drag=drag)  # lag arcsin(Z / Mn) = pi/6
-    assert abs((sync.times - rod_angle(sync))[-1] - math.pi / 6) < 1e-3
+    assert abs((sync.times - rod_angle(sync))[-1] - math.pi / 6) < 1e-4
     slip = rigid_rod_run(Z * math.sqrt(3) / 2, drag=drag, periods=8)  # T_s = 4 pi, rate 1/2
     theta = rod_angle(slip)
-    assert abs((theta[-1] - theta[-81]) / (4 * math.pi) - 0.5) < 1e-3
+    assert abs((theta[-1] - theta[-81]) / (4 * math.pi) - 0.5) < 1e-4
 
 
 # ------------------------------------------------------------------ heads
