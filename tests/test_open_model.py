@@ -356,3 +356,61 @@ def test_a_faster_stronger_field_is_the_seed_problem_at_rescaled_groups():
     fast = simulate(p, periods=3, options=tight).displacement_per_cycle(estimator="positions")
     ref = simulate(FilamentParams(sperm_number=sp, mason_number=mn, n_links=16), periods=6, options=tight)
     assert fast == pytest.approx(ref.cycle_displacements("positions")[-2:].sum(), rel=1e-6, abs=1e-9)
+
+
+# ------------------------------------------------------------------ Python fields, non-local drag
+def test_python_callables_are_fields():
+    from magfil.model.fields import CallableField
+
+    p = FilamentParams(sperm_number=2.5, n_links=12)
+    paper = FilamentModel.from_params(p)
+    uniform = dataclasses.replace(paper, field=CallableField(lambda t: (1.0, math.sin(t))))
+    y, t = bent_state(12, 6), 0.8
+    assert np.array_equal(uniform.rhs(t, y), paper.rhs(t, y))
+    assert np.array_equal(uniform.jacobian(t, y), paper.jacobian(t, y))
+    dipole = DipoleField(position=(-0.6, 0.4), m_static=(0.3, 0.1), m_oscillating=(0.05, -0.2))
+    spatial = CallableField(dipole, dipole.gradient)  # Hessian by differences of the gradient
+    a = dataclasses.replace(paper, field=dipole)
+    b = dataclasses.replace(paper, field=spatial)
+    np.testing.assert_allclose(b.rhs(t, y), a.rhs(t, y), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(
+        b.jacobian(t, y), a.jacobian(t, y), rtol=1e-7, atol=1e-8 * abs(a.jacobian(t, y)).max()
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class _DenseRFT:
+    """RFT declared non-local: the model must take the dense path with its resistance."""
+
+    local = False
+
+    def resistance(self, theta):
+        return ResistiveForceTheory().resistance(theta)
+
+    def link_blocks(self, theta):
+        raise AssertionError("a non-local model's blocks must not be used")
+
+    def link_dissipation(self, theta, v, omega):
+        q = np.concatenate([v, omega[:, None]], axis=1).ravel()
+        return (q * (self.resistance(theta) @ q)).reshape(-1, 3).sum(axis=1)
+
+
+def test_a_non_local_hydrodynamics_takes_the_dense_path():
+    p = FilamentParams(sperm_number=2.0, m0_fraction=0.2, polarity="opposite", n_links=10)
+    paper = FilamentModel.from_params(p)
+    dense = dataclasses.replace(paper, drag=_DenseRFT())
+    y, t = bent_state(10, 7), 0.3
+    np.testing.assert_allclose(dense.rhs(t, y), paper.rhs(t, y), rtol=1e-11, atol=1e-12)
+    J = paper.jacobian(t, y)
+    np.testing.assert_allclose(dense.jacobian(t, y), J, rtol=1e-5, atol=1e-6 * abs(J).max())
+    pb = dense.power_balance(t, y)
+    assert pb["input"] == pytest.approx(pb["dissipation"] + pb["elastic_rate"], rel=1e-10)
+
+
+def test_a_run_with_a_named_field_saves_and_loads(tmp_path):
+    from magfil import SimulationResult
+
+    p = FilamentParams(sperm_number=2.0, n_links=8, field={"kind": "square", "sharpness": 0.1})
+    r = simulate(p, periods=2, samples_per_period=8)
+    back = SimulationResult.load(r.save(tmp_path / "run.nc"))
+    assert back.params == p and back.params.field.build() == SquareField(sharpness=0.1)

@@ -175,10 +175,11 @@ class FilamentModel:
         """Arguments of the public mobility solvers at ``(t, y)``: angles, drag, all applied
         torques, the left-end condition and the external forces."""
         _, theta = geometry.unpack(y)
+        rft = self._solver == "rft"  # only RFT has the two coefficients the RFT solvers take
         return (
             theta,
-            self.drag.xi_perp,
-            self.drag.xi_par,
+            self.drag.xi_perp if rft else None,
+            self.drag.xi_par if rft else None,
             self.applied_torques(t, y),
             self.left_end.left_velocity(t),
             self.source_forces(t, y),
