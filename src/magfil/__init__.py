@@ -13,11 +13,12 @@ from ._version import __version__
 from .errors import MagfilError, SolverError
 from .model import FilamentModel
 from .observables import classify_mode
-from .params import FilamentParams, SolverOptions
+from .params import FieldSpec, FilamentParams, SolverOptions
 from .simulation import PERIOD, SimulationResult, simulate
 
 __all__ = [
     "PERIOD",
+    "FieldSpec",
     "FilamentModel",
     "FilamentParams",
     "MagfilError",

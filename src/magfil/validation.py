@@ -145,3 +145,44 @@ def require_json_value(name: str, value: Any) -> Any:
         f"{name} must be a number, a string or a list of them (a value JSON can store), got {show(value)}; "
         "build the model with FilamentModel(field=...) for Python objects."
     )
+
+
+def require_at_least(name: str, value: Any, minimum: float) -> float:
+    """A real ``>= minimum`` (a head's radius, ``>= 0``)."""
+    value = require_real(name, value)
+    if value < minimum:
+        raise InputError(f"{name} must be >= {minimum:g}, got {show(value)}.")
+    return value
+
+
+def require_above(name: str, value: Any, bound: float) -> float:
+    """A real ``> bound`` (a slenderness ``L / a_f > 1``)."""
+    value = require_real(name, value)
+    if value <= bound:
+        raise InputError(f"{name} must be > {bound:g}, got {show(value)}.")
+    return value
+
+
+def require_segment(start: Any, stop: Any) -> tuple[float, float]:
+    """An arclength interval ``0 <= start < stop <= 1`` of the filament."""
+    start, stop = require_real("start", start), require_real("stop", stop)
+    if not 0.0 <= start < stop <= 1.0:
+        raise InputError(f"a segment needs 0 <= start < stop <= 1, got [{show(start)}, {show(stop)}].")
+    return start, stop
+
+
+def require_link(link: int, n_links: int) -> int:
+    """A link index of an ``n_links`` filament, 0-based or negative from the right end."""
+    if not -n_links <= link < n_links:
+        raise InputError(
+            f"link {link} does not exist on a filament of {n_links} links (allowed {-n_links}..{n_links - 1})."
+        )
+    return link
+
+
+def require_distinct(name: str, values) -> None:
+    """No value of ``values`` repeats (one head per end)."""
+    values = list(values)
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise InputError(f"{name} must be distinct, got {', '.join(map(repr, repeated))} more than once.")

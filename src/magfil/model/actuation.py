@@ -27,7 +27,15 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import require_choice, require_int, require_known_keys, require_real
+from ..validation import (
+    require_above,
+    require_choice,
+    require_int,
+    require_known_keys,
+    require_link,
+    require_real,
+    require_segment,
+)
 from . import geometry
 
 
@@ -190,8 +198,7 @@ class LinkMoments(PointMoments):
 
     def moments(self, n_links: int) -> tuple[LinkMoment, ...]:
         for m in self.entries:
-            if not -n_links <= m.link < n_links:
-                raise ValueError(f"link {m.link} does not exist on a filament of {n_links} links.")
+            require_link(m.link, n_links)
         return self.entries
 
 
@@ -231,9 +238,9 @@ class MagnetisedSegment(PointMoments):
     profile: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
-        start, stop = require_real("start", self.start), require_real("stop", self.stop)
-        if not 0.0 <= start < stop <= 1.0:
-            raise ValueError(f"a segment needs 0 <= start < stop <= 1, got [{start}, {stop}].")
+        start, stop = require_segment(self.start, self.stop)
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "stop", stop)
         object.__setattr__(self, "moment", require_real("moment", self.moment))
 
     def moments(self, n_links: int) -> tuple[LinkMoment, ...]:
@@ -250,8 +257,7 @@ class MagnetisedSegment(PointMoments):
             centroid = 0.5 * (hi - lo) * float(w @ (dens * s)) / mass if mass else 0.5 * (lo + hi)
             parts.append((i, mass, (centroid - i * ell) / ell))
         total = sum(m for _, m, _ in parts)
-        if total <= 0:
-            raise ValueError("a segment's profile must have a positive integral over [start, stop].")
+        require_above("the integral of a segment's profile over [start, stop]", total, 0.0)
         return tuple(LinkMoment(i, self.moment * m / total, a) for i, m, a in parts)
 
 

@@ -32,7 +32,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..groups import sphere_drags
-from ..validation import require_choice, require_positive, require_real
+from ..validation import require_above, require_at_least, require_choice, require_distinct
 from .actuation import LinkMoment, LinkMoments
 from .drag import ResistiveForceTheory, block_diagonal, quadratic_dissipation
 
@@ -50,13 +50,10 @@ class SphereHead:
 
     def __post_init__(self) -> None:
         require_choice("end", self.end, ENDS)
-        r = require_real("radius", self.radius)
-        if r < 0:
-            raise ValueError(f"radius must be >= 0, got {r!r}.")
-        object.__setattr__(self, "radius", r)
-        aspect = require_positive("filament_aspect", self.filament_aspect)
-        if aspect <= 1:
-            raise ValueError(f"filament_aspect (L / a_f) must be > 1, got {aspect!r}.")
+        object.__setattr__(self, "radius", require_at_least("radius", self.radius, 0.0))
+        object.__setattr__(
+            self, "filament_aspect", require_above("filament_aspect", self.filament_aspect, 1.0)
+        )
 
     @property
     def translational_drag(self) -> float:
@@ -86,9 +83,7 @@ class HeadedDrag:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heads", tuple(self.heads))
-        ends = [h.end for h in self.heads]
-        if len(set(ends)) != len(ends):
-            raise ValueError(f"at most one head per end, got ends {ends}.")
+        require_distinct("the ends of the heads", [h.end for h in self.heads])
 
     @property
     def xi_perp(self) -> float:
