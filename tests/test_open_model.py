@@ -414,3 +414,23 @@ def test_a_run_with_a_named_field_saves_and_loads(tmp_path):
     r = simulate(p, periods=2, samples_per_period=8)
     back = SimulationResult.load(r.save(tmp_path / "run.nc"))
     assert back.params == p and back.params.field.build() == SquareField(sharpness=0.1)
+
+
+def test_heads_are_parameters_too(capsys):
+    from magfil import cli
+    from magfil.sweep import SweepConfig
+    from magfil.sweep.store import point_key
+
+    p = FilamentParams(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=12, head_radius=0.05)
+    assert p.to_dict()["head_radius"] == 0.05 and "left_head_radius" not in p.to_dict()
+    assert FilamentParams.from_dict(json.loads(json.dumps(p.to_dict()))) == p
+    y, t = bent_state(12, 8), 0.6
+    by_hand = heads_module.headed_model(p.replace(head_radius=0.0), right=0.05)
+    assert np.array_equal(FilamentModel.from_params(p).rhs(t, y), by_hand.rhs(t, y))
+    with pytest.raises(InputError, match="head_radius must be >= 0"):
+        p.replace(head_radius=-0.1)
+    cfg = SweepConfig.from_dict({"grid": {"sperm_number": [2.3], "head_radius": [0.0, 0.05]}, "periods": 2})
+    plain = FilamentParams(sperm_number=2.3)
+    assert point_key(cfg.points()[0].params, 2, 50, cfg.solver) == point_key(plain, 2, 50, cfg.solver)
+    assert cli.main(["run", "--sp", "2", "--links", "8", "--periods", "2", "--head", "0.05", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["params"]["head_radius"] == 0.05

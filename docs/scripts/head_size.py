@@ -4,7 +4,7 @@ Equation: the seed's multi-link filament (eqs. 1-8) with a sphere of radius a (f
 L) rigidly attached at the right end - and, in the "both" column, one at the left end too,
 of the same magnetic material (radius a (M0 / (1 - M0))**(1/3)) - each adding Stokes drag
 6 pi mu a and 8 pi mu a**3 with mu / xi_perp = (ln(L/a_f) + 1/2) / (4 pi), L/a_f = 100
-(``magfil.model.heads``). N = 100, 25 periods, the seed's field, D of the last cycle.
+(``magfil.model.heads``; ``FilamentParams.head_radius``, ``left_head_radius``). N = 100, 25 periods, the seed's field, D of the last cycle.
 
 Run: ``python docs/scripts/head_size.py`` (about 2-4 minutes on one core). Prints the
 Markdown table of ``docs/heads.md`` and writes ``docs/head_size.png``.
@@ -16,7 +16,6 @@ import sys
 from pathlib import Path
 
 from magfil import FilamentParams, classify_mode, simulate
-from magfil.model.heads import headed_model
 
 CASES = [  # (label, params): the seed's three opposite-polarity modes and the same-polarity optimum
     ("forward, M0 = 0.05 opp., Sp = 1.7", dict(sperm_number=1.7, m0_fraction=0.05, polarity="opposite")),
@@ -35,8 +34,7 @@ def left_radius(a: float, m0: float) -> float:
 
 
 def run(params: FilamentParams, right: float, left: float) -> tuple[float, str]:
-    model = None if right == 0 and left == 0 else headed_model(params, right=right, left=left)
-    r = simulate(params, periods=PERIODS, model=model)
+    r = simulate(params.replace(head_radius=right, left_head_radius=left), periods=PERIODS)
     return r.displacement_per_cycle(), classify_mode(r)
 
 

@@ -34,6 +34,8 @@ _FLAG_OF = {
     "sp": "--sp",
     "eps": "--eps",
     "field": "--field",
+    "head_radius": "--head",
+    "left_head_radius": "--left-head",
 }
 
 
@@ -94,6 +96,18 @@ def _add_field_args(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         help="a parameter of --field, VALUE in JSON (e.g. frequency=2, position=[-5,0]); repeatable",
+    )
+    p.add_argument(
+        "--head",
+        type=_finite_float,
+        default=0.0,
+        help="radius a/L of a spherical head at the right end (default 0)",
+    )
+    p.add_argument(
+        "--left-head",
+        type=_finite_float,
+        default=0.0,
+        help="radius a/L of a head at the left end (default 0)",
     )
 
 
@@ -242,6 +256,8 @@ def _params_from(args):
         n_links=args.links,
         drag_ratio=args.gamma,
         field=_field_from(args),
+        head_radius=args.head,
+        left_head_radius=args.left_head,
     )
 
 

@@ -17,6 +17,7 @@ from typing import Any, Literal
 from .errors import InputError
 from .groups import spring_constant
 from .validation import (
+    require_at_least,
     require_at_most,
     require_choice,
     require_in,
@@ -38,6 +39,9 @@ SPERM_NUMBER_RANGE = (0.1, 1e3)  # below 0.1, round-off in k = N / Sp**4 swamps 
 MASON_NUMBER_MAX = 1e6
 DRAG_RATIO_RANGE = (1e-3, 1e3)
 MAX_LINKS = 2000  # each CVODE step then factorises a dense 2002 x 2002 matrix (docs/supported.md)
+HEAD_RADIUS_MAX = 0.5  # a / L: a head as large as the filament is no longer a head
+# Fields added after the seed's, written by to_dict only when they differ from the seed's.
+OPTIONAL_FIELDS = ("field", "head_radius", "left_head_radius")
 MAX_STEPS_LIMIT = 2**31 - 1  # CVODE stores max_num_steps in a C long; keep it portable
 
 
@@ -147,6 +151,10 @@ class FilamentParams(_Frozen):
         dict, ``{"kind": "rotating", "frequency": 2.0}``). A spec equal to the seed's field
         is stored as ``None``, and ``to_dict`` leaves the key out when it is ``None``, so the
         seed's parameters keep their dict, JSON and sweep hash of before fields had names.
+    head_radius, left_head_radius
+        Radius ``a / L`` in [0, 0.5] of a spherical magnetic head at the right (left) end,
+        carrying that end's moment (``magfil.model.heads``, ``docs/heads.md``); 0 (default)
+        is the seed's point magnet. Left out of ``to_dict`` when 0, like ``field``.
 
     Examples
     --------
@@ -161,9 +169,14 @@ class FilamentParams(_Frozen):
     n_links: int = 100
     drag_ratio: float = 2.0
     field: FieldSpec | None = None
+    head_radius: float = 0.0
+    left_head_radius: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        for name in ("head_radius", "left_head_radius"):
+            radius = require_at_least(name, getattr(self, name), 0.0)
+            set_(self, name, require_at_most(name, radius, HEAD_RADIUS_MAX))
         if self.field is not None:
             spec = FieldSpec.from_dict(self.field)
             from .model.fields import PAPER_FIELD
@@ -183,10 +196,14 @@ class FilamentParams(_Frozen):
         set_(self, "drag_ratio", require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain fields; ``field`` only when it is not the seed's (see the class docstring)."""
-        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "field"}
+        """Plain fields; ``field`` and the heads only when they are not the seed's (see the
+        class docstring): the seed's parameters keep the dict (and sweep hash) they had."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in OPTIONAL_FIELDS}
         if self.field is not None:
             data["field"] = self.field.to_dict()
+        for name in ("head_radius", "left_head_radius"):
+            if getattr(self, name) != 0.0:
+                data[name] = getattr(self, name)
         return data
 
     @property

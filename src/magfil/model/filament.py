@@ -98,7 +98,11 @@ class FilamentModel:
     @classmethod
     def from_params(cls, params: FilamentParams) -> FilamentModel:
         """The two-magnet filament of seed §2 in ``params``' field (default the seed's,
-        ``B = (1, sin t)``)."""
+        ``B = (1, sin t)``), with its heads if it has any (:func:`~magfil.model.heads.headed_model`)."""
+        if params.head_radius or params.left_head_radius:
+            from .heads import headed_model
+
+            return headed_model(params, right=params.head_radius, left=params.left_head_radius)
         magnets = EndMagnets(left=params.left_moment, right=params.right_moment)
         return cls(
             n_links=params.n_links,

@@ -137,7 +137,8 @@ def headed_model(params, right: float = 0.0, left: float = 0.0, filament_aspect:
     heads = tuple(
         SphereHead(end, r, filament_aspect) for end, r in (("left", left), ("right", right)) if r > 0
     )
-    model = FilamentModel.from_params(params)
+    plain = dataclasses.replace(params, head_radius=0.0, left_head_radius=0.0)
+    model = FilamentModel.from_params(plain)
     return dataclasses.replace(
         model,
         drag=HeadedDrag(ResistiveForceTheory(params.drag_ratio), heads),
