@@ -186,3 +186,14 @@ def require_distinct(name: str, values) -> None:
     repeated = sorted({v for v in values if values.count(v) > 1})
     if repeated:
         raise InputError(f"{name} must be distinct, got {', '.join(map(repr, repeated))} more than once.")
+
+
+def require_zero_gradient(field_name: str, gradients) -> None:
+    """A field that declares ``uniform = True`` has a zero gradient at the probed points."""
+    import numpy as np
+
+    if any(np.any(np.asarray(g) != 0) for g in gradients):
+        raise InputError(
+            f"field {field_name} declares uniform = True but its gradient is not zero; "
+            "a field that varies in space must say uniform = False."
+        )

@@ -23,6 +23,7 @@ from dataclasses import field as dc_field
 import numpy as np
 
 from ..params import FilamentParams
+from ..validation import require_zero_gradient
 from . import elastic, geometry, mobility
 from .actuation import EndMagnets, FreeEnd, PointMoments
 from .drag import ResistiveForceTheory, link_loads
@@ -31,26 +32,14 @@ from .protocols import EndCondition, Field, Hydrodynamics, LoadSource, UniformFi
 
 _NO_VELOCITY = np.zeros(2)
 FD_STEP = 1e-7  # Relative step of the difference Jacobian of a non-local hydrodynamics.
-UNIFORM_PROBES = np.array(
-    [[0.0, 0.0], [1.0, 0.5], [-3.0, 2.0]]
-)  # where a uniform field must have no gradient
+# Points and times where a field that declares itself uniform must have a zero gradient.
+UNIFORM_PROBES = np.array([[0.0, 0.0], [1.0, 0.5], [-3.0, 2.0]])
+UNIFORM_PROBE_TIMES = (0.0, 1.0)
 
 
 def _declares_uniform(field) -> bool:
+    """Only to pick the protocol to check against (a missing ``uniform`` is reported then)."""
     return bool(getattr(field, "uniform", False))
-
-
-def _check_uniform(field) -> None:
-    """A field that says it is uniform must have no gradient: otherwise the model would
-    silently drop the magnet forces it skips for uniform fields."""
-    from ..errors import InputError
-
-    for t in (0.0, 1.0):
-        if np.any(np.asarray(field.gradient(t, UNIFORM_PROBES)) != 0):
-            raise InputError(
-                f"field {type(field).__name__} declares uniform = True but its gradient is not zero; "
-                "a field that varies in space must say uniform = False."
-            )
 
 
 def elastic_jacobian(n_links: int, k: float) -> np.ndarray:
@@ -80,7 +69,9 @@ class FilamentModel:
         check_piece(self.drag, Hydrodynamics, "hydrodynamics")
         check_piece(self.field, UniformFieldProtocol if _declares_uniform(self.field) else Field, "field")
         if _declares_uniform(self.field):
-            _check_uniform(self.field)
+            # else the magnet forces the model skips for uniform fields would be dropped silently
+            gradients = [self.field.gradient(t, UNIFORM_PROBES) for t in UNIFORM_PROBE_TIMES]
+            require_zero_gradient(type(self.field).__name__, gradients)
         for source in self.sources:
             check_piece(source, LoadSource, "load source")
         check_piece(self.left_end, EndCondition, "end condition")
@@ -228,7 +219,8 @@ class FilamentModel:
         )
 
     def jacobian(self, t: float, y) -> np.ndarray:
-        """Exact ``d(dy/dt)/dy``, ``(N + 2, N + 2)``, in ``O(N**2)``."""
+        """``d(dy/dt)/dy``, ``(N + 2, N + 2)``: exact in ``O(N**2)`` for local hydrodynamics
+        (RFT, heads); central differences of :meth:`rhs_dense` for a non-local one."""
         y = np.asarray(y, dtype=float)
         if self._solver != "rft":
             return self._jacobian_general(t, y)
