@@ -11,8 +11,8 @@ velocity is ``u(s) = v + s omega n`` and the integrals of eqs. 3-4 are exact:
 with ``R = xi_perp n n + xi_par t t``. In the link's generalised velocity ``q = (v, omega)``
 this is ``(F, T) = -[[Rvv, Rvw], [Rvw^T, Rww]] q`` with the blocks of :func:`rft_link_blocks`
 (``Rvv = l R``, ``Rvw = (l**2/2) xi_perp n``, ``Rww = (l**3/3) xi_perp``); the moments
-``l**2/2`` and ``l**3/3`` are :func:`rft_moments`, which the compiled kernels of
-:mod:`magfil.model.mobility` call too. :class:`ResistiveForceTheory` is the
+``l**2/2`` and ``l**3/3`` are :func:`rft_moments` and ``l R`` is :func:`rft_translational`,
+which the compiled kernels of :mod:`magfil.model.mobility` call too. :class:`ResistiveForceTheory` is the
 :class:`~magfil.model.protocols.Hydrodynamics` built on them.
 """
 
@@ -32,6 +32,16 @@ def rft_moments(ell, xi_perp):
     return 0.5 * ell * ell * xi_perp, ell * ell * ell * xi_perp / 3.0
 
 
+@njit(cache=True)
+def rft_translational(ell, xi_perp, xi_par, nx, ny, tx, ty):
+    """``l R = l (xi_perp n n + xi_par t t)`` as ``(xx, xy, yy)``: ``int_0^l ds`` of eq. 3."""
+    return (
+        ell * (xi_perp * nx * nx + xi_par * tx * tx),
+        ell * (xi_perp * nx * ny + xi_par * tx * ty),
+        ell * (xi_perp * ny * ny + xi_par * ty * ty),
+    )
+
+
 def rft_link_blocks(theta, ell: float, xi_perp: float, xi_par: float) -> tuple[np.ndarray, ...]:
     """Resistance blocks of each link and their derivatives in the link's own angle.
 
@@ -42,10 +52,11 @@ def rft_link_blocks(theta, ell: float, xi_perp: float, xi_par: float) -> tuple[n
     t = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
     n = np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
     h2, h3 = rft_moments(ell, xi_perp)
-    nn = n[:, :, None] * n[:, None, :]
-    tt = t[:, :, None] * t[:, None, :]
     nt = n[:, :, None] * t[:, None, :]
-    Rvv = ell * (xi_perp * nn + xi_par * tt)
+    xx, xy, yy = rft_translational(
+        ell, xi_perp, xi_par, n[:, 0].copy(), n[:, 1].copy(), t[:, 0].copy(), t[:, 1].copy()
+    )
+    Rvv = np.stack([np.stack([xx, xy], axis=-1), np.stack([xy, yy], axis=-1)], axis=-2)
     dRvv = ell * (xi_par - xi_perp) * (nt + nt.swapaxes(1, 2))
     Rww = np.full(theta.shape, h3)
     return Rvv, h2 * n, Rww, dRvv, -h2 * t, np.zeros(theta.shape)

@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .drag import block_diagonal, rft_link_blocks, rft_moments
+from .drag import block_diagonal, rft_link_blocks, rft_moments, rft_translational
 from .geometry import normals, tangents
 
 
@@ -144,9 +144,10 @@ def _factorize(ct, st, ell, xi_perp, xi_par, K, g, d):
         g[i, 1] = gy
         d[i] = di
         # K_i = K_{i+1} + l R_i - g g^T / d,  R = xi_perp n n + xi_par t t
-        K[i, 0] = kxx + ell * (xi_perp * nx * nx + xi_par * tx * tx) - gx * gx / di
-        K[i, 1] = kxy + ell * (xi_perp * nx * ny + xi_par * tx * ty) - gx * gy / di
-        K[i, 2] = kyy + ell * (xi_perp * ny * ny + xi_par * ty * ty) - gy * gy / di
+        rxx, rxy, ryy = rft_translational(ell, xi_perp, xi_par, nx, ny, tx, ty)
+        K[i, 0] = kxx + rxx - gx * gx / di
+        K[i, 1] = kxy + rxy - gx * gy / di
+        K[i, 2] = kyy + ryy - gy * gy / di
 
 
 @njit(cache=True)
@@ -289,7 +290,7 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
         if j >= 0:
             # Partial derivatives of link j's residuals with respect to theta_j at fixed
             # velocities and joint forces: dR/dtheta = (xi_par - xi_perp)(n t + t n),
-            # dn/dtheta = -t.
+            # dn/dtheta = -t (the derivatives of drag.rft_link_blocks, written out here).
             tx, ty = ct[j], st[j]
             nx, ny = -ty, tx
             vx, vy = vel[j, 0], vel[j, 1]
