@@ -123,11 +123,7 @@ def missing_members(piece: Any, protocol: type) -> list[str]:
     method is required)."""
     missing = []
     for name in _members(protocol):
-        declared = vars(protocol).get(name)
-        for klass in protocol.__mro__:
-            if name in vars(klass):
-                declared = vars(klass)[name]
-                break
+        declared = next((vars(k)[name] for k in protocol.__mro__ if name in vars(k)), None)
         if not hasattr(piece, name):
             missing.append(name)
         elif callable(declared) and not callable(getattr(piece, name)):
