@@ -15,11 +15,15 @@ from dataclasses import MISSING, asdict, dataclass, fields
 from typing import Any, Literal
 
 from .errors import InputError
+from .groups import spring_constant
 from .validation import (
+    require_at_least,
     require_at_most,
     require_choice,
     require_in,
     require_int,
+    require_json_value,
+    require_known_keys,
     require_positive,
     require_real,
     show,
@@ -35,6 +39,9 @@ SPERM_NUMBER_RANGE = (0.1, 1e3)  # below 0.1, round-off in k = N / Sp**4 swamps 
 MASON_NUMBER_MAX = 1e6
 DRAG_RATIO_RANGE = (1e-3, 1e3)
 MAX_LINKS = 2000  # each CVODE step then factorises a dense 2002 x 2002 matrix (docs/supported.md)
+HEAD_RADIUS_MAX = 0.5  # a / L: a head as large as the filament is no longer a head
+# Fields added after the seed's, written by to_dict only when they differ from the seed's.
+OPTIONAL_FIELDS = ("field", "head_radius", "left_head_radius")
 MAX_STEPS_LIMIT = 2**31 - 1  # CVODE stores max_num_steps in a C long; keep it portable
 
 
@@ -66,6 +73,59 @@ class _Frozen:
         return type(self).from_dict(data)
 
 
+def _frozen_value(value: Any) -> Any:
+    """Lists as tuples, so that a spec is hashable like the params holding it."""
+    return tuple(_frozen_value(v) for v in value) if isinstance(value, list) else value
+
+
+def _json_value(value: Any) -> Any:
+    return [_json_value(v) for v in value] if isinstance(value, tuple) else value
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """A field named by its registered kind and JSON parameters (:func:`magfil.model.fields.make_field`).
+
+    ``FieldSpec("rotating", {"frequency": 2.0})`` or ``FieldSpec.of("rotating", frequency=2.0)``.
+    Checked on construction by building the field once: an unknown kind or parameter, or a
+    bad value, is an :class:`~magfil.errors.InputError`. Its dict form is
+    ``{"kind": "rotating", "frequency": 2.0}``.
+    """
+
+    kind: str
+    params: Any = ()
+
+    def __post_init__(self) -> None:
+        params = dict(self.params)
+        require_known_keys(f"{self.kind!r} field parameter", [k for k in params if k == "kind"], ())
+        frozen = tuple(
+            sorted((k, _frozen_value(require_json_value(f"field.{k}", v))) for k, v in params.items())
+        )
+        object.__setattr__(self, "params", frozen)
+        self.build()  # validates the kind, the parameter names and their values
+
+    @classmethod
+    def of(cls, kind: str, **params: Any) -> FieldSpec:
+        return cls(kind, params)
+
+    def build(self):
+        """The field object."""
+        from .model.fields import make_field
+
+        return make_field(self.kind, **{k: _json_value(v) for k, v in self.params})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, **{k: _json_value(v) for k, v in self.params}}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> FieldSpec:
+        if isinstance(data, FieldSpec):
+            return data
+        if not isinstance(data, Mapping) or "kind" not in data:
+            raise InputError(f"field must be a table with a 'kind' key, got {show(data)}.")
+        return cls(data["kind"], {k: v for k, v in data.items() if k != "kind"})
+
+
 @dataclass(frozen=True)
 class FilamentParams(_Frozen):
     """The two-magnet filament of seed §2.
@@ -86,6 +146,15 @@ class FilamentParams(_Frozen):
         Number of rigid links ``N`` in [2, 2000] (seed uses 100; see ``docs/supported.md``).
     drag_ratio
         ``gamma = xi_perp / xi_par`` in [1e-3, 1e3] (seed uses 2, the slender limit).
+    field
+        ``None`` (default): the seed's ``B = (1, sin t)``; else a :class:`FieldSpec` (or its
+        dict, ``{"kind": "rotating", "frequency": 2.0}``). A spec equal to the seed's field
+        is stored as ``None``, and ``to_dict`` leaves the key out when it is ``None``, so the
+        seed's parameters keep their dict, JSON and sweep hash of before fields had names.
+    head_radius, left_head_radius
+        Radius ``a / L`` in [0, 0.5] of a spherical magnetic head at the right (left) end,
+        carrying that end's moment (``magfil.model.heads``, ``docs/heads.md``); 0 (default)
+        is the seed's point magnet. Left out of ``to_dict`` when 0, like ``field``.
 
     Examples
     --------
@@ -99,9 +168,20 @@ class FilamentParams(_Frozen):
     polarity: Polarity = "same"
     n_links: int = 100
     drag_ratio: float = 2.0
+    field: FieldSpec | None = None
+    head_radius: float = 0.0
+    left_head_radius: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        for name in ("head_radius", "left_head_radius"):
+            radius = require_at_least(name, getattr(self, name), 0.0)
+            set_(self, name, require_at_most(name, radius, HEAD_RADIUS_MAX))
+        if self.field is not None:
+            spec = FieldSpec.from_dict(self.field)
+            from .model.fields import PAPER_FIELD
+
+            set_(self, "field", None if spec.build() == PAPER_FIELD else spec)
         set_(self, "sperm_number", require_in("sperm_number", self.sperm_number, SPERM_NUMBER_RANGE))
         mn = require_real("mason_number", self.mason_number)
         if mn < 0:
@@ -115,10 +195,21 @@ class FilamentParams(_Frozen):
         set_(self, "n_links", require_int("n_links", self.n_links, 2, MAX_LINKS))
         set_(self, "drag_ratio", require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
 
+    def to_dict(self) -> dict[str, Any]:
+        """Plain fields; ``field`` and the heads only when they are not the seed's (see the
+        class docstring): the seed's parameters keep the dict (and sweep hash) they had."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in OPTIONAL_FIELDS}
+        if self.field is not None:
+            data["field"] = self.field.to_dict()
+        for name in ("head_radius", "left_head_radius"):
+            if getattr(self, name) != 0.0:
+                data[name] = getattr(self, name)
+        return data
+
     @property
     def spring_constant(self) -> float:
         """Dimensionless joint stiffness ``k = A N / L`` -> ``N / Sp**4`` (seed §2.1)."""
-        return self.n_links / self.sperm_number**4
+        return spring_constant(self.sperm_number, self.n_links)
 
     @property
     def left_moment(self) -> float:

@@ -102,3 +102,104 @@ def require_samples(value: Any) -> int:
 def require_count(name: str, value: Any, minimum: int) -> int:
     """A count (frames, periods shown, workers): an integer >= ``minimum``."""
     return require_int(name, value, minimum)
+
+
+def require_real_vector(name: str, value: Any, length: int = 2) -> tuple[float, ...]:
+    """A sequence of ``length`` finite reals, as a tuple of floats (a field amplitude, a position)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != length:
+        raise InputError(f"{name} must be a sequence of {length} real numbers, got {show(value)}.")
+    return tuple(require_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+
+
+def require_real_sequence(name: str, value: Any) -> tuple[float, ...]:
+    """A (possibly empty) sequence of finite reals, as a tuple of floats (Fourier coefficients)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise InputError(f"{name} must be a list of real numbers, got {show(value)}.")
+    return tuple(require_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+
+
+def require_known_keys(what: str, keys, allowed) -> None:
+    """Every key in ``keys`` is one of ``allowed``: unknown keys are errors, not warnings."""
+    unknown = sorted((k for k in keys if k not in allowed), key=repr)
+    if unknown:
+        listed = ", ".join(sorted(allowed)) or "none"
+        raise InputError(f"unknown {what} key(s) {', '.join(map(repr, unknown))}; allowed keys are {listed}.")
+
+
+def require_missing(role: str, piece: Any, missing: list[str]) -> None:
+    """Refuse an extension piece (field, load source, end condition, hydrodynamics) that
+    lacks required members, naming all of them in one message."""
+    if missing:
+        raise InputError(
+            f"{role} {type(piece).__name__} lacks {', '.join(missing)}, "
+            f"which a {role} must provide (see docs/extending.md)."
+        )
+
+
+def require_json_value(name: str, value: Any) -> Any:
+    """A value that JSON and TOML carry: a real, a string, a bool or a (nested) list of them.
+
+    Tuples become lists, so that a value reads back as it was written.
+    """
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, numbers.Real):
+        return require_real(name, value)
+    if isinstance(value, (list, tuple)):
+        return [require_json_value(f"{name}[{i}]", v) for i, v in enumerate(value)]
+    raise InputError(
+        f"{name} must be a number, a string or a list of them (a value JSON can store), got {show(value)}; "
+        "build the model with FilamentModel(field=...) for Python objects."
+    )
+
+
+def require_at_least(name: str, value: Any, minimum: float) -> float:
+    """A real ``>= minimum`` (a head's radius, ``>= 0``)."""
+    value = require_real(name, value)
+    if value < minimum:
+        raise InputError(f"{name} must be >= {minimum:g}, got {show(value)}.")
+    return value
+
+
+def require_above(name: str, value: Any, bound: float) -> float:
+    """A real ``> bound`` (a slenderness ``L / a_f > 1``)."""
+    value = require_real(name, value)
+    if value <= bound:
+        raise InputError(f"{name} must be > {bound:g}, got {show(value)}.")
+    return value
+
+
+def require_segment(start: Any, stop: Any) -> tuple[float, float]:
+    """An arclength interval ``0 <= start < stop <= 1`` of the filament."""
+    start, stop = require_real("start", start), require_real("stop", stop)
+    if not 0.0 <= start < stop <= 1.0:
+        raise InputError(f"a segment needs 0 <= start < stop <= 1, got [{show(start)}, {show(stop)}].")
+    return start, stop
+
+
+def require_link(link: int, n_links: int) -> int:
+    """A link index of an ``n_links`` filament, 0-based or negative from the right end."""
+    if not -n_links <= link < n_links:
+        raise InputError(
+            f"link {link} does not exist on a filament of {n_links} links (allowed {-n_links}..{n_links - 1})."
+        )
+    return link
+
+
+def require_distinct(name: str, values) -> None:
+    """No value of ``values`` repeats (one head per end)."""
+    values = list(values)
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise InputError(f"{name} must be distinct, got {', '.join(map(repr, repeated))} more than once.")
+
+
+def require_zero_gradient(field_name: str, gradients) -> None:
+    """A field that declares ``uniform = True`` has a zero gradient at the probed points."""
+    import numpy as np
+
+    if any(np.any(np.asarray(g) != 0) for g in gradients):
+        raise InputError(
+            f"field {field_name} declares uniform = True but its gradient is not zero; "
+            "a field that varies in space must say uniform = False."
+        )

@@ -37,6 +37,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import InputError
+from ..model.fields import PAPER_FIELD
 from ..observables import STATIONARY_THRESHOLD, classify_mode, end_alignment, last_cycle_angles
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, simulate
@@ -142,7 +143,7 @@ def _shape_run(task: tuple[dict, int, int, int]) -> dict:
     bend = theta - theta.mean(axis=1, keepdims=True)
     # Point symmetry about the midpoint means theta(s) = theta(1 - s) (seed §3.1, M0 = 0.5).
     defect = np.abs(theta - theta[:, ::-1]).max() / max(np.abs(bend).max(), 1e-300)
-    field_dir = np.stack([np.ones_like(t), np.sin(t)], axis=1)
+    field_dir = np.array([PAPER_FIELD.value(float(ti)) for ti in t])  # (samples + 1, 2)
     field_dir /= np.linalg.norm(field_dir, axis=1, keepdims=True)
     sign_left = 1.0 if params.polarity == "same" else -1.0
     t1 = np.stack([np.cos(theta[:, 0]), np.sin(theta[:, 0])], axis=1)

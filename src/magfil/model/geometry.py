@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+
 
 def state_size(n_links: int) -> int:
     """Length of the state vector for ``n_links`` links."""
@@ -73,7 +75,7 @@ def point_at(y, s: float) -> np.ndarray:
     that contains ``s``; at a node it is that node).
     """
     if not 0.0 <= s <= 1.0:
-        raise ValueError(f"arclength s must lie in [0, 1], got {s!r}.")
+        raise InputError(f"arclength s must lie in [0, 1], got {s!r}.")
     origin, theta = unpack(y)
     n = theta.shape[-1]
     ell = 1.0 / n
