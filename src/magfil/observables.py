@@ -45,3 +45,33 @@ def last_cycle_angles(result) -> np.ndarray:
 def classify_mode(result, threshold: float = STATIONARY_THRESHOLD) -> str:
     """Mode of a run (see module docstring)."""
     return classify(result.displacement_per_cycle(), end_alignment(last_cycle_angles(result)), threshold)
+
+
+# Resolution of the stored gait (sweeps with ``shapes``, the explorer; docs/explorer.md):
+SHAPE_FRAMES = 24  # instants over the last cycle, t = (P - 1 + j / 24) T for j = 0..23
+SHAPE_NODES = 33  # points along the centreline, s = i / 32 (s = 1/2 is node 16)
+
+
+def last_cycle_shapes(result, frames: int = SHAPE_FRAMES, nodes: int = SHAPE_NODES) -> np.ndarray:
+    """The centreline over the last cycle at modest resolution, ``(frames, nodes, 2)``.
+
+    Frame ``j`` is at ``t = (P - 1 + j / frames) T`` and node ``i`` at ``s = i / (nodes - 1)``,
+    both linearly interpolated from the run's samples and links (a display resampling: the
+    links of an interpolated frame are not exactly of length ``1/N``). The midpoint
+    trajectory of the cycle is ``shapes[:, nodes // 2]`` when ``nodes`` is odd.
+    """
+    all_nodes = np.asarray(result.nodes)  # (T, N + 1, 2)
+    start = result.cycle_index(result.periods - 1)
+    cycle = all_nodes[start:]  # (samples_per_period + 1, N + 1, 2), both cycle ends included
+    n_samples = cycle.shape[0] - 1
+    s_run = np.linspace(0.0, 1.0, cycle.shape[1])
+    s_out = np.linspace(0.0, 1.0, nodes)
+    t_out = np.arange(frames) * (n_samples / frames)  # fractional sample indices
+    lo = np.minimum(np.floor(t_out).astype(int), n_samples - 1)
+    w = (t_out - lo)[:, None, None]
+    in_time = (1.0 - w) * cycle[lo] + w * cycle[lo + 1]  # (frames, N + 1, 2)
+    out = np.empty((frames, nodes, 2))
+    for j in range(frames):
+        for c in range(2):
+            out[j, :, c] = np.interp(s_out, s_run, in_time[j, :, c])
+    return out

@@ -21,6 +21,17 @@ The TOML layout (see ``docs/sweeps.md`` and ``examples/``)::
     rtol = 1e-7
     [output]
     path = "fig3a.nc"    # relative to the config file's folder
+    shapes = false       # true: also keep each point's last-cycle gait (docs/explorer.md)
+
+A *path* is a list of points traversed together instead of a product: ``[path]`` maps
+filament fields to equal-length lists, zipped along one dimension ``point`` that comes
+before the grid axes (``magfil design`` walks (Sp, Mn) along a frequency range this way)::
+
+    [path]
+    sperm_number = [1.5, 2.0, 2.9]
+    mason_number = [3.4, 1.9, 0.8]
+    [grid]               # optional with a path: each path point runs the whole grid
+    m0_fraction = [0.0, 0.1]
 """
 
 from __future__ import annotations
@@ -41,8 +52,9 @@ from ..validation import show as _show
 FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams))
 SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
 GRID_KEYS = FILAMENT_FIELDS + ("periods",)  # fields that may span a grid axis
-TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "output")
-OUTPUT_KEYS = ("path",)
+TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "output", "path")
+OUTPUT_KEYS = ("path", "shapes")
+PATH_DIM = "point"  # the dimension along which the fields of a [path] vary together
 LINSPACE_KEYS = ("start", "stop", "num")
 MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
 MIN_SAMPLES_PER_PERIOD = 4  # the mode criterion averages over the samples of the last cycle
@@ -82,6 +94,16 @@ class SweepConfig:
         The gathered NetCDF file; the point store is the folder ``<output>.points``.
     name
         A label carried into the dataset's attributes.
+    path
+        Filament fields mapped to equal-length value lists that vary together along the
+        first dimension, ``"point"`` (empty: no path). With a path, ``grid`` may be empty.
+    shapes
+        Also store each point's gait over the last cycle
+        (:func:`~magfil.observables.last_cycle_shapes`) and gather it as ``shape_x`` and
+        ``shape_y`` (``docs/explorer.md``, about 13 kB per point in NetCDF).
+    store
+        The point store folder (default ``<output>.points``); points are named by the hash
+        of their inputs, so one store may serve many sweeps (``magfil design`` shares one).
 
     Examples
     --------
@@ -97,6 +119,9 @@ class SweepConfig:
     solver: SolverOptions = SolverOptions()
     output: Path = Path("sweep.nc")
     name: str = "sweep"
+    path: dict[str, tuple] = field(default_factory=dict)
+    shapes: bool = False
+    store: Path | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -119,19 +144,38 @@ class SweepConfig:
         if not isinstance(self.output, (str, Path)):
             raise ValueError(f"output.path: must be a path, got {self.output!r}.")
         set_(self, "output", Path(self.output))
+        if not isinstance(self.shapes, bool):
+            raise ValueError(f"output.shapes: must be true or false, got {self.shapes!r}.")
+        if self.store is not None:
+            if not isinstance(self.store, (str, Path)):
+                raise ValueError(f"store: must be a path, got {self.store!r}.")
+            set_(self, "store", Path(self.store))
         set_(self, "fixed", _checked_fixed(self.fixed))
-        set_(self, "grid", _checked_grid(self.grid, self.fixed))
-        if math.prod(len(v) for v in self.grid.values()) > MAX_POINTS:
+        set_(self, "path", _checked_path(self.path, self.fixed))
+        if self.grid or not self.path:
+            set_(self, "grid", _checked_grid(self.grid, self.fixed))
+        else:
+            set_(self, "grid", {})
+        both = sorted(set(self.grid) & set(self.path))
+        if both:
+            raise ValueError(f"{both[0]}: is in both [grid] and [path]; give it in one of them.")
+        if math.prod(self.shape) > MAX_POINTS:
             raise ValueError(
-                f"grid: {' x '.join(str(len(v)) for v in self.grid.values())} points exceed the "
+                f"grid: {' x '.join(str(n) for n in self.shape)} points exceed the "
                 f"limit of {MAX_POINTS}; split the sweep."
             )
-        if "sperm_number" not in self.grid and "sperm_number" not in self.fixed:
-            raise ValueError("sperm_number: must be given in [grid] or [fixed] (it has no default).")
+        if all("sperm_number" not in t for t in (self.grid, self.fixed, self.path)):
+            raise ValueError(
+                "sperm_number: must be given in [grid] or [fixed] (it has no default), or in [path]."
+            )
         # Build every point now so that no combination can fail once the sweep has started.
         points = []
         for index, values in zip(self._indices(), self._combinations(), strict=True):
-            point = dict(zip(self.grid, values, strict=True))
+            if self.path:  # values = (path index, *grid values)
+                point = {k: v[values[0]] for k, v in self.path.items()}
+                point |= dict(zip(self.grid, values[1:], strict=True))
+            else:
+                point = dict(zip(self.grid, values, strict=True))
             periods = point.pop("periods", self.periods)
             try:
                 params = FilamentParams(**self.fixed, **point)
@@ -143,12 +187,17 @@ class SweepConfig:
     # ------------------------------------------------------------------ the grid
     @property
     def dims(self) -> tuple[str, ...]:
-        """The grid axes, in order: the dimensions of the gathered dataset."""
-        return tuple(self.grid)
+        """The grid axes, in order (after ``"point"`` for a path): the dataset's dimensions."""
+        return ((PATH_DIM,) if self.path else ()) + tuple(self.grid)
+
+    @property
+    def path_length(self) -> int:
+        """Points along the path (0 without a path)."""
+        return len(next(iter(self.path.values()))) if self.path else 0
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.grid.values())
+        return ((self.path_length,) if self.path else ()) + tuple(len(v) for v in self.grid.values())
 
     @property
     def n_points(self) -> int:
@@ -156,7 +205,9 @@ class SweepConfig:
 
     @property
     def store_path(self) -> Path:
-        """The point store folder beside the output, ``<output>.points``."""
+        """The point store folder: ``store`` if given, else beside the output, ``<output>.points``."""
+        if self.store is not None:
+            return self.store
         return self.output.with_name(self.output.name + ".points")
 
     def points(self) -> tuple[GridPoint, ...]:
@@ -167,6 +218,8 @@ class SweepConfig:
         return itertools.product(*(range(n) for n in self.shape))
 
     def _combinations(self) -> Iterator[tuple]:
+        if self.path:
+            return itertools.product(range(self.path_length), *self.grid.values())
         return itertools.product(*self.grid.values())
 
     # ------------------------------------------------------------------ conversions
@@ -180,10 +233,13 @@ class SweepConfig:
         if "periods" not in self.grid:
             data["periods"] = self.periods
         data["samples_per_period"] = self.samples_per_period
-        data["grid"] = {k: list(v) for k, v in self.grid.items()}
+        if self.grid or not self.path:
+            data["grid"] = {k: list(v) for k, v in self.grid.items()}
+        if self.path:
+            data["path"] = {k: list(v) for k, v in self.path.items()}
         data["fixed"] = dict(self.fixed)
         data["solver"] = self.solver.to_dict()
-        data["output"] = {"path": str(self.output)}
+        data["output"] = {"path": str(self.output)} | ({"shapes": True} if self.shapes else {})
         return data
 
     @classmethod
@@ -197,8 +253,10 @@ class SweepConfig:
             raise ValueError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
         _reject_unknown(data, TOP_LEVEL_KEYS, "the top level")
         base = Path(base_dir) if base_dir is not None else Path()
-        grid = data.get("grid")
-        if not isinstance(grid, Mapping) or not grid:
+        path = _table(data, "path")
+        _reject_unknown(path, FILAMENT_FIELDS, "[path]")
+        grid = data.get("grid", {} if path else None)
+        if not isinstance(grid, Mapping) or not (grid or path):
             raise ValueError("grid: a sweep needs a [grid] table with at least one swept key.")
         _reject_unknown(grid, GRID_KEYS, "[grid]")
         if "periods" in grid and "periods" in data:
@@ -214,16 +272,20 @@ class SweepConfig:
         name = data.get("name", "sweep")
         output_table = _table(data, "output")
         _reject_unknown(output_table, OUTPUT_KEYS, "[output]")
-        path = output_table.get("path", f"{name}.nc" if isinstance(name, str) and name else "sweep.nc")
-        if not isinstance(path, (str, Path)) or not str(path):
-            raise ValueError(f"output.path: must be a non-empty string, got {path!r}.")
-        output = Path(path).expanduser()
+        out_path = output_table.get("path", f"{name}.nc" if isinstance(name, str) and name else "sweep.nc")
+        if not isinstance(out_path, (str, Path)) or not str(out_path):
+            raise ValueError(f"output.path: must be a non-empty string, got {out_path!r}.")
+        output = Path(out_path).expanduser()
         if not output.is_absolute():
             output = base / output
         kwargs: dict[str, Any] = {}
         for key in ("periods", "samples_per_period"):
             if key in data:
                 kwargs[key] = data[key]
+        if path:
+            kwargs["path"] = {k: _path_values(k, v) for k, v in path.items()}
+        if "shapes" in output_table:
+            kwargs["shapes"] = output_table["shapes"]
         return cls(
             grid={k: _grid_values(k, v) for k, v in grid.items()},
             fixed=dict(fixed),
@@ -354,4 +416,31 @@ def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str
                 )
             checked.append(value)
         out[key] = tuple(checked)
+    return out
+
+
+def _path_values(key: str, spec: Any) -> tuple:
+    """A path field's values: a non-empty list (repeats allowed: a path may revisit a point)."""
+    if isinstance(spec, (str, bytes, Mapping)) or not hasattr(spec, "__iter__"):
+        raise ValueError(f"path.{key}: must be a list of values, got {_show(spec)}.")
+    values = tuple(v.item() if hasattr(v, "item") else v for v in spec)  # numpy scalars -> Python
+    if not values:
+        raise ValueError(f"path.{key}: must hold at least one value.")
+    return values
+
+
+def _checked_path(path: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str, tuple]:
+    if not isinstance(path, Mapping):
+        raise ValueError(f"path: must be a table of filament parameters, got {_show(path)}.")
+    _reject_unknown(path, FILAMENT_FIELDS, "[path]")
+    out: dict[str, tuple] = {}
+    for key, values in path.items():
+        if key in fixed:
+            raise ValueError(f"{key}: is in both [path] and [fixed]; give it in one of them.")
+        values = _path_values(key, values)
+        out[key] = tuple(_checked(f"path.{key}[{i}]", _one_field, key, v) for i, v in enumerate(values))
+    lengths = {k: len(v) for k, v in out.items()}
+    if len(set(lengths.values())) > 1:
+        detail = ", ".join(f"{k} has {n}" for k, n in lengths.items())
+        raise ValueError(f"path: every field needs the same number of values; {detail}.")
     return out

@@ -38,11 +38,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from ..errors import ComputationError, SolverError
-from ..observables import classify_mode
+from ..observables import classify_mode, last_cycle_shapes
 from ..params import FilamentParams, SolverOptions
 from ..simulation import simulate
 from .config import SweepConfig
-from .store import PointRecord, PointStore, StoreError, gather, point_key, write_dataset
+from .store import PointRecord, PointStore, StoreError, gather, point_key, shapes_payload, write_dataset
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -64,6 +64,7 @@ class PointTask:
     periods: int
     samples_per_period: int
     solver: SolverOptions
+    shapes: bool = False  # also keep the last cycle's gait (it does not enter the key)
 
     @property
     def key(self) -> str:
@@ -90,6 +91,7 @@ def compute_point(task: PointTask) -> PointRecord:
         )
         D = result.displacement_per_cycle()
         mode = classify_mode(result)
+        shapes = shapes_payload(last_cycle_shapes(result)) if task.shapes else None
     except (SolverError, ValueError) as exc:
         message = str(exc) or type(exc).__name__
         return PointRecord(
@@ -100,7 +102,9 @@ def compute_point(task: PointTask) -> PointRecord:
         return PointRecord(
             status="failed", message=f"D is not finite ({D!r})", wall_seconds=wall, nfev=result.nfev, **common
         )
-    return PointRecord(status="ok", D=D, mode=mode, wall_seconds=wall, nfev=result.nfev, **common)
+    return PointRecord(
+        status="ok", D=D, mode=mode, wall_seconds=wall, nfev=result.nfev, shapes=shapes, **common
+    )
 
 
 def compute_and_store(task: PointTask, root: str) -> PointRecord:
@@ -367,10 +371,11 @@ def run_sweep(
     records: dict[str, PointRecord] = {}
     tasks: list[PointTask] = []
     for point in config.points():
-        task = PointTask(point.params, point.periods, config.samples_per_period, config.solver)
+        task = PointTask(point.params, point.periods, config.samples_per_period, config.solver, config.shapes)
         key = task.key
         record = store.read(key) if key in present else None  # validates every stored record
-        if record is None or (retry_failed and record.status == "failed"):
+        no_shapes = config.shapes and record is not None and record.status == "ok" and record.shapes is None
+        if record is None or (retry_failed and record.status == "failed") or no_shapes:
             tasks.append(task)
         else:
             records[key] = record

@@ -68,6 +68,7 @@ _RECORD_KEYS = (
 )
 # Keys added to format /1 later; a record without them reads with these values.
 _OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": ""}
+SHAPE_DECIMALS = 6  # stored gait coordinates are rounded to 1e-6 L (about 16 kB of JSON per point)
 
 
 class StoreError(MagfilError):
@@ -143,10 +144,23 @@ class PointRecord:
     finished: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="milliseconds"))
     pid: int = field(default_factory=os.getpid)
     worker: str = field(default_factory=_worker_address)
+    shapes: dict | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}.")
+        if self.shapes is not None:
+            object.__setattr__(self, "shapes", _checked_shapes(self.shapes))
+
+    @property
+    def shape_array(self) -> np.ndarray | None:
+        """The stored last-cycle gait ``(frames, nodes, 2)``, or ``None`` if not stored."""
+        if self.shapes is None:
+            return None
+        f, n = self.shapes["frames"], self.shapes["nodes"]
+        x = np.asarray(self.shapes["x"], dtype=float).reshape(f, n)
+        y = np.asarray(self.shapes["y"], dtype=float).reshape(f, n)
+        return np.stack([x, y], axis=-1)
 
     @property
     def key(self) -> str:
@@ -172,7 +186,7 @@ class PointRecord:
             "pid": self.pid,
             "worker": self.worker,
             "finished": self.finished,
-        }
+        } | ({} if self.shapes is None else {"shapes": self.shapes})
 
     @classmethod
     def from_json(cls, data: Any) -> PointRecord:
@@ -203,10 +217,42 @@ class PointRecord:
             finished=str(data["finished"]),
             pid=int(data.get("pid", _OPTIONAL_RECORD_KEYS["pid"])),
             worker=str(data.get("worker", _OPTIONAL_RECORD_KEYS["worker"])),
+            shapes=data.get("shapes"),
         )
         if record.key != data["key"]:
             raise ValueError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
         return record
+
+
+def shapes_payload(shapes) -> dict:
+    """The JSON form of a gait ``(frames, nodes, 2)``: sizes and rounded, frame-major x and y."""
+    a = np.asarray(shapes, dtype=float)
+    if a.ndim != 3 or a.shape[2] != 2 or not np.all(np.isfinite(a)):
+        raise ValueError(f"shapes must be a finite (frames, nodes, 2) array, got shape {a.shape}")
+    return {
+        "frames": int(a.shape[0]),
+        "nodes": int(a.shape[1]),
+        "x": np.round(a[..., 0], SHAPE_DECIMALS).ravel().tolist(),
+        "y": np.round(a[..., 1], SHAPE_DECIMALS).ravel().tolist(),
+    }
+
+
+def _checked_shapes(shapes: Any) -> dict:
+    """``shapes`` of a record: ``{"frames", "nodes", "x", "y"}`` with ``frames * nodes`` numbers each."""
+    if not isinstance(shapes, Mapping) or sorted(shapes) != ["frames", "nodes", "x", "y"]:
+        raise ValueError("shapes must be a table of frames, nodes, x and y")
+    f, n = shapes["frames"], shapes["nodes"]
+    if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (f, n)):
+        raise ValueError(f"shapes frames and nodes must be integers >= 1, got {f!r} and {n!r}")
+    out: dict[str, Any] = {"frames": f, "nodes": n}
+    for c in ("x", "y"):
+        values = shapes[c]
+        if not isinstance(values, (list, tuple)) or len(values) != f * n:
+            raise ValueError(f"shapes {c} must hold frames * nodes = {f * n} numbers")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            raise ValueError(f"shapes {c} must hold numbers only")
+        out[c] = [float(v) for v in values]
+    return out
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -325,6 +371,10 @@ def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None
     mode = np.full(shape, "", dtype=object)
     message = np.full(shape, "", dtype=object)
     versions = set()
+    if config.shapes:  # the gait of each point's last cycle, NaN where not stored
+        from ..observables import SHAPE_FRAMES, SHAPE_NODES
+
+        gait = np.full(shape + (SHAPE_FRAMES, SHAPE_NODES, 2), np.nan, dtype=np.float32)
     for point, key in zip(config.points(), _point_keys(config), strict=True):
         record = records.get(key)
         if record is None:
@@ -337,8 +387,17 @@ def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None
         mode[i] = record.mode
         message[i] = record.message
         versions.add(record.version)
+        if config.shapes and record.shapes is not None and record.shape_array.shape == gait.shape[-3:]:
+            gait[i] = record.shape_array
     dims = config.dims
-    coords = {k: np.array(v, dtype=object if k == "polarity" else None) for k, v in config.grid.items()}
+    coords: dict[str, Any] = {}
+    if config.path:  # a path dimension: an index, and each path field as a coordinate along it
+        from .config import PATH_DIM
+
+        coords[PATH_DIM] = np.arange(config.path_length)
+        for k, v in config.path.items():
+            coords[k] = (PATH_DIM, np.array(v, dtype=object if k == "polarity" else None))
+    coords |= {k: np.array(v, dtype=object if k == "polarity" else None) for k, v in config.grid.items()}
     ds = xr.Dataset(
         {
             "D": (dims, D, {"long_name": "displacement per cycle of the midpoint, last cycle", "units": "L"}),
@@ -350,6 +409,18 @@ def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None
         },
         coords=coords,
     )
+    if config.shapes:
+        gait_dims = dims + ("frame", "node")
+        ds["shape_x"] = (
+            gait_dims,
+            gait[..., 0],
+            {"long_name": "centreline x over the last cycle", "units": "L"},
+        )
+        ds["shape_y"] = (
+            gait_dims,
+            gait[..., 1],
+            {"long_name": "centreline y over the last cycle", "units": "L"},
+        )
     n_ok = int((status == "ok").sum())
     n_failed = int((status == "failed").sum())
     attrs: dict[str, Any] = {
