@@ -26,6 +26,15 @@ MODE_COLORS = {  # background of the mode map of Fig. 4(a)
     "failed": "#ffff99",
 }
 
+MODE_POINT_COLORS = {  # markers coloured by mode (magfil design's figure, the explorer)
+    "forward": "#2ca02c",
+    "backward": "#d62728",
+    "horseshoe": "#7f7f7f",
+    "stationary": "#1f77b4",
+    "failed": "#bcbd22",
+    "missing": "#bcbd22",
+}
+
 
 @dataclass(frozen=True)
 class CurveStyle:

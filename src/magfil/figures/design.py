@@ -1,0 +1,45 @@
+"""Speed against frequency of a ``magfil design`` result, markers coloured by mode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .style import MODE_POINT_COLORS, use_agg
+
+SPEED_UNIT = 1e-3  # m/s per plotted unit: speeds are drawn in mm/s
+
+
+def plot_design(ds, summary: dict, path: str | Path, title: str | None = None) -> Path:
+    """Write the figure of ``ds`` (from :func:`magfil.design.frequency_sweep`) to ``path``.
+
+    Speeds in mm/s against ``f`` on a log axis; a dotted line at ``U = 0``; reversal
+    frequencies (``summary["reversals"]``) as vertical dashed lines.
+    """
+    plt = use_agg()
+    f = ds["frequency"].values
+    U = ds["speed"].values / SPEED_UNIT
+    modes = [
+        str(m) if s == "ok" else str(s) for m, s in zip(ds["mode"].values, ds["status"].values, strict=True)
+    ]
+    fig, ax = plt.subplots(figsize=(4.8, 3.2), constrained_layout=True)
+    ax.plot(f, U, color="0.6", lw=0.8, zorder=1)
+    for mode in dict.fromkeys(modes):
+        sel = np.array([m == mode for m in modes])
+        ax.scatter(f[sel], U[sel], s=22, color=MODE_POINT_COLORS.get(mode, "k"), label=mode, zorder=2)
+    ax.axhline(0.0, color="k", lw=0.6, ls=":")
+    for i, fr in enumerate(summary.get("reversals", [])):
+        ax.axvline(fr, color="k", lw=0.7, ls="--", label="reversal" if i == 0 else None)
+    if len(f) > 1 and f[-1] / f[0] > 3:
+        ax.set_xscale("log")
+    ax.set_xlabel("field frequency $f$ (Hz)")
+    ax.set_ylabel("speed $U = D L f$ (mm/s)")
+    if title:
+        ax.set_title(title)
+    ax.legend(frameon=False)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
