@@ -155,10 +155,12 @@ def _summary_lines(summary) -> list[str]:
             out.append(f"{label}: none in this range")
         else:
             out.append(f"{label}: {best['speed'] * 1e3:+.4g} mm/s at f = {best['f']:.4g} Hz ({best['mode']})")
-    rev = summary["reversals"]
+    rev = [
+        f"{f:.4g} Hz (between {lo:.4g} and {hi:.4g} Hz)"
+        for f, (lo, hi) in zip(summary["reversals"], summary["reversal_brackets"], strict=True)
+    ]
     out.append(
-        "reversal frequencies (D = 0): "
-        + (", ".join(f"{f:.4g} Hz" for f in rev) if rev else "none in this range")
+        "reversal frequencies (D = 0, interpolated): " + (", ".join(rev) if rev else "none in this range")
     )
     return out
 
