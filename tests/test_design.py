@@ -1,0 +1,263 @@
+"""``magfil design``: physical units -> groups (checked by hand), scaling laws, CLI errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from magfil import cli
+from magfil.design import RunSettings, design_from_inputs, frequency_sweep, solve, summarize
+from magfil.design.study import sign_changes
+from magfil.params import FilamentParams
+from magfil.simulation import simulate
+
+MAGFIL = shutil.which("magfil")
+
+# The example of the issue and of docs/design.md.
+EXAMPLE = {
+    "length": "10mm",
+    "radius": "0.3mm",
+    "modulus": "3MPa",
+    "viscosity": "10Pa*s",
+    "moments": "3.4e-4 A*m^2, 3.0e-3 A*m^2",
+    "polarity": "opposite",
+    "field": "10mT",
+    "freq": "0.05-2Hz",
+}
+EXAMPLE_FLAGS = [x for k, v in EXAMPLE.items() for x in ("--" + k, v)]
+FAST = RunSettings(n_links=12, periods=3, workers=1)  # cheap runs: the checks are relations
+
+
+def run(*args):
+    cmd = [MAGFIL] if MAGFIL else [sys.executable, "-m", "magfil.cli"]
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=120)
+
+
+def _hand_groups(f):
+    """Sp and Mn of EXAMPLE at ``f`` Hz by hand, in plain SI floats (seed eq. 1 and §2.3)."""
+    L, a, E, mu = 10e-3, 0.3e-3, 3e6, 10.0
+    m_total, b = 3.4e-4 + 3.0e-3, 10e-3
+    xi_perp = 4 * math.pi * mu / (math.log(L / a) + 0.5)  # 31.3645 Pa s
+    A = E * math.pi * a**4 / 4  # 1.90852e-8 N m^2
+    w = 2 * math.pi * f
+    return L * (xi_perp * w / A) ** 0.25, m_total * b / (L**3 * xi_perp * w)
+
+
+def test_example_groups_match_a_hand_computation():
+    design = design_from_inputs(EXAMPLE)
+    rows = design.groups()
+    assert [r["f"] for r in rows][0::11] == [0.05, 2.0] and len(rows) == 12
+    for r in rows:
+        sp, mn = _hand_groups(r["f"])
+        assert r["Sp"] == pytest.approx(sp, rel=1e-12) and r["Mn"] == pytest.approx(mn, rel=1e-12)
+    # The numbers quoted in docs/design.md, to the digits shown there.
+    assert (round(rows[0]["Sp"], 3), round(rows[-1]["Sp"], 3)) == (1.507, 3.791)
+    assert (round(rows[0]["Mn"], 3), round(rows[-1]["Mn"], 4)) == (3.390, 0.0847)
+    assert rows[0]["M0"] == pytest.approx(3.4e-4 / 3.34e-3)
+    ln = math.log(100 / 3)  # L/a = 33.3
+    assert rows[0]["gamma"] == pytest.approx(2 * (ln - 0.5) / (ln + 0.5))  # 1.5008, not 2
+
+
+def test_paper_gamma_flag_and_frequency_spacing():
+    paper = design_from_inputs(
+        EXAMPLE | {"gamma": "paper", "freq": "1-3Hz", "points": 3, "spacing": "linear"}
+    )
+    assert paper.drag_ratio == 2.0 and paper.frequencies == (1.0, 2.0, 3.0)
+    log = design_from_inputs(EXAMPLE | {"freq": "0.1-10Hz", "points": 3})
+    assert log.frequencies == pytest.approx((0.1, 1.0, 10.0))
+
+
+def test_alternative_inputs_give_the_same_groups():
+    base = design_from_inputs(EXAMPLE | {"freq": "1Hz"})
+    A = 3e6 * math.pi * (0.3e-3) ** 4 / 4
+    other = design_from_inputs(
+        {k: v for k, v in EXAMPLE.items() if k not in ("modulus", "viscosity", "moments")}
+        | {
+            "freq": "1000 mHz",
+            "bending_stiffness": f"{A * 1e6!r} N*mm^2",  # 1 N*m^2 = 1e6 N*mm^2
+            "drag": f"{base.xi_perp} Pa*s, {base.xi_par} N*s/m^2",
+            # m = B_r V / mu_0: volumes that carry the same moments at B_r = 1.2 T
+            "magnet_volumes": f"{3.4e-4 * 4e-7 * math.pi / 1.2 * 1e9} mm^3, {3.0e-3 * 4e-7 * math.pi / 1.2 * 1e9} mm^3",
+            "remanence": "1.2 T",
+        }
+    )
+    for key in ("Sp", "Mn", "M0", "gamma"):
+        assert other.groups()[0][key] == pytest.approx(base.groups()[0][key], rel=1e-8)
+
+
+def test_scaling_the_physics_as_the_groups_demand_leaves_D_unchanged():
+    """L, a -> lam L, lam a; mu -> kap mu; f -> nu f; E -> kap nu E; m -> lam^3 kap nu m: same groups."""
+    lam, kap, nu = 3.0, 0.2, 5.0
+    base = design_from_inputs(EXAMPLE | {"freq": "0.3-1Hz", "points": 2})
+    scaled = design_from_inputs(
+        {
+            "length": f"{10 * lam} mm",
+            "radius": f"{0.3 * lam} mm",
+            "modulus": f"{3 * kap * nu} MPa",
+            "viscosity": f"{10 * kap} Pa*s",
+            "moments": f"{3.4e-4 * lam**3 * kap * nu} A*m^2, {3.0e-3 * lam**3 * kap * nu} A*m^2",
+            "polarity": "opposite",
+            "field": "10 mT",
+            "freq": f"{0.3 * nu}-{1 * nu} Hz",
+            "points": 2,
+        }
+    )
+    for r0, r1 in zip(base.groups(), scaled.groups(), strict=True):
+        for key in ("Sp", "Mn", "M0", "gamma"):
+            assert r1[key] == pytest.approx(r0[key], rel=1e-12)
+    d0, d1 = frequency_sweep(base, FAST), frequency_sweep(scaled, FAST)
+    np.testing.assert_allclose(d1["D"].values, d0["D"].values, rtol=1e-6, atol=1e-9)
+    # U = D L f: the speed scales as lam * nu.
+    np.testing.assert_allclose(d1["speed"].values, lam * nu * d0["speed"].values, rtol=1e-6)
+    # Scaling the length alone changes the groups (the check above can fail).
+    alone = design_from_inputs(EXAMPLE | {"freq": "0.3-1Hz", "points": 2, "length": "30mm"})
+    assert alone.groups()[0]["Sp"] > 2 * base.groups()[0]["Sp"]
+
+
+def test_design_point_is_the_direct_simulation():
+    design = design_from_inputs(EXAMPLE | {"freq": "0.5Hz"})
+    ds = frequency_sweep(design, FAST)
+    g = design.groups()[0]
+    params = FilamentParams(
+        sperm_number=g["Sp"],
+        mason_number=g["Mn"],
+        m0_fraction=g["M0"],
+        polarity="opposite",
+        n_links=12,
+        drag_ratio=g["gamma"],
+    )
+    D = simulate(params, periods=3, samples_per_period=48).displacement_per_cycle()
+    assert float(ds["D"][0]) == pytest.approx(D, abs=1e-12)
+    assert float(ds["speed"][0]) == pytest.approx(D * 0.01 * 0.5, rel=1e-12)  # U = D L f
+    assert ds["shape_x"].shape == (1, 24, 33)
+
+
+def test_sign_changes_interpolate_in_log_frequency():
+    f = np.array([1.0, 10.0, 100.0])
+    assert sign_changes(f, np.array([1.0, -1.0, -1.0])) == pytest.approx([10**0.5])
+    assert sign_changes(f, np.array([1.0, 2.0, 3.0])) == []
+    assert sign_changes(f, np.array([-1.0, 1.0, -3.0]), log=False) == pytest.approx([5.5, 10 + 90 / 4])
+
+
+def test_summary_on_a_made_up_dataset():
+    import xarray as xr
+
+    f = np.array([0.1, 0.2, 0.4, 0.8])
+    ds = xr.Dataset(
+        {
+            "D": ("frequency", [0.01, 0.02, -0.01, -0.03]),
+            "speed": ("frequency", [1e-5, 4e-5, -4e-5, -2.4e-4]),
+            "mode": ("frequency", np.array(["forward", "forward", "backward", "backward"], dtype=object)),
+        },
+        coords={"frequency": f},
+    )
+    s = summarize(ds)
+    assert s["fastest_forward"]["f"] == 0.2 and s["fastest_backward"]["f"] == 0.8
+    assert s["reversals"] == pytest.approx([0.2 * 2 ** (2 / 3)]) and s["reversal_brackets"] == [[0.2, 0.4]]
+
+
+def test_solve_for_m0_meets_the_target_in_a_direct_simulation(tmp_path):
+    design = design_from_inputs(EXAMPLE | {"freq": "1Hz"})
+    settings = RunSettings(n_links=12, periods=3, workers=1, cache=tmp_path)
+    target = -0.1e-3  # m/s, backward
+    sol = solve(design, "m0", (0.0, 0.5), 1.0, target, settings)
+    assert 0 < sol.value < 0.5 and sol.evaluations < 20
+    g = sol.design.groups()[0]
+    assert g["M0"] == pytest.approx(sol.value) and g["Mn"] == pytest.approx(design.groups()[0]["Mn"])
+    params = FilamentParams(g["Sp"], g["Mn"], g["M0"], "opposite", 12, g["gamma"])
+    D = simulate(params, periods=3, samples_per_period=48).displacement_per_cycle()
+    # Brent stops within 1e-3 of the bracket in M0; the speed there is within a small margin of the target.
+    assert D * 0.01 * 1.0 == pytest.approx(target, abs=0.02e-3)
+    with pytest.raises(ValueError, match="does not reach"):
+        solve(design, "m0", (0.0, 0.5), 1.0, 1.0, settings)  # 1 m/s is out of reach
+
+
+def test_cli_json_out_and_figure(tmp_path, capsys):
+    out, fig = tmp_path / "d.nc", tmp_path / "d.png"
+    argv = ["design", *EXAMPLE_FLAGS, "--points", "3", "--links", "12", "--periods", "3", "--processes", "1"]
+    argv += ["--cache", str(tmp_path / "cache"), "--json", "--out", str(out), "--figure", str(fig)]
+    assert cli.main(argv) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert [round(r["Sp"], 3) for r in payload["rows"]] == [1.507, 2.390, 3.791]
+    assert {"fastest_forward", "fastest_backward", "reversals"} <= set(payload["summary"])
+    assert payload["design"]["drag_ratio"] == pytest.approx(1.5008, abs=1e-4)
+    assert fig.stat().st_size > 1000
+    from magfil.sweep import open_results
+
+    ds = open_results(out)
+    assert ds["speed"].attrs["units"] == "m/s" and ds.sizes["frequency"] == 3
+    # A rerun reads every point from the cache: no record is rewritten.
+    store = tmp_path / "cache"
+    before = {p.name: p.stat().st_mtime_ns for p in store.iterdir()}
+    assert len(before) == 3
+    assert cli.main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["rows"] == payload["rows"]
+    assert {p.name: p.stat().st_mtime_ns for p in store.iterdir()} == before
+
+
+def test_toml_inputs_and_flags_override(tmp_path, capsys):
+    toml = tmp_path / "d.toml"
+    lines = [f'{k} = "{v}"' for k, v in EXAMPLE.items()] + ["points = 2"]
+    toml.write_text("\n".join(lines) + "\n")
+    assert cli.main(["design", "--config", str(toml), "--groups-only", "--json", "--field", "20mT"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["groups"][0]["Mn"] == pytest.approx(2 * _hand_groups(0.05)[1])
+
+
+def test_weak_magnets_are_told_plainly(capsys):
+    argv = ["design", *EXAMPLE_FLAGS, "--moments", "1e-6 A*m^2, 1e-6 A*m^2", "--groups-only"]
+    assert cli.main(argv) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "too weak to bend or move this filament" in err
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            ["--viscosity", "3 m"],
+            "--viscosity: error" if False else "viscosity needs a unit of Pa*s, got '3 m'.",
+        ),
+        (["--length", "10"], "length needs a unit of m, got '10' (a bare number)."),
+        (["--field", "10 furlongz"], "field needs a unit of T, got '10 furlongz'"),
+        (["--freq", "2-1Hz"], "frequency range must run from low to high"),
+        (["--freq", "3 rad/s"], "frequency needs a unit of Hz"),
+        (["--moments", "1 A*m^2"], "moments needs two quantities"),
+        (["--bending-stiffness", "1e-8 N*m^2"], "give one of --modulus or --bending-stiffness, not both."),
+        (["--radius", "3mm"], "resistive force theory (seed eq. 1) needs a slender filament"),
+        (["--freq", "1e-9-1Hz"], "outside the supported"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(change, message, capsys):
+    flags = dict(zip(EXAMPLE_FLAGS[0::2], EXAMPLE_FLAGS[1::2], strict=True))
+    flags.update(zip(change[0::2], change[1::2], strict=True))
+    assert cli.main(["design", *[x for kv in flags.items() for x in kv], "--groups-only"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+    assert captured.err.startswith("magfil design: error: ") and message in captured.err
+
+
+def test_the_installed_script_exits_2_without_a_traceback():
+    flags = dict(zip(EXAMPLE_FLAGS[0::2], EXAMPLE_FLAGS[1::2], strict=True)) | {"--viscosity": "3 m"}
+    out = run("design", *[x for kv in flags.items() for x in kv])
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert out.stderr == "magfil design: error: viscosity needs a unit of Pa*s, got '3 m'.\n"
+
+
+def test_missing_quantities_name_the_flag(capsys, tmp_path):
+    assert (
+        cli.main(["design", "--length", "10mm", "--field", "10mT", "--freq", "1Hz", "--radius", "0.3mm"]) == 2
+    )
+    assert "--viscosity or --drag is required" in capsys.readouterr().err
+    assert cli.main(["design", "--radius", "0.3mm"]) == 2
+    assert "--length is required" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('lenght = "1mm"\n')
+    assert cli.main(["design", "--config", str(bad)]) == 2
+    assert "unknown key 'lenght'" in capsys.readouterr().err
