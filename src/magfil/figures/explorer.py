@@ -1,0 +1,338 @@
+"""A self-contained interactive HTML page of a sweep or design result (Bokeh, inline JS).
+
+Left: ``D`` against ``Sp``, one line per curve and one marker per point coloured by mode;
+hovering shows the point's numbers, clicking (tapping) one shows its gait. Right: that
+point's centreline over the last cycle (24 frames x 33 nodes, stored by sweeps with
+``[output] shapes = true`` and by ``magfil design``), the midpoint trajectory over the
+cycle in red, a play/pause button and a frame slider. The page loads no file and no
+network resource: BokehJS is inlined (``bokeh.resources.INLINE``, about 1 MB of the page).
+
+A curve is the set of points along the dimension that carries ``sperm_number`` (the
+``sperm_number`` axis of a grid, or ``frequency`` / ``point`` of a path); every other
+dimension (``m0_fraction``, ``polarity``, ``mason_number``, ...) makes separate curves.
+Model names a page test can query with ``Bokeh.documents[0].get_model_by_name``:
+``"points"`` (the markers), ``"gaits"`` (the stored shapes), ``"filament"``,
+``"midpoint"``, ``"frame"`` (the slider), ``"play"``, ``"info"``, ``"d_plot"``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..params import FilamentParams
+from .style import MODE_POINT_COLORS
+
+FRAME_MS = 80  # animation step, ms per frame (24 frames: about 2 s per cycle)
+GAIT_HALF_WIDTH = 0.75  # half-width of the square gait view, in units of L
+PARAMETERS = tuple(f.name for f in fields(FilamentParams))
+_SHOWN = {  # hover label of each column
+    "sp": "Sp",
+    "mn": "Mn",
+    "m0": "M0",
+    "polarity": "polarity",
+    "gamma": "gamma",
+    "D": "D (L/cycle)",
+    "mode": "mode",
+}
+
+
+def _curve_dim(ds) -> str:
+    if "sperm_number" not in ds.variables:
+        raise InputError("the results have no sperm_number: not a magfil sweep or design result.")
+    dims = ds["sperm_number"].dims
+    if len(dims) != 1:
+        raise InputError(f"sperm_number must vary along one dimension, it has {dims!r}.")
+    return dims[0] if dims else ""
+
+
+def explorer_table(ds) -> dict[str, Any]:
+    """The points of ``ds`` as flat columns, with each point's curve and gait (``None`` if absent).
+
+    Returns a dict with ``columns`` (name -> list), ``curves`` (label -> point indices in
+    ``Sp`` order) and ``gaits`` (``(P, frames, nodes, 2)`` array or ``None``).
+    """
+    import xarray as xr
+
+    if "D" not in ds.variables:
+        raise InputError("the results have no D variable: not a magfil sweep or design result.")
+    D = ds["D"]
+    curve_dim = _curve_dim(ds)
+    others = [d for d in D.dims if d != curve_dim]
+    order = others + ([curve_dim] if curve_dim else [])
+    D = D.transpose(*order)
+    fixed = json.loads(ds.attrs.get("fixed", "{}"))
+    defaults = {f.name: f.default for f in fields(FilamentParams)}
+
+    def column(name: str) -> np.ndarray:
+        if name in ds.variables:
+            return xr.broadcast(ds[name], D)[0].transpose(*order).values.ravel()
+        return np.full(D.size, fixed.get(name, defaults.get(name)), dtype=object)
+
+    ok = np.isfinite(D.values.ravel())
+    if "status" in ds.variables:
+        ok &= column("status") == "ok"
+    columns: dict[str, Any] = {
+        "sp": column("sperm_number").astype(float),
+        "mn": column("mason_number").astype(float),
+        "m0": column("m0_fraction").astype(float),
+        "polarity": column("polarity").astype(str),
+        "gamma": column("drag_ratio").astype(float),
+        "D": D.values.ravel().astype(float),
+        "mode": column("mode").astype(str) if "mode" in ds.variables else np.full(D.size, "forward"),
+    }
+    if "frequency" in ds.variables:
+        columns["f"] = column("frequency").astype(float)
+    if "speed" in ds.variables:
+        columns["speed_mm_s"] = column("speed").astype(float) * 1e3
+    # A curve label for each point: the values of the dimensions other than the curve's.
+    labels = []
+    for idx in np.ndindex(*D.shape[: len(others)]) if others else [()]:
+        parts = [
+            f"{d}={_fmt(ds[d].values[i]) if d in ds.variables else i}"
+            for d, i in zip(others, idx, strict=True)
+        ]
+        labels += [", ".join(parts) or _default_label(columns)] * (D.shape[-1] if curve_dim else 1)
+    labels = np.array(labels, dtype=object)
+    gaits = None
+    if "shape_x" in ds.variables:
+        sx = ds["shape_x"].transpose(*order, "frame", "node").values
+        sy = ds["shape_y"].transpose(*order, "frame", "node").values
+        gaits = np.stack([sx, sy], axis=-1).reshape(D.size, sx.shape[-2], sx.shape[-1], 2)
+        ok &= np.isfinite(gaits).all(axis=(1, 2, 3))
+    keep = np.flatnonzero(ok)
+    if keep.size == 0:
+        raise InputError("the results hold no finished point to show.")
+    columns = {k: np.asarray(v)[keep] for k, v in columns.items()}
+    labels = labels[keep]
+    if gaits is not None:
+        gaits = gaits[keep]
+    curves: dict[str, list[int]] = {}
+    for i, label in enumerate(labels):
+        curves.setdefault(str(label), []).append(i)
+    for label, idx in curves.items():
+        curves[label] = sorted(idx, key=lambda i: columns["sp"][i])
+    columns["curve"] = labels.astype(str)
+    return {"columns": columns, "curves": curves, "gaits": gaits}
+
+
+def _fmt(value) -> str:
+    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
+
+
+def _default_label(columns) -> str:
+    return f"M0={columns['m0'][0]:g}, {columns['polarity'][0]}"
+
+
+def build_explorer(ds, title: str = "magfil explorer"):
+    """The Bokeh layout of the explorer for the results ``ds`` (see the module docstring)."""
+    from bokeh.layouts import column, row
+    from bokeh.models import (
+        ColumnDataSource,
+        CustomJS,
+        Div,
+        HoverTool,
+        Range1d,
+        Slider,
+        TapTool,
+        Toggle,
+    )
+    from bokeh.palettes import Category10_10
+    from bokeh.plotting import figure
+    from bokeh.transform import factor_cmap
+
+    table = explorer_table(ds)
+    cols = table["columns"]
+    gaits = table["gaits"]
+    n = len(cols["D"])
+    data = {k: (v.tolist() if v.dtype == object else v) for k, v in cols.items()}
+    data["index"] = np.arange(n)
+    points = ColumnDataSource(data, name="points")
+    tooltips = [
+        (label, f"@{name}{{0.0000}}" if name in ("sp", "mn", "D", "m0", "gamma") else f"@{name}")
+        for name, label in _SHOWN.items()
+    ]
+    if "f" in cols:
+        tooltips.insert(0, ("f (Hz)", "@f{0.0000}"))
+    if "speed_mm_s" in cols:
+        tooltips.append(("U (mm/s)", "@speed_mm_s{0.0000}"))
+    tooltips.append(("curve", "@curve"))
+
+    plot = figure(
+        name="d_plot",
+        title=title,
+        width=620,
+        height=460,
+        x_axis_label="sperm number Sp",
+        y_axis_label="displacement per cycle D (units of L)",
+        tools="pan,wheel_zoom,box_zoom,reset,save",
+    )
+    for k, (label, idx) in enumerate(table["curves"].items()):
+        plot.line(
+            cols["sp"][idx],
+            cols["D"][idx],
+            color=Category10_10[k % 10],
+            line_width=1.5,
+            legend_label=label[:60],
+        )
+    modes = sorted(set(cols["mode"]))
+    marker = plot.scatter(
+        "sp",
+        "D",
+        source=points,
+        size=9,
+        line_color="black",
+        line_width=0.5,
+        fill_color=factor_cmap("mode", [MODE_POINT_COLORS.get(m, "#000000") for m in modes], modes),
+        selection_line_color="black",
+        selection_line_width=2.5,
+        nonselection_fill_alpha=0.5,
+    )
+    plot.add_tools(HoverTool(renderers=[marker], tooltips=tooltips), TapTool(renderers=[marker]))
+    # Mode legend from markers with no data: a legend on the selectable renderer loses its
+    # glyphs once a point is selected (Bokeh 3.9).
+    for m in modes:
+        plot.scatter(
+            [np.nan],
+            [np.nan],
+            size=9,
+            line_color="black",
+            line_width=0.5,
+            fill_color=MODE_POINT_COLORS.get(m, "#000000"),
+            legend_label=m,
+        )
+    plot.legend.location = "top_right"
+    plot.legend.click_policy = "hide"
+    plot.legend.label_text_font_size = "8pt"
+    plot.hspan(y=0.0, line_color="black", line_width=0.6, line_dash="dotted")
+
+    has_gaits = gaits is not None
+    frames = gaits.shape[1] if has_gaits else 1
+    nodes = gaits.shape[2] if has_gaits else 2
+    if has_gaits:
+        # Centred on the midpoint at the start of the cycle: the gait fits the view whatever the drift.
+        mid0 = gaits[:, 0, nodes // 2, :]
+        rel = gaits - mid0[:, None, None, :]
+        gx = [a.ravel() for a in rel[..., 0].astype(np.float32)]
+        gy = [a.ravel() for a in rel[..., 1].astype(np.float32)]
+    else:
+        gx = gy = [np.zeros(0, dtype=np.float32)] * n
+    gait_src = ColumnDataSource({"sx": gx, "sy": gy}, name="gaits")
+    filament = ColumnDataSource({"x": [], "y": []}, name="filament")
+    midpoint = ColumnDataSource({"x": [], "y": []}, name="midpoint")
+    current = ColumnDataSource({"x": [], "y": []}, name="current")
+    h = GAIT_HALF_WIDTH
+    gait_plot = figure(
+        name="gait_plot",
+        title="gait over the last cycle (click a point)",
+        width=460,
+        height=460,
+        x_range=Range1d(-h, h),
+        y_range=Range1d(-h, h),
+        x_axis_label="x - x_mid(start) (L)",
+        y_axis_label="y - y_mid(start) (L)",
+        tools="pan,wheel_zoom,reset,save",
+    )
+    gait_plot.line(
+        "x", "y", source=midpoint, color="red", line_width=1.2, legend_label="midpoint over the cycle"
+    )
+    gait_plot.line("x", "y", source=filament, color="black", line_width=3)
+    gait_plot.scatter("x", "y", source=current, color="red", size=7)
+    gait_plot.legend.location = "top_left"
+    slider = Slider(
+        start=0,
+        end=max(frames - 1, 1),
+        value=0,
+        step=1,
+        title="frame (of the last cycle)",
+        name="frame",
+        width=300,
+        disabled=not has_gaits,
+    )
+    play = Toggle(label="Play / Pause", button_type="success", name="play", width=140, disabled=not has_gaits)
+    info = Div(
+        text=(
+            "Click a point to see its gait."
+            if has_gaits
+            else "No gaits stored: rerun the sweep with [output] shapes = true."
+        ),
+        name="info",
+        width=460,
+    )
+    args = dict(
+        points=points,
+        gaits=gait_src,
+        filament=filament,
+        midpoint=midpoint,
+        current=current,
+        slider=slider,
+        info=info,
+        play=play,
+    )
+    draw = f"""
+const NODES = {nodes}, FRAMES = {frames}, MID = {nodes // 2};
+function draw(i, f) {{
+  if (i == null || i < 0) return;
+  const sx = gaits.data.sx[i], sy = gaits.data.sy[i];
+  if (sx.length == 0) return;
+  const x = Array.from(sx.slice(f * NODES, (f + 1) * NODES));
+  const y = Array.from(sy.slice(f * NODES, (f + 1) * NODES));
+  filament.data = {{x: x, y: y}};
+  current.data = {{x: [x[MID]], y: [y[MID]]}};
+}}
+"""
+    on_select = CustomJS(
+        args=args,
+        code=draw
+        + """
+const sel = points.selected.indices;
+if (sel.length == 0) return;
+const i = sel[0];
+window.magfil_point = i;
+const sx = gaits.data.sx[i], sy = gaits.data.sy[i];
+const mx = [], my = [];
+for (let f = 0; f < FRAMES; f++) { mx.push(sx[f * NODES + MID]); my.push(sy[f * NODES + MID]); }
+if (sx.length > 0) { mx.push(mx[0] + 0.0); my.push(my[0] + 0.0); }
+midpoint.data = {x: mx, y: my};
+const d = points.data;
+let text = `<b>point ${i}</b>: Sp = ${d.sp[i].toFixed(4)}, Mn = ${d.mn[i].toPrecision(4)}, M0 = ${d.m0[i].toFixed(4)}, ` +
+  `${d.polarity[i]}, gamma = ${d.gamma[i].toFixed(4)}<br>D = ${d.D[i].toFixed(5)} L/cycle, ${d.mode[i]}`;
+if (d.f !== undefined) text += `<br>f = ${d.f[i].toPrecision(4)} Hz, U = ${d.speed_mm_s[i].toPrecision(4)} mm/s`;
+info.text = text;
+draw(i, slider.value);
+""",
+    )
+    points.selected.js_on_change("indices", on_select)
+    slider.js_on_change("value", CustomJS(args=args, code=draw + "draw(window.magfil_point, slider.value);"))
+    play.js_on_change(
+        "active",
+        CustomJS(
+            args=args,
+            code=f"""
+if (play.active) {{
+  window.magfil_timer = setInterval(() => {{ slider.value = (slider.value + 1) % (slider.end + 1); }}, {FRAME_MS});
+}} else if (window.magfil_timer != null) {{
+  clearInterval(window.magfil_timer);
+  window.magfil_timer = null;
+}}
+""",
+        ),
+    )
+    return row(plot, column(gait_plot, row(play, slider), info))
+
+
+def write_explorer(ds, path: str | Path, title: str = "magfil explorer") -> Path:
+    """Write the explorer of ``ds`` to one self-contained HTML file (BokehJS inlined)."""
+    from bokeh.embed import file_html
+    from bokeh.resources import INLINE
+
+    html = file_html(build_explorer(ds, title=title), INLINE, title=title)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(html, encoding="utf-8")
+    return path

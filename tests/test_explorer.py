@@ -1,0 +1,180 @@
+"""``magfil explore``: the page's data, its self-containedness, and a real browser clicking it.
+
+The browser test drives the system Chromium headless through Selenium and the system
+chromedriver (Debian: ``apt-get install chromium chromium-driver``); it is skipped, saying
+why, where either is missing. It saves ``docs/img/explorer.png``, the picture in
+``docs/explorer.md``.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from magfil import cli
+from magfil.errors import InputError
+from magfil.figures.explorer import explorer_table, write_explorer
+from magfil.sweep import SweepConfig, open_results, run_sweep
+
+SCREENSHOT = Path(__file__).resolve().parents[1] / "docs" / "img" / "explorer.png"
+CHROMIUM = next(
+    (p for p in ("/usr/bin/chromium", shutil.which("chromium") or "") if p and Path(p).exists()), None
+)
+CHROMEDRIVER = next(
+    (p for p in ("/usr/bin/chromedriver", shutil.which("chromedriver") or "") if p and Path(p).exists()), None
+)
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """A small opposite-polarity sweep with stored gaits: 7 Sp x 2 M0 (about 3 s)."""
+    tmp = tmp_path_factory.mktemp("explore")
+    cfg = SweepConfig.from_dict(
+        {
+            "name": "explorer-test",
+            "grid": {"m0_fraction": [0.0, 0.1], "sperm_number": [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0]},
+            "fixed": {"n_links": 16, "polarity": "opposite"},
+            "periods": 4,
+            "samples_per_period": 24,
+            "output": {"path": "sweep.nc", "shapes": True},
+        },
+        base_dir=tmp,
+    )
+    run_sweep(cfg, workers=1, progress=False)
+    return cfg.output
+
+
+def test_table_has_one_curve_per_m0_in_sp_order(results):
+    ds = open_results(results)
+    table = explorer_table(ds)
+    assert list(table["curves"]) == ["m0_fraction=0", "m0_fraction=0.1"]
+    cols = table["columns"]
+    for idx in table["curves"].values():
+        assert np.all(np.diff(cols["sp"][idx]) > 0) and len(idx) == 7
+    assert set(cols["polarity"]) == {"opposite"}  # from the sweep's [fixed]
+    assert table["gaits"].shape == (14, 24, 33, 2)
+    i = int(np.flatnonzero((cols["m0"] == 0.1) & (cols["sp"] == 2.5))[0])
+    np.testing.assert_array_equal(
+        table["gaits"][i, ..., 0], ds["shape_x"].sel(m0_fraction=0.1, sperm_number=2.5)
+    )
+
+
+def test_page_is_self_contained(results, tmp_path, capsys):
+    out = tmp_path / "page.html"
+    assert cli.main(["explore", str(results), "--out", str(out)]) == 0
+    assert "with gaits" in capsys.readouterr().out
+    html = out.read_text()
+    assert not re.search(r"<script[^>]+src=", html) and not re.search(r"<link[^>]+href=", html)
+    assert "Bokeh.set_log_level" in html or "bokeh" in html.lower()
+
+
+def test_a_file_that_is_not_a_result_is_refused(tmp_path, capsys):
+    import xarray as xr
+
+    path = tmp_path / "other.nc"
+    xr.Dataset({"T": ("x", [1.0, 2.0])}).to_netcdf(path, engine="h5netcdf")
+    assert cli.main(["explore", str(path)]) == 2
+    assert "not a magfil sweep or design result" in capsys.readouterr().err
+    with pytest.raises(InputError):
+        explorer_table(xr.Dataset({"D": ("x", [np.nan])}, coords={"sperm_number": ("x", [1.0])}))
+
+
+def _driver():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for arg in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        "--window-size=1150,600",
+    ):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+
+
+def _wait(driver, script, *args, timeout=20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = driver.execute_script(script, *args)
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for: {script}")
+
+
+_MODEL = "return Bokeh.documents[0].get_model_by_name(arguments[0])"
+_POSITION = """
+const doc = Bokeh.documents[0];
+const view = Bokeh.index.find_one(doc.get_model_by_name('d_plot'));
+const pts = doc.get_model_by_name('points');
+const i = arguments[0];
+const box = view.canvas_view.el.getBoundingClientRect();
+return [box.left + view.frame.x_scale.compute(pts.data.sp[i]), box.top + view.frame.y_scale.compute(pts.data.D[i])];
+"""
+
+
+@pytest.mark.skipif(
+    CHROMIUM is None or CHROMEDRIVER is None,
+    reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
+)
+def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
+    pytest.importorskip("selenium", reason="selenium is in magfil[test]")
+    from selenium.webdriver.common.actions.action_builder import ActionBuilder
+
+    ds = open_results(results)
+    table = explorer_table(ds)
+    cols, gaits = table["columns"], table["gaits"]
+    target = int(np.flatnonzero((cols["m0"] == 0.1) & (cols["sp"] == 3.0))[0])
+    rel = gaits[target] - gaits[target, 0, 16]  # the page centres the gait on the starting midpoint
+    page = write_explorer(
+        ds, tmp_path / "explorer.html", title="magfil explorer: opposite polarity, M0 = 0, 0.1"
+    )
+    driver = _driver()
+    try:
+        driver.get(page.as_uri())
+        _wait(
+            driver,
+            "return window.Bokeh && Bokeh.documents.length > 0 && "
+            "Bokeh.index.find_one(Bokeh.documents[0].get_model_by_name('d_plot')) != null",
+        )
+        assert driver.execute_script(_MODEL + ".data.x.length", "filament") == 0
+        x, y = driver.execute_script(_POSITION, target)
+        click = ActionBuilder(driver)
+        click.pointer_action.move_to_location(int(round(x)), int(round(y))).click()
+        click.perform()
+        _wait(driver, _MODEL + ".selected.indices.length > 0", "points", timeout=5)
+        assert driver.execute_script(_MODEL + ".selected.indices", "points") == [target]
+        shown_x = driver.execute_script(_MODEL + ".data.x", "filament")
+        shown_y = driver.execute_script(_MODEL + ".data.y", "filament")
+        np.testing.assert_allclose(shown_x, rel[0, :, 0], atol=1e-6)  # frame 0 of that point
+        np.testing.assert_allclose(shown_y, rel[0, :, 1], atol=1e-6)
+        mid = driver.execute_script(_MODEL + ".data.x", "midpoint")
+        np.testing.assert_allclose(mid[:24], rel[:, 16, 0], atol=1e-6)  # the midpoint's cycle
+        # The slider moves the filament to another frame of the same point.
+        driver.execute_script(_MODEL + ".value = 6", "frame")
+        np.testing.assert_allclose(
+            driver.execute_script(_MODEL + ".data.y", "filament"), rel[6, :, 1], atol=1e-6
+        )
+        # Play advances the frames by itself; pause stops them.
+        driver.execute_script(_MODEL + ".active = true", "play")
+        _wait(driver, _MODEL + ".value != 6", "frame", timeout=5)
+        driver.execute_script(_MODEL + ".active = false", "play")
+        driver.execute_script(_MODEL + ".value = 9", "frame")
+        time.sleep(0.3)
+        assert driver.execute_script(_MODEL + ".value", "frame") == 9
+        severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert severe == [], severe
+        SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+        assert driver.save_screenshot(str(SCREENSHOT))
+    finally:
+        driver.quit()
