@@ -203,6 +203,9 @@ def _cmd_solve(args, design, settings) -> int:
     if args.json:
         print(json.dumps(sol.to_dict()))
         return 0
+    scale, unit = (1e3, " mm") if sol.unknown == "length" else (1.0, "")
+    scan = ", ".join(f"{r['value'] * scale:.4g}{unit}: {r['speed'] * 1e3:+.4g}" for r in sol.scan)
+    print(f"scan of {sol.unknown} at f = {frequency:.4g} Hz (speed in mm/s): {scan}")
     value = f"L = {sol.value * 1e3:.4g} mm" if sol.unknown == "length" else f"M0 = {sol.value:.4g}"
     g = sol.design.groups()[0]
     print(

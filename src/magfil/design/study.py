@@ -36,7 +36,7 @@ from .spec import Design
 if TYPE_CHECKING:
     import xarray as xr
 
-DEFAULT_LINKS = 50  # links of a design run (the seed's 100 moves D by < 1e-3 here; docs/design.md)
+DEFAULT_LINKS = 50  # links of a design run (the seed's 100 moves D by <= 4.4e-4 on the docs example)
 DEFAULT_PERIODS = 25  # the seed's protocol, D over the 25th cycle (§3.1)
 SAMPLES_PER_PERIOD = 48  # enough for the velocity estimator of D and for 24 frames of gait
 SCAN_POINTS = 6  # values of the unknown tried at once before the root is refined
