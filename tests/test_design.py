@@ -261,3 +261,12 @@ def test_missing_quantities_name_the_flag(capsys, tmp_path):
     bad.write_text('lenght = "1mm"\n')
     assert cli.main(["design", "--config", str(bad)]) == 2
     assert "unknown key 'lenght'" in capsys.readouterr().err
+
+
+def test_the_toml_example_is_the_issue_example(capsys):
+    from pathlib import Path
+
+    toml = Path(__file__).resolve().parents[1] / "examples" / "design" / "issue11.toml"
+    assert cli.main(["design", "--config", str(toml), "--groups-only", "--json"]) == 0
+    from_file = json.loads(capsys.readouterr().out)
+    assert from_file["groups"] == design_from_inputs(EXAMPLE).groups()
