@@ -5,7 +5,6 @@ See ``docs/design.md``. Inputs come from flags or a TOML file (``--config``; fla
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
@@ -279,7 +278,3 @@ def _cmd_design(args) -> int:
 def _finite(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
-
-
-__all__ = ["register"]
-_ = argparse  # the parser classes come from the caller
