@@ -178,3 +178,29 @@ def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
         assert driver.save_screenshot(str(SCREENSHOT))
     finally:
         driver.quit()
+
+
+def test_a_design_result_is_one_curve_with_frequencies_and_speeds(tmp_path):
+    from magfil.design import RunSettings, design_from_inputs, frequency_sweep
+
+    design = design_from_inputs(
+        {
+            "length": "10mm",
+            "radius": "0.3mm",
+            "modulus": "3MPa",
+            "viscosity": "10Pa*s",
+            "moments": "3.4e-4 A*m^2, 3.0e-3 A*m^2",
+            "polarity": "opposite",
+            "field": "10mT",
+            "freq": "0.5-1Hz",
+            "points": 2,
+        }
+    )
+    ds = frequency_sweep(design, RunSettings(n_links=12, periods=3, workers=1, cache=tmp_path / "cache"))
+    table = explorer_table(ds)
+    cols = table["columns"]
+    assert list(table["curves"]) == ["M0=0.101796, opposite"]
+    np.testing.assert_allclose(cols["f"], [0.5, 1.0])
+    np.testing.assert_allclose(cols["speed_mm_s"], ds["speed"].values * 1e3)
+    assert table["gaits"].shape == (2, 24, 33, 2)
+    assert write_explorer(ds, tmp_path / "design.html").stat().st_size > 1e6

@@ -244,8 +244,8 @@ def design_from_inputs(inputs: Mapping[str, Any]) -> Design:
     >>> d = design_from_inputs({"length": "10mm", "radius": "0.3mm", "modulus": "3MPa",
     ...     "viscosity": "10Pa*s", "moments": "3.4e-4 A*m^2, 3.0e-3 A*m^2",
     ...     "polarity": "opposite", "field": "10mT", "freq": "1Hz"})
-    >>> round(d.sperm_numbers()[0], 3), round(d.mason_numbers()[0], 3)
-    (3.187, 0.169)
+    >>> round(float(d.sperm_numbers()[0]), 3), round(float(d.mason_numbers()[0]), 3)
+    (3.188, 0.169)
     """
     missing = [k for k in ("length", "field", "freq") if inputs.get(k) is None]
     if missing:

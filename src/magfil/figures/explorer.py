@@ -84,7 +84,7 @@ def explorer_table(ds) -> dict[str, Any]:
         "polarity": column("polarity").astype(str),
         "gamma": column("drag_ratio").astype(float),
         "D": D.values.ravel().astype(float),
-        "mode": column("mode").astype(str) if "mode" in ds.variables else np.full(D.size, "forward"),
+        "mode": column("mode").astype(str) if "mode" in ds.variables else np.full(D.size, "unknown"),
     }
     if "frequency" in ds.variables:
         columns["f"] = column("frequency").astype(float)
@@ -297,7 +297,6 @@ window.magfil_point = i;
 const sx = gaits.data.sx[i], sy = gaits.data.sy[i];
 const mx = [], my = [];
 for (let f = 0; f < FRAMES; f++) { mx.push(sx[f * NODES + MID]); my.push(sy[f * NODES + MID]); }
-if (sx.length > 0) { mx.push(mx[0] + 0.0); my.push(my[0] + 0.0); }
 midpoint.data = {x: mx, y: my};
 const d = points.data;
 let text = `<b>point ${i}</b>: Sp = ${d.sp[i].toFixed(4)}, Mn = ${d.mn[i].toPrecision(4)}, M0 = ${d.m0[i].toFixed(4)}, ` +
