@@ -160,6 +160,12 @@ def test_summary_on_a_made_up_dataset():
     s = summarize(ds)
     assert s["fastest_forward"]["f"] == 0.2 and s["fastest_backward"]["f"] == 0.8
     assert s["reversals"] == pytest.approx([0.2 * 2 ** (2 / 3)]) and s["reversal_brackets"] == [[0.2, 0.4]]
+    # Round-off around D = 0 (magnets too weak) is no swimming and no reversal.
+    still = ds.assign(
+        D=("frequency", [2e-18, -3e-17, 1e-6, -5e-5]), speed=("frequency", [1e-21, -1e-20, 0, 0])
+    )
+    s = summarize(still)
+    assert s["fastest_forward"] is None and s["fastest_backward"] is None and s["reversals"] == []
 
 
 def test_solve_for_m0_meets_the_target_in_a_direct_simulation(tmp_path):

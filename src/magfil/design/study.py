@@ -7,7 +7,8 @@
   speed ``U = D L f`` in m/s.
 * :func:`summarize` - fastest forward and backward frequencies, and the reversal
   frequencies: the sign changes of ``D`` between neighbouring frequencies, located by linear
-  interpolation of ``D`` in ``log f`` (in ``f`` for a linear path). Where ``D`` jumps (a
+  interpolation of ``D`` in ``log f`` (in ``f`` for a linear path), stationary points
+  (``|D| <= 1e-4``) left out. Where ``D`` jumps (a
   change of mode, as horseshoe -> backward) the interpolated value is only an estimate
   inside its bracket of sampled frequencies, which is reported too: refine the range there.
 * :func:`solve` - the reverse question: the length (or ``M0``) in a bracket at which the
@@ -29,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ComputationError, InputError
+from ..observables import STATIONARY_THRESHOLD
 from ..params import SolverOptions
 from . import physics
 from .spec import Design
@@ -150,11 +152,17 @@ def _sign_changes(x, y, log: bool) -> list[tuple[float, tuple[float, float]]]:
     return out
 
 
-def summarize(ds: xr.Dataset) -> dict[str, Any]:
-    """Fastest forward and backward frequencies and speeds, and the reversal frequencies."""
+def summarize(ds: xr.Dataset, threshold: float = STATIONARY_THRESHOLD) -> dict[str, Any]:
+    """Fastest forward and backward frequencies and speeds, and the reversal frequencies.
+
+    Points with ``|D| <= threshold`` (the stationary criterion of
+    :mod:`magfil.observables`) count neither as swimming nor for the sign of ``D``: round-off
+    around ``D = 0`` makes no fastest speed and no reversal.
+    """
     f = ds["frequency"].values
     U = ds["speed"].values
-    ok = np.isfinite(U)
+    moving = np.abs(ds["D"].values) > threshold
+    ok = np.isfinite(U) & moving
     out: dict[str, Any] = {"fastest_forward": None, "fastest_backward": None}
     if np.any(ok & (U > 0)):
         i = int(np.nanargmax(np.where(ok, U, -np.inf)))
@@ -163,7 +171,7 @@ def summarize(ds: xr.Dataset) -> dict[str, Any]:
         i = int(np.nanargmin(np.where(ok, U, np.inf)))
         out["fastest_backward"] = {"f": float(f[i]), "speed": float(U[i]), "mode": str(ds["mode"].values[i])}
     spacing_log = len(f) < 3 or not np.allclose(np.diff(f), f[1] - f[0])
-    changes = _sign_changes(f, ds["D"].values, log=spacing_log)
+    changes = _sign_changes(f[moving], ds["D"].values[moving], log=spacing_log)
     out["reversals"] = [r for r, _ in changes]
     out["reversal_brackets"] = [list(b) for _, b in changes]  # the sampled frequencies around each
     return out
