@@ -44,6 +44,12 @@ _SHOWN = {  # hover label of each column
 
 def _curve_dim(ds) -> str:
     if "sperm_number" not in ds.variables:
+        fixed = json.loads(ds.attrs.get("fixed", "{}"))
+        if "sperm_number" in fixed:
+            raise InputError(
+                f"the explorer plots D against Sp, and this sweep holds Sp fixed at {fixed['sperm_number']:g}; "
+                "sweep sperm_number (a [grid] axis or a [path] field) to explore it."
+            )
         raise InputError("the results have no sperm_number: not a magfil sweep or design result.")
     dims = ds["sperm_number"].dims
     if len(dims) != 1:
