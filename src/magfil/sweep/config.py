@@ -45,7 +45,9 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
 from ..params import FilamentParams, SolverOptions
+from ..validation import MIN_PERIODS, MIN_SAMPLES_PER_PERIOD
 from ..validation import require_int as _require_int
 from ..validation import show as _show
 
@@ -56,8 +58,6 @@ TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "sol
 OUTPUT_KEYS = ("path", "shapes")
 PATH_DIM = "point"  # the dimension along which the fields of a [path] vary together
 LINSPACE_KEYS = ("start", "stop", "num")
-MIN_PERIODS = 2  # D is read off the last cycle, after at least one cycle of transient
-MIN_SAMPLES_PER_PERIOD = 4  # the mode criterion averages over the samples of the last cycle
 LINSPACE_DIGITS = 12  # linspace values are rounded to this many significant digits
 MAX_POINTS = 1_000_000  # every point is built (and checked) up front: ~10 s at this size
 _PLACEHOLDER_SP = 1.0  # a valid sperm_number, to check one other field on its own
@@ -126,7 +126,7 @@ class SweepConfig:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: must be a non-empty string, got {self.name!r}.")
+            raise InputError(f"name: must be a non-empty string, got {self.name!r}.")
         set_(self, "periods", _checked("periods", _require_int, "periods", self.periods, MIN_PERIODS))
         set_(
             self,
@@ -140,15 +140,15 @@ class SweepConfig:
             ),
         )
         if not isinstance(self.solver, SolverOptions):
-            raise ValueError(f"solver: must be a SolverOptions, got {type(self.solver).__name__}.")
+            raise InputError(f"solver: must be a SolverOptions, got {type(self.solver).__name__}.")
         if not isinstance(self.output, (str, Path)):
-            raise ValueError(f"output.path: must be a path, got {self.output!r}.")
+            raise InputError(f"output.path: must be a path, got {self.output!r}.")
         set_(self, "output", Path(self.output))
         if not isinstance(self.shapes, bool):
-            raise ValueError(f"output.shapes: must be true or false, got {self.shapes!r}.")
+            raise InputError(f"output.shapes: must be true or false, got {self.shapes!r}.")
         if self.store is not None:
             if not isinstance(self.store, (str, Path)):
-                raise ValueError(f"store: must be a path, got {self.store!r}.")
+                raise InputError(f"store: must be a path, got {self.store!r}.")
             set_(self, "store", Path(self.store))
         set_(self, "fixed", _checked_fixed(self.fixed))
         set_(self, "path", _checked_path(self.path, self.fixed))
@@ -158,14 +158,14 @@ class SweepConfig:
             set_(self, "grid", {})
         both = sorted(set(self.grid) & set(self.path))
         if both:
-            raise ValueError(f"{both[0]}: is in both [grid] and [path]; give it in one of them.")
+            raise InputError(f"{both[0]}: is in both [grid] and [path]; give it in one of them.")
         if math.prod(self.shape) > MAX_POINTS:
-            raise ValueError(
+            raise InputError(
                 f"grid: {' x '.join(str(n) for n in self.shape)} points exceed the "
                 f"limit of {MAX_POINTS}; split the sweep."
             )
         if all("sperm_number" not in t for t in (self.grid, self.fixed, self.path)):
-            raise ValueError(
+            raise InputError(
                 "sperm_number: must be given in [grid] or [fixed] (it has no default), or in [path]."
             )
         # Build every point now so that no combination can fail once the sweep has started.
@@ -180,7 +180,7 @@ class SweepConfig:
             try:
                 params = FilamentParams(**self.fixed, **point)
             except ValueError as exc:
-                raise ValueError(f"grid point {point}: {exc}") from None
+                raise InputError(f"grid point {point}: {exc}") from None
             points.append(GridPoint(index=index, params=params, periods=periods))
         set_(self, "_points", tuple(points))
 
@@ -250,17 +250,17 @@ class SweepConfig:
         folder). Without ``[output]`` the output is ``<base_dir>/<name>.nc``.
         """
         if not isinstance(data, Mapping):
-            raise ValueError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
+            raise InputError(f"a sweep config must be a table of keys, got {type(data).__name__}.")
         _reject_unknown(data, TOP_LEVEL_KEYS, "the top level")
         base = Path(base_dir) if base_dir is not None else Path()
         path = _table(data, "path")
         _reject_unknown(path, FILAMENT_FIELDS, "[path]")
         grid = data.get("grid", {} if path else None)
         if not isinstance(grid, Mapping) or not (grid or path):
-            raise ValueError("grid: a sweep needs a [grid] table with at least one swept key.")
+            raise InputError("grid: a sweep needs a [grid] table with at least one swept key.")
         _reject_unknown(grid, GRID_KEYS, "[grid]")
         if "periods" in grid and "periods" in data:
-            raise ValueError("periods: is both a grid axis and a top-level key; give it once.")
+            raise InputError("periods: is both a grid axis and a top-level key; give it once.")
         fixed = _table(data, "fixed")
         _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
         solver_table = _table(data, "solver")
@@ -268,13 +268,13 @@ class SweepConfig:
         try:
             solver = SolverOptions(**solver_table)
         except ValueError as exc:
-            raise ValueError(_with_key_path("solver", SOLVER_FIELDS, str(exc))) from None
+            raise InputError(_with_key_path("solver", SOLVER_FIELDS, str(exc))) from None
         name = data.get("name", "sweep")
         output_table = _table(data, "output")
         _reject_unknown(output_table, OUTPUT_KEYS, "[output]")
         out_path = output_table.get("path", f"{name}.nc" if isinstance(name, str) and name else "sweep.nc")
         if not isinstance(out_path, (str, Path)) or not str(out_path):
-            raise ValueError(f"output.path: must be a non-empty string, got {out_path!r}.")
+            raise InputError(f"output.path: must be a non-empty string, got {out_path!r}.")
         output = Path(out_path).expanduser()
         if not output.is_absolute():
             output = base / output
@@ -307,9 +307,9 @@ def load_config(path: str | Path) -> SweepConfig:
         with path.open("rb") as fh:
             data = tomllib.load(fh)
     except FileNotFoundError:
-        raise ValueError(f"config file {path} does not exist.") from None
+        raise InputError(f"config file {path} does not exist.") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:  # TOML is UTF-8 text
-        raise ValueError(f"config file {path} is not valid TOML: {exc}.") from None
+        raise InputError(f"config file {path} is not valid TOML: {exc}.") from None
     data.setdefault("name", path.stem)
     return SweepConfig.from_dict(data, base_dir=path.parent)
 
@@ -318,13 +318,13 @@ def load_config(path: str | Path) -> SweepConfig:
 def _reject_unknown(table: Mapping, allowed: tuple[str, ...], where: str) -> None:
     unknown = [k for k in table if k not in allowed]
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}.")
+        raise InputError(f"unknown key {unknown[0]!r} in {where}; allowed keys are {', '.join(allowed)}.")
 
 
 def _table(data: Mapping, key: str) -> Mapping:
     value = data.get(key, {})
     if not isinstance(value, Mapping):
-        raise ValueError(f"{key}: must be a table ([{key}]), got {value!r}.")
+        raise InputError(f"{key}: must be a table ([{key}]), got {value!r}.")
     return value
 
 
@@ -334,7 +334,7 @@ def _grid_values(key: str, spec: Any) -> tuple:
         _reject_unknown(spec, LINSPACE_KEYS, f"grid.{key}")
         missing = [k for k in LINSPACE_KEYS if k not in spec]
         if missing:
-            raise ValueError(
+            raise InputError(
                 f"grid.{key}: a linspace table needs start, stop and num; {missing[0]} is missing."
             )
         start = _checked(f"grid.{key}.start", _real, spec["start"])
@@ -346,22 +346,22 @@ def _grid_values(key: str, spec: Any) -> tuple:
         # Rounded so that coordinates print, compare and hash as the values a user would type.
         return tuple(float(f"{start + i * step:.{LINSPACE_DIGITS}g}") for i in range(num))
     if isinstance(spec, (str, bytes)) or not hasattr(spec, "__iter__"):
-        raise ValueError(
+        raise InputError(
             f"grid.{key}: must be a list of values or a {{start, stop, num}} table, got {spec!r}; "
             "put single values in [fixed]."
         )
     values = tuple(v.item() if hasattr(v, "item") else v for v in spec)  # numpy scalars -> Python
     if not values:
-        raise ValueError(f"grid.{key}: must hold at least one value.")
+        raise InputError(f"grid.{key}: must hold at least one value.")
     return values
 
 
 def _real(value: Any) -> float:
     # An int past the float range makes math.isfinite raise OverflowError: check the float.
     if isinstance(value, bool) or not isinstance(value, (int, float)) or abs(value) > sys.float_info.max:
-        raise ValueError(f"must be a finite real number, got {_show(value)}.")
+        raise InputError(f"must be a finite real number, got {_show(value)}.")
     if not math.isfinite(value):
-        raise ValueError(f"must be a finite real number, got {value!r}.")
+        raise InputError(f"must be a finite real number, got {value!r}.")
     return float(value)
 
 
@@ -370,7 +370,7 @@ def _checked(key_path: str, check, *args):
     try:
         return check(*args)
     except ValueError as exc:
-        raise ValueError(f"{key_path}: {exc}") from None
+        raise InputError(f"{key_path}: {exc}") from None
 
 
 def _with_key_path(table: str, names: tuple[str, ...], message: str) -> str:
@@ -389,19 +389,19 @@ def _one_field(name: str, value: Any) -> Any:
 
 def _checked_fixed(fixed: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(fixed, Mapping):
-        raise ValueError(f"fixed: must be a table of filament parameters, got {fixed!r}.")
+        raise InputError(f"fixed: must be a table of filament parameters, got {fixed!r}.")
     _reject_unknown(fixed, FILAMENT_FIELDS, "[fixed]")
     return {k: _checked(f"fixed.{k}", _one_field, k, v) for k, v in fixed.items()}
 
 
 def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str, tuple]:
     if not isinstance(grid, Mapping) or not grid:
-        raise ValueError("grid: a sweep needs at least one swept key.")
+        raise InputError("grid: a sweep needs at least one swept key.")
     _reject_unknown(grid, GRID_KEYS, "[grid]")
     out: dict[str, tuple] = {}
     for key, values in grid.items():
         if key in fixed:
-            raise ValueError(f"{key}: is in both [grid] and [fixed]; give it in one of them.")
+            raise InputError(f"{key}: is in both [grid] and [fixed]; give it in one of them.")
         values = _grid_values(key, values)
         checked = []
         for i, value in enumerate(values):
@@ -410,7 +410,7 @@ def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str
             else:
                 value = _checked(f"grid.{key}[{i}]", _one_field, key, value)
             if value in checked:
-                raise ValueError(
+                raise InputError(
                     f"grid.{key}[{i}]: value {value!r} repeats grid.{key}[{checked.index(value)}]; "
                     "grid values must be distinct."
                 )
@@ -422,25 +422,25 @@ def _checked_grid(grid: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str
 def _path_values(key: str, spec: Any) -> tuple:
     """A path field's values: a non-empty list (repeats allowed: a path may revisit a point)."""
     if isinstance(spec, (str, bytes, Mapping)) or not hasattr(spec, "__iter__"):
-        raise ValueError(f"path.{key}: must be a list of values, got {_show(spec)}.")
+        raise InputError(f"path.{key}: must be a list of values, got {_show(spec)}.")
     values = tuple(v.item() if hasattr(v, "item") else v for v in spec)  # numpy scalars -> Python
     if not values:
-        raise ValueError(f"path.{key}: must hold at least one value.")
+        raise InputError(f"path.{key}: must hold at least one value.")
     return values
 
 
 def _checked_path(path: Mapping[str, Any], fixed: Mapping[str, Any]) -> dict[str, tuple]:
     if not isinstance(path, Mapping):
-        raise ValueError(f"path: must be a table of filament parameters, got {_show(path)}.")
+        raise InputError(f"path: must be a table of filament parameters, got {_show(path)}.")
     _reject_unknown(path, FILAMENT_FIELDS, "[path]")
     out: dict[str, tuple] = {}
     for key, values in path.items():
         if key in fixed:
-            raise ValueError(f"{key}: is in both [path] and [fixed]; give it in one of them.")
+            raise InputError(f"{key}: is in both [path] and [fixed]; give it in one of them.")
         values = _path_values(key, values)
         out[key] = tuple(_checked(f"path.{key}[{i}]", _one_field, key, v) for i, v in enumerate(values))
     lengths = {k: len(v) for k, v in out.items()}
     if len(set(lengths.values())) > 1:
         detail = ", ".join(f"{k} has {n}" for k, n in lengths.items())
-        raise ValueError(f"path: every field needs the same number of values; {detail}.")
+        raise InputError(f"path: every field needs the same number of values; {detail}.")
     return out

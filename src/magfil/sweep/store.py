@@ -36,7 +36,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._version import __version__
-from ..errors import MagfilError
+from ..errors import InputError, MagfilError
+from ..model.version import MODEL_VERSION
 from ..params import FilamentParams, SolverOptions
 
 if TYPE_CHECKING:
@@ -67,8 +68,9 @@ _RECORD_KEYS = (
     "finished",
 )
 # Keys added to format /1 later; a record without them reads with these values.
-_OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": ""}
-SHAPE_DECIMALS = 6  # stored gait coordinates are rounded to 1e-6 L (about 16 kB of JSON per point)
+# A record made before model versions were stored reads as version "", which is stale.
+_OPTIONAL_RECORD_KEYS = {"pid": -1, "worker": "", "model_version": ""}
+SHAPE_DECIMALS = 6  # stored gait coordinates are rounded to 1e-6 L (about 21 kB of JSON per point)
 
 
 class StoreError(MagfilError):
@@ -140,6 +142,7 @@ class PointRecord:
     wall_seconds: float = math.nan
     nfev: int = -1
     version: str = __version__
+    model_version: str = MODEL_VERSION
     hostname: str = field(default_factory=socket.gethostname)
     finished: str = field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="milliseconds"))
     pid: int = field(default_factory=os.getpid)
@@ -148,7 +151,7 @@ class PointRecord:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}.")
+            raise InputError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}.")
         if self.shapes is not None:
             object.__setattr__(self, "shapes", _checked_shapes(self.shapes))
 
@@ -166,6 +169,11 @@ class PointRecord:
     def key(self) -> str:
         return point_key(self.params, self.periods, self.samples_per_period, self.solver)
 
+    @property
+    def stale(self) -> bool:
+        """Computed with other physics than this magfil's (:data:`MODEL_VERSION`)."""
+        return self.model_version != MODEL_VERSION
+
     def to_json(self) -> dict[str, Any]:
         wall = self.wall_seconds
         return {
@@ -182,6 +190,7 @@ class PointRecord:
             "wall_seconds": None if wall is None or not math.isfinite(wall) else wall,
             "nfev": self.nfev,
             "version": self.version,
+            "model_version": self.model_version,
             "hostname": self.hostname,
             "pid": self.pid,
             "worker": self.worker,
@@ -192,15 +201,15 @@ class PointRecord:
     def from_json(cls, data: Any) -> PointRecord:
         """Inverse of :meth:`to_json`; raises ValueError on anything else."""
         if not isinstance(data, dict):
-            raise ValueError(f"expected a JSON object, got {type(data).__name__}")
+            raise InputError(f"expected a JSON object, got {type(data).__name__}")
         if data.get("format") != RECORD_FORMAT:
-            raise ValueError(f"format tag is {data.get('format')!r}, expected {RECORD_FORMAT!r}")
+            raise InputError(f"format tag is {data.get('format')!r}, expected {RECORD_FORMAT!r}")
         missing = [k for k in _RECORD_KEYS if k not in data]
         if missing:
-            raise ValueError(f"key {missing[0]!r} is missing")
+            raise InputError(f"key {missing[0]!r} is missing")
         D = data["D"]
         if D is not None and (isinstance(D, bool) or not isinstance(D, (int, float))):
-            raise ValueError(f"D must be a number or null, got {D!r}")
+            raise InputError(f"D must be a number or null, got {D!r}")
         record = cls(
             params=FilamentParams.from_dict(data["params"]),
             periods=int(data["periods"]),
@@ -213,6 +222,7 @@ class PointRecord:
             wall_seconds=math.nan if data["wall_seconds"] is None else float(data["wall_seconds"]),
             nfev=int(data["nfev"]),
             version=str(data["version"]),
+            model_version=str(data.get("model_version", _OPTIONAL_RECORD_KEYS["model_version"])),
             hostname=str(data["hostname"]),
             finished=str(data["finished"]),
             pid=int(data.get("pid", _OPTIONAL_RECORD_KEYS["pid"])),
@@ -220,7 +230,7 @@ class PointRecord:
             shapes=data.get("shapes"),
         )
         if record.key != data["key"]:
-            raise ValueError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
+            raise InputError(f"its parameters hash to {record.key}, not to its stated key {data['key']}")
         return record
 
 
@@ -240,17 +250,17 @@ def shapes_payload(shapes) -> dict:
 def _checked_shapes(shapes: Any) -> dict:
     """``shapes`` of a record: ``{"frames", "nodes", "x", "y"}`` with ``frames * nodes`` numbers each."""
     if not isinstance(shapes, Mapping) or sorted(shapes) != ["frames", "nodes", "x", "y"]:
-        raise ValueError("shapes must be a table of frames, nodes, x and y")
+        raise InputError("shapes must be a table of frames, nodes, x and y")
     f, n = shapes["frames"], shapes["nodes"]
     if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (f, n)):
-        raise ValueError(f"shapes frames and nodes must be integers >= 1, got {f!r} and {n!r}")
+        raise InputError(f"shapes frames and nodes must be integers >= 1, got {f!r} and {n!r}")
     out: dict[str, Any] = {"frames": f, "nodes": n}
     for c in ("x", "y"):
         values = shapes[c]
         if not isinstance(values, (list, tuple)) or len(values) != f * n:
-            raise ValueError(f"shapes {c} must hold frames * nodes = {f * n} numbers")
+            raise InputError(f"shapes {c} must hold frames * nodes = {f * n} numbers")
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-            raise ValueError(f"shapes {c} must hold numbers only")
+            raise InputError(f"shapes {c} must hold numbers only")
         out[c] = [float(v) for v in values]
     return out
 
@@ -355,14 +365,17 @@ def _point_keys(config: SweepConfig) -> list[str]:
 def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None) -> xr.Dataset:
     """The sweep's results on its grid, from ``records`` or else from the config's store.
 
-    Points without a record have ``status == "missing"`` and ``D = NaN``. See
-    ``docs/sweeps.md`` for the layout.
+    Points without a current record have ``status == "missing"`` and ``D = NaN``: a
+    record of another model version (:attr:`PointRecord.stale`) is never mixed in, only
+    counted (``attrs["n_stale"]``). See ``docs/sweeps.md`` for the layout.
     """
     import xarray as xr
 
     if records is None:
         store = PointStore(config.store_path)
         records = {k: r for k, r in store.records(_point_keys(config)) if r is not None}
+    n_stale = sum(r.stale for r in records.values())
+    records = {k: r for k, r in records.items() if not r.stale}
     shape = config.shape
     D = np.full(shape, np.nan)
     wall = np.full(shape, np.nan)
@@ -433,7 +446,9 @@ def gather(config: SweepConfig, records: Mapping[str, PointRecord] | None = None
     attrs |= {
         "samples_per_period": config.samples_per_period,
         "magfil_version": __version__,
+        "model_version": MODEL_VERSION,
         "point_versions": json.dumps(sorted(versions)),
+        "n_stale": n_stale,
         "n_points": config.n_points,
         "n_ok": n_ok,
         "n_failed": n_failed,
@@ -464,6 +479,6 @@ def open_results(path: str | Path) -> xr.Dataset:
 
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"sweep results {path} do not exist.")
+        raise InputError(f"sweep results {path} do not exist.")
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         return ds.load()
