@@ -46,6 +46,7 @@ TINY = QUICK.scaled(
     thrust_links=10,
     thrust_periods=3,
     movies=False,
+    explorer_sp=(1.0, 2.5),
 )
 
 FIGURES = ("fig3", "fig4", "fig5", "fig6")
@@ -89,6 +90,9 @@ def _check_folder(out, report):
     for r in rows:
         assert r.rstrip(" |").split("|")[-1].strip() in ("✓", "✗", "partly", "n/a"), r
     assert "total wall time" in text and "magfil reproduce" in text
+    explorer = out / "explorer.html"
+    assert explorer.is_file() and "Bokeh" in explorer.read_text(encoding="utf-8")[:200_000]
+    assert "[explorer.html](explorer.html)" in text
     return rows
 
 

@@ -80,6 +80,9 @@ class Plan:
     thrust_periods: int = 10
     check_rtol: float = 1e-9
     movies: bool = True
+    # Sp values of the interactive explorer (explorer.html): Figs. 3(a)-4(a)'s M0 and both
+    # polarities, each point with its gait; () skips it.
+    explorer_sp: tuple[float, ...] = ()
 
     def scaled(self, **changes) -> Plan:
         return replace(self, **changes)
@@ -107,6 +110,7 @@ FULL = Plan(
     stiff_sp=(0.1, 0.2, 0.3, 0.5),
     check_links=200,
     max_probes=4,
+    explorer_sp=_grid(0.5, 6.0, 0.25),
 )
 
 QUICK = Plan(
@@ -124,6 +128,7 @@ QUICK = Plan(
     stiff_sp=(0.2, 0.3, 0.5),
     check_links=100,
     max_probes=2,
+    explorer_sp=_grid(0.5, 6.0, 0.5),
 )
 
 
@@ -1145,8 +1150,45 @@ def _table_md(rows: list[list[str]], header: list[str]) -> str:
     return "\n".join(lines)
 
 
+def _explorer(out: Path, plan: Plan, workers: int | None) -> Path:
+    """``explorer.html``: D against Sp of Figs. 3(a)-4(a), each point's gait one click away.
+
+    Its points go through the sweep engine and its store (``sweeps/explorer.nc.points``), so
+    a rerun reuses them.
+    """
+    from ..sweep import SweepConfig, run_sweep
+    from .explorer import write_explorer
+
+    config = SweepConfig.from_dict(
+        {
+            "name": "seed Figs. 3-4",
+            "periods": plan.periods,
+            "samples_per_period": plan.samples_per_period,
+            "grid": {
+                "polarity": ["same", "opposite"],
+                "m0_fraction": list(PAPER_M0),
+                "sperm_number": list(plan.explorer_sp),
+            },
+            "fixed": {"n_links": plan.n_links},
+            "output": {"path": str(out / "sweeps" / "explorer.nc"), "shapes": True},
+        }
+    )
+    ds = run_sweep(config, workers=workers, progress=False)
+    title = f"magfil explorer: seed Figs. 3(a) and 4(a), N = {plan.n_links}"
+    return write_explorer(ds, out / "explorer.html", title=title)
+
+
 def _report(
-    out: Path, plan: Plan, claims, diagnostics, opp, timings, command, movie_paths, movie_note
+    out: Path,
+    plan: Plan,
+    claims,
+    diagnostics,
+    opp,
+    timings,
+    command,
+    movie_paths,
+    movie_note,
+    explorer: Path | None = None,
 ) -> Path:
     n_ok = sum(c.verdict == "✓" for c in claims)
     n_partly = sum(c.verdict == "partly" for c in claims)
@@ -1258,9 +1300,18 @@ def _report(
         "",
     ]
     if movie_paths:
-        lines += [f"- movies/{Path(p).name}" for p in movie_paths]
+        lines += [f"- [movies/{Path(p).name}](movies/{Path(p).name})" for p in movie_paths]
     else:
         lines.append(movie_note or "not made (--no-movies)")
+    lines += ["", "## Interactive explorer", ""]
+    if explorer is not None:
+        lines.append(
+            f"[{explorer.name}]({explorer.name}): D against Sp for every curve of Figs. 3(a) and 4(a) "
+            f"({len(plan.explorer_sp)} Sp values, N = {plan.n_links}), coloured by mode; hover for the "
+            "numbers, click a point to animate its last cycle. One self-contained file: it opens offline."
+        )
+    else:
+        lines.append("not made (this plan has no explorer grid)")
     lines.append("")
     path = out / "REPRODUCTION.md"
     path.write_text("\n".join(lines), encoding="utf-8")
@@ -1368,7 +1419,11 @@ def reproduce(
                 movie_note = f"not made: {exc}"
             else:
                 movie_paths = list(make_paper_movies(out / "movies", quick=quick))
-    report = _report(out, plan, claims, diagnostics, opp, timings, command, movie_paths, movie_note)
+    explorer = None
+    if plan.explorer_sp:
+        with timed("explorer"):
+            explorer = _explorer(out, plan, workers)
+    report = _report(out, plan, claims, diagnostics, opp, timings, command, movie_paths, movie_note, explorer)
     print(f"[reproduce] total {sum(timings.values()):.0f} s -> {report}", file=sys.stderr, flush=True)
     return report
 
