@@ -231,7 +231,7 @@ def test_weak_magnets_are_told_plainly(capsys):
             "--viscosity: error" if False else "viscosity needs a unit of Pa*s, got '3 m'.",
         ),
         (["--length", "10"], "length needs a unit of m, got '10' (a bare number)."),
-        (["--field", "10 furlongz"], "field needs a unit of T, got '10 furlongz'"),
+        (["--field", "10 furlongz"], "--field (field) needs a unit of T, got '10 furlongz'"),
         (["--freq", "2-1Hz"], "frequency range must run from low to high"),
         (["--freq", "3 rad/s"], "frequency needs a unit of Hz"),
         (["--moments", "1 A*m^2"], "moments needs two quantities"),

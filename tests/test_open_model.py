@@ -32,13 +32,13 @@ from magfil.model import heads as heads_module
 from magfil.model.fields import PAPER_FIELD, DipoleField, SquareField
 from magfil.params import FieldSpec
 
-# D after 5 periods, recorded on branch main (26ee7c2: D by quadrature, before the issue #8
-# merge) and equal bit for bit after it; tests/test_pinned.py pins the paper's physics at 25
+# D after 5 periods, recorded on branch main with D by 64-node quadrature; the issue #8 merge
+# left D bit for bit as it was on main before it (checked at 26ee7c2 with 32 nodes); tests/test_pinned.py pins the paper's physics at 25
 # periods against an independent route.
 PAPER_POINTS = [
-    (dict(sperm_number=2.5, n_links=20), 0.10141442627045136),
-    (dict(sperm_number=1.7, m0_fraction=0.05, polarity="opposite", n_links=20), 0.08594603634203715),
-    (dict(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=20), -0.11241758466501876),
+    (dict(sperm_number=2.5, n_links=20), 0.10141435296869784),
+    (dict(sperm_number=1.7, m0_fraction=0.05, polarity="opposite", n_links=20), 0.08594510026079118),
+    (dict(sperm_number=2.3, m0_fraction=0.05, polarity="opposite", n_links=20), -0.11241916709222423),
 ]
 
 

@@ -242,3 +242,33 @@ def test_D_does_not_depend_on_the_output_sampling(sp, m0, polarity):
     # ... and it is the cycle's displacement: the positions of a tight run agree.
     tight = simulate(params, periods=6, samples_per_period=5, options=SolverOptions(rtol=1e-11, atol=1e-11))
     assert abs(ds[0] - tight.displacement_per_cycle(estimator="positions")) < 2e-5
+
+
+def test_a_field_with_high_harmonics_falls_back_to_the_positions():
+    # A smoothed square wave has harmonics no fixed quadrature resolves: the check rule
+    # sees it and D comes from the positions, which agree with a tight run's.
+    from magfil.params import FieldSpec
+
+    p = FilamentParams(
+        sperm_number=2.0,
+        n_links=12,
+        field=FieldSpec(
+            "fourier",
+            {
+                "mean": [1.0, 0.0],
+                "sin_y": [
+                    (8 / np.pi**2) * (-1) ** (k // 2) / (k + 1) ** 2 if k % 2 == 0 else 0.0
+                    for k in range(199)
+                ],
+            },
+        ),
+    )
+    r = simulate(p, periods=3, samples_per_period=5)
+    assert "D_estimator_note" in r.attrs
+    assert r.displacement_per_cycle() == r.displacement_per_cycle(estimator="positions")
+    tight = simulate(p, periods=3, samples_per_period=5, options=SolverOptions(rtol=1e-10, atol=1e-10))
+    assert abs(r.displacement_per_cycle() - tight.displacement_per_cycle(estimator="positions")) < 1e-5
+    # The paper's field is resolved: no note, and D is the quadrature's.
+    smooth = simulate(FilamentParams(sperm_number=2.0, n_links=12), periods=3, samples_per_period=5)
+    assert "D_estimator_note" not in smooth.attrs
+    assert smooth.displacement_per_cycle() != smooth.displacement_per_cycle(estimator="positions")

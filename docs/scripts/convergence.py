@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from magfil import FilamentParams, SolverOptions, simulate
+from magfil.simulation import D_CHECK_NODES, D_QUADRATURE_NODES, QUADRATURE_CHECK
 from magfil.theory import continuum_thrust
 from magfil.thrust import heaving_thrust
 
@@ -73,8 +74,12 @@ def main() -> None:
         "equal in exact arithmetic:",
         "",
         "* **quadrature** (magfil's default) — the midpoint's x-velocity, from the balance "
-        "equations, integrated over the cycle by 32-node Gauss–Legendre quadrature at instants "
-        "the solver is sampled at besides the output. It does not depend on `samples_per_period`;",
+        f"equations, integrated over the cycle by {D_QUADRATURE_NODES}-node Gauss–Legendre quadrature at "
+        "instants the solver is sampled at besides the output. It does not depend on "
+        f"`samples_per_period`. A {D_CHECK_NODES}-node rule checks it: in a cycle where the two differ by "
+        f"more than {QUADRATURE_CHECK:g} × rtol (a field with high harmonics, such as a square wave, "
+        "which no fixed rule resolves) that cycle's D is taken from the positions instead, which "
+        "cannot alias;",
         "* **velocity** — the same velocity at the output samples, trapezoidal rule;",
         "* **positions** — the difference of the two sampled midpoint positions.",
         "",

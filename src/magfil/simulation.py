@@ -20,8 +20,14 @@ from .validation import require_periods, require_samples
 PERIOD = 2.0 * np.pi  # the field period T in units of 1/omega
 MIN_VELOCITY_SAMPLES = 40  # output samples per period for the trapezoidal velocity estimator of D
 # Gauss-Legendre nodes per period at which the midpoint velocity is integrated into D,
-# whatever the output sampling (docs/convergence.md: 32 nodes are within 1e-12 of 64).
-D_QUADRATURE_NODES = 32
+# whatever the output sampling (docs/convergence.md).
+D_QUADRATURE_NODES = 64
+# A second, 48-node rule checks the first: where the two differ by more than
+# QUADRATURE_CHECK x rtol (noise of the interpolated states is ~rtol per node), the velocity
+# is not resolved (a field with high harmonics: a square wave, a long Fourier series) and that
+# cycle's D falls back to the positions, which cannot alias.
+D_CHECK_NODES = 48
+QUADRATURE_CHECK = 100.0
 ESTIMATORS = ("auto", "quadrature", "velocity", "positions")
 MAX_OUTPUT_VALUES = 50_000_000  # samples x (N + 2) floats kept in memory: 0.4 GB
 
@@ -83,7 +89,9 @@ class SimulationResult:
         :func:`simulate`) integrates the midpoint's x-velocity over the cycle at
         ``D_QUADRATURE_NODES`` Gauss-Legendre nodes that the solver is sampled at besides the
         output, so ``D`` does not depend on ``samples_per_period``. The velocity is a
-        function of the shape, whose integration error is damped by the dynamics.
+        function of the shape, whose integration error is damped by the dynamics. A
+        ``D_CHECK_NODES`` rule checks it; a cycle where they disagree (a field with high
+        harmonics) takes its ``D`` from the positions, and ``attrs["D_estimator_note"]`` says so.
 
         ``"velocity"`` applies the trapezoidal rule to the velocity at the output samples
         (accurate with ``>= MIN_VELOCITY_SAMPLES`` per period); ``"positions"`` subtracts two
@@ -272,9 +280,10 @@ def simulate(
     y0 = geometry.straight(params.n_links) if initial_state is None else np.asarray(initial_state, float)
     t_out = sample_times(periods, samples_per_period)
     t_quad, weights = quadrature_rule(periods)
+    t_check, check_weights = quadrature_rule(periods, D_CHECK_NODES)
     # The solver is sampled at the output instants and at the quadrature nodes of D; CVODE
     # interpolates to them, so neither set changes its steps.
-    t_eval, where = np.unique(np.concatenate([t_out, t_quad.ravel()]), return_inverse=True)
+    t_eval, where = np.unique(np.concatenate([t_out, t_quad.ravel(), t_check.ravel()]), return_inverse=True)
     start = time.perf_counter()
     try:
         out = integrate(model.rhs, y0, t_eval, options, jac=model.jacobian)
@@ -283,11 +292,27 @@ def simulate(
             f"{exc} (parameters: {params.to_dict()}, rtol={options.rtol}, atol={options.atol})"
         ) from None
     wall = time.perf_counter() - start
-    out_rows, quad_rows = where[: t_out.size], where[t_out.size :]
+    out_rows = where[: t_out.size]
+    quad_rows = where[t_out.size : t_out.size + t_quad.size]
+    check_rows = where[t_out.size + t_quad.size :]
     u_quad = midpoint_velocities(model, out.t[quad_rows], out.y[quad_rows])[:, 0]
+    u_check = midpoint_velocities(model, out.t[check_rows], out.y[check_rows])[:, 0]
+    d_quad = u_quad.reshape(periods, -1) @ weights
+    d_check = u_check.reshape(periods, -1) @ check_weights
+    x_mid = geometry.point_at(out.y[out_rows][::samples_per_period], 0.5)[:, 0]  # at t = k T
+    unresolved = np.abs(d_quad - d_check) > QUADRATURE_CHECK * options.rtol
+    cycle_d = np.where(unresolved, np.diff(x_mid), d_quad)
+    attrs = {}
+    if unresolved.any():
+        attrs["D_estimator_note"] = (
+            f"the midpoint velocity is not resolved by {D_QUADRATURE_NODES} quadrature nodes per period "
+            f"in {int(unresolved.sum())} of {periods} cycles (a field with high harmonics?); their D is "
+            "from the positions (error ~1e3 x rtol: tighten rtol for more digits)"
+        )
     return SimulationResult(
         midpoint_velocity=midpoint_velocities(model, out.t[out_rows], out.y[out_rows]),
-        cycle_quadrature=u_quad.reshape(periods, -1) @ weights,
+        cycle_quadrature=cycle_d,
+        attrs=attrs,
         params=params,
         options=options,
         times=out.t[out_rows],
