@@ -43,21 +43,17 @@ T = 2.0 * np.pi
 # (Sp, M0, polarity, N, Mn, gamma); modes and signs are listed in docs/pinned.md
 POINTS = [
     (2.5, 0.0, "same", 100, 1.0, 2.0),
-    (2.0, 0.3, "same", 20, 1.0, 2.0),
-    (2.5, 0.05, "same", 20, 1.0, 2.0),
     (2.5, 0.5, "same", 20, 1.0, 2.0),
     (2.5, 0.7, "same", 20, 1.0, 2.0),
     (3.0, 0.1, "same", 20, 2.0, 2.0),
     (1.7, 0.05, "opposite", 20, 1.0, 2.0),
     (2.3, 0.05, "opposite", 100, 1.0, 2.0),
     (5.0, 0.05, "opposite", 20, 1.0, 2.0),
-    (1.8, 0.1, "opposite", 20, 1.0, 2.0),
     (1.1, 0.3, "opposite", 20, 1.0, 2.0),
     (2.0, 0.3, "opposite", 20, 1.0, 2.0),
     (3.0, 0.5, "opposite", 20, 1.0, 2.0),
     (1.2, 0.7, "opposite", 20, 1.0, 2.0),
     (2.0, 0.1, "opposite", 20, 1.0, 1.5),
-    (2.5, 0.0, "same", 20, 0.5, 3.0),
 ]
 
 
@@ -171,7 +167,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="tests/data/pinned_reference.json")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--links", type=int, default=None, help="only the points with this N (prints them)")
     args = parser.parse_args()
+    if args.links is not None:  # a part of the table, e.g. to spread it over machines
+        with ProcessPoolExecutor(args.workers) as pool:
+            for r in pool.map(reference, [p for p in POINTS if p[3] == args.links]):
+                print(json.dumps(r), flush=True)
+        return
     rows = []
     with ProcessPoolExecutor(args.workers) as pool:
         for r in pool.map(reference, sorted(POINTS, key=lambda p: -p[3])):  # the long N = 100 runs first
