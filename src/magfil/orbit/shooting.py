@@ -1,0 +1,209 @@
+"""Shooting on the period map of a periodically forced ODE; knows nothing of filaments.
+
+The problem is ``dy/dt = f(t, y)`` with ``f`` periodic in ``t`` of period ``T``, and
+``n_neutral`` leading components (translations) that ``f`` does not depend on. Write
+``y = (z, u)`` with ``z`` the neutral part (``n_neutral``) and ``u`` the shape (``n``). The
+shape then obeys a closed ODE, and the period map over ``m`` periods
+
+    P(u) = u(m T)  for  y(0) = (0, u)
+
+does not depend on ``z(0)``. A periodic orbit is a fixed point ``P(u) = u``; the drift of
+``z`` over one orbit period is then the same from every point of it.
+
+Derivatives of ``P``: the variational equation ``dV/dt = J(t, y(t)) V`` with ``J`` the
+exact Jacobian of ``f`` is integrated *alongside* ``y`` (one augmented ODE of size
+``M (k + 1)`` for ``k`` directions, ``M = n_neutral + n``), so ``dP/du`` applied to a vector
+(:meth:`PeriodMap.jvp`) or to all ``n`` unit vectors (:meth:`PeriodMap.monodromy`) is as
+accurate as the integration itself, with no finite-difference step to choose.
+
+The full-state monodromy ``dy(mT)/dy(0)`` has the block form ``[[I, *], [0, M_u]]``: the
+``n_neutral`` multipliers equal to 1 are *trivial* (translation), and the Floquet
+multipliers of the orbit are the eigenvalues of ``M_u = dP/du``; this module works with
+``M_u`` only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..integrate import integrate
+from ..params import SolverOptions
+from ..validation import require_int
+
+
+@dataclass(frozen=True)
+class PeriodicSystem:
+    """``dy/dt = rhs(t, y)``, ``T``-periodic in ``t``; ``rhs`` ignores ``y[:n_neutral]``.
+
+    ``jacobian(t, y)`` is the exact ``(M, M)`` derivative of ``rhs``.
+    """
+
+    rhs: Callable[[float, np.ndarray], np.ndarray]
+    jacobian: Callable[[float, np.ndarray], np.ndarray]
+    size: int
+    period: float = 2.0 * np.pi
+    n_neutral: int = 0
+
+    @property
+    def n_shape(self) -> int:
+        return self.size - self.n_neutral
+
+    def full_state(self, u) -> np.ndarray:
+        """The state ``(0, u)``, ``(M,)``, from the shape ``u (n,)``."""
+        y = np.zeros(self.size)
+        y[self.n_neutral :] = u
+        return y
+
+
+@dataclass
+class Work:
+    """What the shooting cost: field periods integrated and function evaluations.
+
+    ``periods`` counts plain integrations (in field periods), ``variational_periods``
+    counts periods of augmented integrations weighted by their number of directions
+    (``k`` directions over one period count ``k``).
+    """
+
+    periods: float = 0.0
+    variational_periods: float = 0.0
+    nfev: int = 0
+    njev: int = 0
+    newton_iterations: int = 0
+    gmres_iterations: int = 0
+
+    def frozen(self) -> WorkRecord:
+        return WorkRecord(**self.__dict__)
+
+
+@dataclass(frozen=True)
+class WorkRecord:
+    """An immutable copy of :class:`Work`."""
+
+    periods: float
+    variational_periods: float
+    nfev: int
+    njev: int
+    newton_iterations: int
+    gmres_iterations: int
+
+
+@dataclass
+class PeriodMap:
+    """``P(u)`` over ``multiple`` forcing periods from ``t = t0`` and its derivative."""
+
+    system: PeriodicSystem
+    options: SolverOptions
+    multiple: int = 1
+    work: Work = field(default_factory=Work)
+    t0: float = 0.0
+    duration: float | None = None  # default multiple * period; a half period for symmetries
+
+    def __post_init__(self) -> None:
+        self.multiple = require_int("period_multiple", self.multiple, 1, 64)
+        if self.duration is None:
+            self.duration = self.multiple * self.system.period
+
+    @property
+    def _periods(self) -> float:
+        return self.duration / self.system.period
+
+    def _times(self) -> np.ndarray:
+        # Three output times: the CVODE wrapper reads a two-element t_eval as a span and
+        # returns every internal step.
+        return self.t0 + self.duration * np.array([0.0, 0.5, 1.0])
+
+    def flow(self, y0) -> np.ndarray:
+        """The full state after ``duration`` from ``y0 (M,)``."""
+        out = integrate(
+            self.system.rhs,
+            y0,
+            self._times(),
+            self.options,
+            jac=self.system.jacobian,
+        )
+        self.work.periods += self._periods
+        self.work.nfev += out.nfev
+        self.work.njev += out.njev
+        return out.y[-1]
+
+    def __call__(self, u) -> np.ndarray:
+        """``P(u)``, shape ``(n,)``."""
+        return self.flow(self.system.full_state(u))[self.system.n_neutral :]
+
+    def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
+        """``(y(t0 + duration), V(t0 + duration))`` for shape directions ``(n, k)``.
+
+        ``V (M, k)`` solves ``dV/dt = J(t, y) V`` from ``V(0) = (0, directions)``. The
+        augmented state is ``(y, V[:, 0], ..., V[:, k-1])``. CVODE gets the block-diagonal
+        ``diag(J, ..., J)`` as its Newton matrix: exact for ``y``, and it omits only the
+        coupling ``d(J V)/dy`` of the ``V`` rows, which slows its Newton iteration a little
+        but does not touch the accuracy (the error test is on the full augmented state).
+        """
+        sys_ = self.system
+        m, k = sys_.size, directions.shape[1]
+        z0 = np.zeros(m * (k + 1))
+        z0[:m] = sys_.full_state(u)
+        V0 = np.zeros((m, k))
+        V0[sys_.n_neutral :] = directions
+        z0[m:] = V0.T.ravel()
+
+        def rhs(t, z):
+            y = z[:m]
+            J = sys_.jacobian(t, y)
+            out = np.empty_like(z)
+            out[:m] = sys_.rhs(t, y)
+            out[m:] = (J @ z[m:].reshape(k, m).T).T.ravel()
+            return out
+
+        def jac(t, z):
+            return np.kron(np.eye(k + 1), sys_.jacobian(t, z[:m]))
+
+        out = integrate(rhs, z0, self._times(), self.options, jac=jac)
+        self.work.variational_periods += k * self._periods
+        self.work.nfev += out.nfev
+        self.work.njev += out.njev
+        z = out.y[-1]
+        return z[:m], z[m:].reshape(k, m).T
+
+    def jvp(self, u, v) -> np.ndarray:
+        """``dP/du (u) . v``, shape ``(n,)`` (linear in ``v``; ``v`` is scaled to norm 1)."""
+        v = np.asarray(v, dtype=float)
+        scale = float(np.linalg.norm(v))
+        if scale == 0.0:
+            return np.zeros_like(v)
+        _, V = self._variational(u, (v / scale)[:, None])
+        return scale * V[self.system.n_neutral :, 0]
+
+    def monodromy(self, u) -> tuple[np.ndarray, np.ndarray]:
+        """``(P(u), dP/du (u))``: the image ``(n,)`` and the shape monodromy ``(n, n)``."""
+        n = self.system.n_shape
+        y, V = self._variational(u, np.eye(n))
+        k = self.system.n_neutral
+        return y[k:], V[k:]
+
+
+def leading_multipliers(matvec: Callable[[np.ndarray], np.ndarray], n: int, count: int) -> np.ndarray:
+    """The ``count`` multipliers of largest modulus of an ``(n, n)`` operator, by Arnoldi.
+
+    Implicitly restarted Arnoldi (ARPACK through :func:`scipy.sparse.linalg.eigs`) on the
+    action of the monodromy, each product one variational integration. Sorted by
+    decreasing modulus.
+    """
+    from scipy.sparse.linalg import LinearOperator, eigs
+
+    if count >= n - 1:
+        raise InputError(f"Arnoldi needs count < n - 1 multipliers, got count = {count} for n = {n}.")
+    op = LinearOperator((n, n), matvec=matvec, dtype=float)
+    rng = np.random.default_rng(0)  # a fixed start vector: reproducible multipliers
+    mu = eigs(op, k=count, which="LM", v0=rng.standard_normal(n), tol=1e-10, return_eigenvectors=False)
+    return sort_multipliers(mu)
+
+
+def sort_multipliers(mu) -> np.ndarray:
+    """Multipliers by decreasing modulus (ties: by argument), as a complex array."""
+    mu = np.asarray(mu, dtype=complex)
+    return mu[np.lexsort((-np.angle(mu), -np.abs(mu)))]
