@@ -1,0 +1,411 @@
+"""Pseudo-arclength continuation of periodic orbits and their bifurcations.
+
+Knows nothing of filaments: a :class:`Family` maps a parameter ``p`` to a
+:class:`~magfil.orbit.shooting.PeriodicSystem`. The unknowns are ``X = (u, p)`` with
+``F(u, p) = P(u; p) - u`` (``n`` equations for ``n + 1`` unknowns). Keller's method:
+
+* tangent ``tau``: ``[F_u  F_p] tau = 0``, ``|tau| = 1``, oriented along the previous one;
+* predictor ``X~ = X + h tau``; corrector: Newton on ``F = 0``, ``tau . (X - X~) = 0`` with the
+  bordered matrix ``[[M - I, F_p], [tau_u^T, tau_p]]``, ``M = dP/du`` (dense monodromy or
+  matrix-free GMRES, as in :mod:`~magfil.orbit.newton`), ``F_p`` by a central difference;
+* step control: ``h`` grows by ``STEP_GROW`` after an easy correction, shrinks by half after a
+  hard or failed one.
+
+Between consecutive points the Floquet multipliers (Kuznetsov, *Elements of Applied
+Bifurcation Theory*, ch. 7) and the tangent flag:
+
+* ``fold`` - ``tau_p`` changes sign (a multiplier passes +1 and the branch turns back);
+* ``branch_point`` - a real multiplier passes +1 while ``tau_p`` keeps its sign (pitchfork or
+  transcritical: another branch crosses; for the filament, mirror-symmetry breaking);
+* ``period_doubling`` - a real multiplier passes -1;
+* ``torus`` - a complex pair leaves the unit circle (Neimark-Sacker).
+
+Each is then located by the Illinois (regula falsi) method on the arclength of the secant
+step, on its test function (``tau_p``, ``mu - 1``, ``mu + 1`` or ``|mu| - 1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ComputationError
+from ..params import SolverOptions
+from .newton import choose_method
+from .shooting import PeriodicSystem, PeriodMap, Work, leading_multipliers, sort_multipliers
+
+CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
+EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
+STEP_GROW = 1.5
+PARAM_FD = 1e-5  # relative step of the central difference F_p
+LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
+LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
+KINDS = ("fold", "branch_point", "period_doubling", "torus")
+
+
+class ContinuationError(ComputationError):
+    """The continuation could not go on (the step fell below its minimum)."""
+
+
+@dataclass(frozen=True)
+class Family:
+    """A one-parameter family ``p -> PeriodicSystem`` and an optional scalar observable.
+
+    ``observable(p, u)`` (e.g. the filament's ``D``) is evaluated at every converged point.
+    """
+
+    system: Callable[[float], PeriodicSystem]
+    name: str = "p"
+    observable: Callable[[float, np.ndarray], float] | None = None
+
+
+@dataclass(frozen=True)
+class BranchPoint:
+    """A converged point: parameter, shape, tangent, multipliers, observable."""
+
+    parameter: float
+    u: np.ndarray  # (n,)
+    tangent: np.ndarray  # (n + 1,), unit, parameter component last
+    multipliers: np.ndarray  # (k,) complex, by decreasing modulus
+    observable: float
+    iterations: int
+    step: float  # arclength step that reached it
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+
+
+@dataclass(frozen=True)
+class Bifurcation:
+    """A located bifurcation on a branch, between points ``index - 1`` and ``index``."""
+
+    kind: str
+    parameter: float
+    u: np.ndarray
+    observable: float
+    multiplier: complex  # the critical multiplier at the located point (tau_p for a fold)
+    index: int
+    eigenvector: np.ndarray | None = None  # (n,) of the critical multiplier (dense only)
+
+
+@dataclass(frozen=True)
+class Branch:
+    """A continued branch: its points in order and the bifurcations found on it."""
+
+    name: str
+    period_multiple: int
+    points: tuple[BranchPoint, ...]
+    bifurcations: tuple[Bifurcation, ...]
+    work: object
+
+    @property
+    def parameter(self) -> np.ndarray:
+        return np.array([p.parameter for p in self.points])
+
+    @property
+    def observable(self) -> np.ndarray:
+        return np.array([p.observable for p in self.points])
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([p.stable for p in self.points])
+
+
+@dataclass
+class _Linear:
+    """The linearisation at ``X = (u, p)``."""
+
+    u: np.ndarray
+    p: float
+    F: np.ndarray  # (n,)
+    Fp: np.ndarray  # (n,)
+    pmap: PeriodMap
+    M: np.ndarray | None  # (n, n) dense monodromy, or None (matrix-free)
+
+    def apply(self, v) -> np.ndarray:
+        """``(M - I) v``."""
+        if self.M is not None:
+            return self.M @ v - v
+        return self.pmap.jvp(self.u, v) - v
+
+    def bordered_solve(self, row, rhs_top, rhs_last) -> np.ndarray:
+        """Solve ``[[M - I, F_p], [row^T]] x = (rhs_top, rhs_last)``; ``x (n + 1,)``."""
+        n = self.u.size
+        if self.M is not None:
+            A = np.zeros((n + 1, n + 1))
+            A[:n, :n] = self.M - np.eye(n)
+            A[:n, n] = self.Fp
+            A[n] = row
+            return np.linalg.solve(A, np.concatenate([rhs_top, [rhs_last]]))
+        from scipy.sparse.linalg import LinearOperator, gmres
+
+        def matvec(x):
+            return np.concatenate([self.apply(x[:n]) + self.Fp * x[n], [row @ x]])
+
+        op = LinearOperator((n + 1, n + 1), matvec=matvec, dtype=float)
+        b = np.concatenate([rhs_top, [rhs_last]])
+        counter = [0]
+        x, info = gmres(
+            op, b, rtol=1e-10, atol=0.0, restart=min(n + 1, 60), maxiter=20,
+            callback=lambda _: counter.__setitem__(0, counter[0] + 1), callback_type="pr_norm",
+        )  # fmt: skip
+        self.pmap.work.gmres_iterations += counter[0]
+        if info < 0:
+            raise ContinuationError(f"GMRES failed on the bordered system (info = {info}).")
+        return x
+
+    def multipliers(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """Leading multipliers and (dense) their eigenvectors ``(n, k)``."""
+        if self.M is not None:
+            mu, vec = np.linalg.eig(self.M)
+            order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]
+            return mu[order], vec[:, order]
+        n = self.u.size
+        return leading_multipliers(lambda v: self.pmap.jvp(self.u, v), n, min(count, n - 2)), None
+
+
+@dataclass
+class Continuation:
+    """How to continue: tolerances, step bounds, period multiple, linear algebra."""
+
+    family: Family
+    options: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-10))
+    tol: float = 1e-8
+    period_multiple: int = 1
+    method: str = "auto"
+    n_multipliers: int = 6
+    step: float = 0.05
+    min_step: float = 1e-5
+    max_step: float = 0.2
+    work: Work = field(default_factory=Work)
+
+    def _pmap(self, p: float) -> PeriodMap:
+        return PeriodMap(self.family.system(p), self.options, multiple=self.period_multiple, work=self.work)
+
+    def linearise(self, u, p) -> _Linear:
+        pmap = self._pmap(p)
+        method = choose_method(self.method, u.size)
+        if method == "dense":
+            Pu, M = pmap.monodromy(u)
+        else:
+            Pu, M = pmap(u), None
+        dp = PARAM_FD * max(1.0, abs(p))
+        Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
+        return _Linear(u, p, Pu - u, Fp, pmap, M)
+
+    def tangent(self, lin: _Linear, previous) -> np.ndarray:
+        """Unit null vector of ``[F_u F_p]``, oriented along ``previous (n + 1,)``."""
+        t = lin.bordered_solve(previous, np.zeros(lin.u.size), 1.0)
+        t /= np.linalg.norm(t)
+        return t if t @ previous >= 0 else -t
+
+    def correct(self, X_pred, row, offset: float = 0.0):
+        """Newton on ``F(u, p) = 0``, ``row . X = row . X_pred + offset``.
+
+        Returns ``(X, linearisation at X, iterations)`` or ``None`` if it does not converge.
+        """
+        X = np.array(X_pred, dtype=float)
+        n = X.size - 1
+        target = row @ X_pred + offset
+        for it in range(CORRECTOR_MAXITER + 1):
+            try:
+                lin = self.linearise(X[:n], X[n])
+            except ComputationError:
+                return None
+            g = row @ X - target
+            if np.max(np.abs(lin.F)) <= self.tol and abs(g) <= self.tol:
+                return X, lin, it
+            if it == CORRECTOR_MAXITER or not np.all(np.isfinite(lin.F)):
+                return None
+            self.work.newton_iterations += 1
+            X = X + lin.bordered_solve(row, -lin.F, -g)
+        return None
+
+    def start(self, u0, p0, direction: float = 1.0) -> BranchPoint:
+        """Correct ``u0`` at fixed ``p0`` and take the tangent pointing to ``direction * p``."""
+        X0 = np.concatenate([u0, [p0]])
+        row = np.zeros(X0.size)
+        row[-1] = 1.0
+        out = self.correct(X0, row)
+        if out is None:
+            raise ContinuationError(f"no periodic orbit converged near the guess at {self.family.name} = {p0:g}.")
+        X, lin, it = out
+        tau = self.tangent(lin, np.sign(direction) * row)
+        return self._point(X, lin, tau, it, 0.0)
+
+    def _point(self, X, lin, tau, iterations, step) -> BranchPoint:
+        mu, _ = lin.multipliers(self.n_multipliers)
+        p, u = float(X[-1]), X[:-1].copy()
+        obs = self.family.observable(p, u) if self.family.observable else float("nan")
+        return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step)
+
+    def advance(self, point: BranchPoint, h: float):
+        """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""
+        X = np.concatenate([point.u, [point.parameter]])
+        while abs(h) >= self.min_step:
+            out = self.correct(X + h * point.tangent, point.tangent)
+            if out is not None:
+                Xn, lin, it = out
+                tau = self.tangent(lin, point.tangent)
+                return self._point(Xn, lin, tau, it, h), h
+            h *= 0.5
+        raise ContinuationError(
+            f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
+        )
+
+    def next_step(self, point: BranchPoint, h: float) -> float:
+        if point.iterations <= EASY_ITERATIONS:
+            h *= STEP_GROW
+        elif point.iterations >= CORRECTOR_MAXITER - 2:
+            h *= 0.5
+        return float(np.clip(h, self.min_step, self.max_step))
+
+    # ------------------------------------------------------------- bifurcations
+    def detect(self, a: BranchPoint, b: BranchPoint) -> list[str]:
+        """Kinds of bifurcation between consecutive points ``a`` and ``b``."""
+        kinds = []
+        fold = np.sign(a.tangent[-1]) != np.sign(b.tangent[-1])
+        if fold:
+            kinds.append("fold")
+        ca, cb = _crossings(a.multipliers), _crossings(b.multipliers)
+        if ca["plus"] != cb["plus"] and not fold:
+            kinds.append("branch_point")
+        if ca["minus"] != cb["minus"]:
+            kinds.append("period_doubling")
+        if ca["complex"] != cb["complex"]:
+            kinds.append("torus")
+        return kinds
+
+    def test_function(self, kind: str, point: BranchPoint) -> float:
+        if kind == "fold":
+            return float(point.tangent[-1])
+        mu = point.multipliers
+        if kind == "torus":
+            cplx = mu[np.abs(mu.imag) > 1e-9 * np.maximum(1, np.abs(mu))]
+            return float(np.max(np.abs(cplx)) - 1.0) if cplx.size else -1.0
+        real = mu[np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))].real
+        target = 1.0 if kind == "branch_point" else -1.0
+        if real.size == 0:
+            return float("nan")
+        nearest = real[np.argmin(np.abs(real - target))]
+        return float(nearest - target) if target > 0 else float(-(nearest - target))
+
+    def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
+        """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
+
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
+        """
+        Xa = np.concatenate([a.u, [a.parameter]])
+        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
+        f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
+        best, lin_best = b, None
+        side = 0
+        for _ in range(LOCATE_MAXITER):
+            if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
+                break
+            s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            out = self.correct(Xa + s * a.tangent, a.tangent)
+            if out is None:
+                break
+            X, lin, it = out
+            tau = self.tangent(lin, a.tangent)
+            point = self._point(X, lin, tau, it, s)
+            best, lin_best = point, lin
+            f = self.test_function(kind, point)
+            if np.sign(f) == np.sign(f_lo):
+                lo, f_lo = s, f
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
+            else:
+                hi, f_hi = s, f
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+            width = abs(hi - lo) * max(abs(a.tangent[-1]), 1e-3)
+            if abs(f) < 1e-9 or width < LOCATE_TOL:
+                break
+        multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
+        return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
+
+    def run(
+        self,
+        start: BranchPoint,
+        bounds: tuple[float, float],
+        max_points: int = 200,
+        on_point: Callable[[BranchPoint, list[Bifurcation]], None] | None = None,
+        previous: tuple[BranchPoint, ...] = (),
+        h: float | None = None,
+    ) -> Branch:
+        """Continue from ``start`` until the parameter leaves ``bounds`` or ``max_points``.
+
+        ``previous`` are points already on the branch (a resumed run); ``on_point`` is called
+        with each new point and the bifurcations found just before it.
+        """
+        lo, hi = min(bounds), max(bounds)
+        points = list(previous) or [start]
+        if not previous and on_point:
+            on_point(start, [])
+        bifurcations: list[Bifurcation] = []
+        h = self.step if h is None else h
+        point = points[-1]
+        while len(points) < max_points and lo <= point.parameter <= hi:
+            new, used = self.advance(point, h)
+            found = [self.locate(k, point, new, len(points)) for k in self.detect(point, new)]
+            bifurcations.extend(found)
+            points.append(new)
+            if on_point:
+                on_point(new, found)
+            h = self.next_step(new, used)
+            point = new
+        return Branch(
+            self.family.name, self.period_multiple, tuple(points), tuple(bifurcations), self.work.frozen()
+        )
+
+    def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
+        """A first point on the period-doubled branch born at ``bif`` (dense only).
+
+        At a flip the orbit's period-2 map has a multiplier +1 with the flip eigenvector
+        ``v``; the doubled orbits are ``u* +- a v + O(a^2)``. Correct ``(u, p)`` for the
+        doubled period on the hyperplane ``v . (u - u*) = a``; returns the point (its tangent
+        is along the new branch, oriented away from ``u*``).
+        """
+        if bif.kind != "period_doubling" or bif.eigenvector is None:
+            raise ContinuationError("branch switching needs a period-doubling point with its eigenvector.")
+        doubled = Continuation(**{**self.__dict__, "period_multiple": 2 * self.period_multiple, "work": self.work})
+        v = np.real(bif.eigenvector)
+        v /= np.linalg.norm(v)
+        row = np.concatenate([v, [0.0]])
+        X0 = np.concatenate([bif.u + amplitude * v, [bif.parameter]])
+        out = doubled.correct(X0, row)
+        if out is None:
+            raise ContinuationError(f"no period-doubled orbit converged near {self.family.name} = {bif.parameter:g}.")
+        X, lin, it = out
+        away = np.concatenate([v, [0.0]])
+        tau = doubled.tangent(lin, away)
+        return doubled._point(X, lin, tau, it, 0.0)
+
+
+def _crossings(mu) -> dict[str, int]:
+    """Counts of multipliers outside the unit circle: real > 1, real < -1, complex."""
+    mu = np.asarray(mu)
+    real = np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))
+    out = np.abs(mu) > 1.0
+    return {
+        "plus": int(np.sum(out & real & (mu.real > 0))),
+        "minus": int(np.sum(out & real & (mu.real < 0))),
+        "complex": int(np.sum(out & ~real)),
+    }
+
+
+def _critical(kind, point: BranchPoint, lin, count):
+    """The critical multiplier at a located point and (dense) its eigenvector."""
+    mu, vecs = lin.multipliers(count) if lin is not None else (point.multipliers, None)
+    if kind == "torus":
+        k = int(np.argmin(np.abs(np.abs(mu) - 1.0) + 10.0 * (np.abs(mu.imag) < 1e-12)))
+    else:
+        k = int(np.argmin(np.abs(mu - (-1.0 if kind == "period_doubling" else 1.0))))
+    return complex(mu[k]), None if vecs is None else vecs[:, k]
