@@ -9,4 +9,11 @@
 from .gait import OrbitResult, filament_system, find_orbit, mirror_multipliers
 from .shooting import PeriodicSystem, PeriodMap
 
-__all__ = ["OrbitResult", "PeriodMap", "PeriodicSystem", "filament_system", "find_orbit", "mirror_multipliers"]
+__all__ = [
+    "OrbitResult",
+    "PeriodMap",
+    "PeriodicSystem",
+    "filament_system",
+    "find_orbit",
+    "mirror_multipliers",
+]

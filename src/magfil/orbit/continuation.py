@@ -42,6 +42,10 @@ STEP_GROW = 1.5
 PARAM_FD = 1e-5  # relative step of the central difference F_p
 LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
 LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
+DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
+NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
+MAX_TURN_DEGREES = 20.0  # largest angle between consecutive tangents
+MAX_CORRECTION = 0.5  # largest corrector displacement, in units of the step
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 
@@ -172,7 +176,7 @@ class Continuation:
     """How to continue: tolerances, step bounds, period multiple, linear algebra."""
 
     family: Family
-    options: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-10, atol=1e-10))
+    options: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-11, atol=1e-11))
     tol: float = 1e-8
     period_multiple: int = 1
     method: str = "auto"
@@ -210,16 +214,22 @@ class Continuation:
         X = np.array(X_pred, dtype=float)
         n = X.size - 1
         target = row @ X_pred + offset
+        previous = np.inf
         for it in range(CORRECTOR_MAXITER + 1):
             try:
                 lin = self.linearise(X[:n], X[n])
-            except ComputationError:
+            except (ComputationError, ValueError):  # a failed run, or a parameter out of range
                 return None
             g = row @ X - target
-            if np.max(np.abs(lin.F)) <= self.tol and abs(g) <= self.tol:
+            size = max(float(np.max(np.abs(lin.F))), abs(g))
+            if size <= self.tol:
                 return X, lin, it
-            if it == CORRECTOR_MAXITER or not np.all(np.isfinite(lin.F)):
+            # Diverging (or stuck at the integration noise): give up, the caller halves h.
+            # Only above the noise of the integration: below it the residual may stall.
+            diverging = size > DIVERGENCE * previous and size > NOISE_FACTOR * self.tol
+            if it == CORRECTOR_MAXITER or not np.isfinite(size) or diverging:
                 return None
+            previous = size
             self.work.newton_iterations += 1
             X = X + lin.bordered_solve(row, -lin.F, -g)
         return None
@@ -231,7 +241,9 @@ class Continuation:
         row[-1] = 1.0
         out = self.correct(X0, row)
         if out is None:
-            raise ContinuationError(f"no periodic orbit converged near the guess at {self.family.name} = {p0:g}.")
+            raise ContinuationError(
+                f"no periodic orbit converged near the guess at {self.family.name} = {p0:g}."
+            )
         X, lin, it = out
         tau = self.tangent(lin, np.sign(direction) * row)
         return self._point(X, lin, tau, it, 0.0)
@@ -250,7 +262,12 @@ class Continuation:
             if out is not None:
                 Xn, lin, it = out
                 tau = self.tangent(lin, point.tangent)
-                return self._point(Xn, lin, tau, it, h), h
+                # A sharp turn or a long correction means the corrector may have jumped to
+                # another branch (near a fold the branches come close): take a shorter step.
+                turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
+                moved = np.linalg.norm(Xn - (X + h * point.tangent))
+                if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
+                    return self._point(Xn, lin, tau, it, h), h
             h *= 0.5
         raise ContinuationError(
             f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
@@ -375,14 +392,18 @@ class Continuation:
         """
         if bif.kind != "period_doubling" or bif.eigenvector is None:
             raise ContinuationError("branch switching needs a period-doubling point with its eigenvector.")
-        doubled = Continuation(**{**self.__dict__, "period_multiple": 2 * self.period_multiple, "work": self.work})
+        doubled = Continuation(
+            **{**self.__dict__, "period_multiple": 2 * self.period_multiple, "work": self.work}
+        )
         v = np.real(bif.eigenvector)
         v /= np.linalg.norm(v)
         row = np.concatenate([v, [0.0]])
         X0 = np.concatenate([bif.u + amplitude * v, [bif.parameter]])
         out = doubled.correct(X0, row)
         if out is None:
-            raise ContinuationError(f"no period-doubled orbit converged near {self.family.name} = {bif.parameter:g}.")
+            raise ContinuationError(
+                f"no period-doubled orbit converged near {self.family.name} = {bif.parameter:g}."
+            )
         X, lin, it = out
         away = np.concatenate([v, [0.0]])
         tau = doubled.tangent(lin, away)

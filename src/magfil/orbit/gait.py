@@ -37,7 +37,7 @@ from ..validation import require_int, require_positive
 from .newton import choose_method, solve_fixed_point
 from .shooting import PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
 
-ORBIT_OPTIONS = SolverOptions(rtol=1e-10, atol=1e-10)  # D and the multipliers to ~1e-8
+ORBIT_OPTIONS = SolverOptions(rtol=1e-11, atol=1e-11)  # P to ~1e-9 (Sp <= 6, N = 10), below ORBIT_TOL
 ORBIT_TOL = 1e-8  # max |P(theta) - theta| at which Newton stops
 GUESS_PERIODS = 4  # periods of simulate() from straight that make the default guess
 D_SAMPLES = 128  # samples per period of the midpoint-velocity quadrature of D
@@ -224,3 +224,28 @@ def mirror_multipliers(orbit: OrbitResult, count: int = N_MULTIPLIERS) -> np.nda
     half = PeriodMap(filament_system(orbit.params), orbit.options, duration=PERIOD / 2)
     _, dH = half.monodromy(orbit.theta)
     return sort_multipliers(np.linalg.eigvals(-dH))[:count]
+
+
+CONTINUABLE = ("sperm_number", "m0_fraction", "mason_number")
+
+
+def gait_family(
+    params: FilamentParams, parameter: str = "sperm_number", options: SolverOptions = ORBIT_OPTIONS
+):
+    """The filament's gaits as a :class:`~magfil.orbit.continuation.Family` in ``parameter``.
+
+    ``parameter`` is one of ``CONTINUABLE``; the observable is ``D`` per field period.
+    """
+    from ..validation import require_choice
+    from .continuation import Family
+
+    require_choice("parameter", parameter, CONTINUABLE)
+
+    def system(p: float) -> PeriodicSystem:
+        return filament_system(params.replace(**{parameter: float(p)}))
+
+    def drift(p: float, u) -> float:
+        state = geometry.pack((0.0, 0.0), u)
+        return orbit_drift(params.replace(**{parameter: float(p)}), state, 1, options)[0]
+
+    return Family(system, parameter, drift)

@@ -1,0 +1,237 @@
+"""``magfil orbit`` (one periodic gait) and ``magfil continue`` (a branch of them).
+
+Examples::
+
+    magfil orbit --sp 3 --m0 0.05 --polarity opposite --links 20 --json
+    magfil continue --m0 0.05 --polarity opposite --sp 1:6 --links 10 --out branch.nc
+
+``continue`` continues in the one parameter given as a range ``start:stop`` (``--sp``,
+``--m0`` or ``--mn``) and rewrites ``--out`` after every point; run the same command again
+to resume an interrupted branch from its last point.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from ..errors import InputError
+
+# The parameter behind each flag that may be a range in ``magfil continue``.
+RANGE_FLAGS = {"--sp": "sperm_number", "--m0": "m0_fraction", "--mn": "mason_number"}
+
+
+def register(subparsers) -> None:
+    orbit = subparsers.add_parser(
+        "orbit",
+        help="find the periodic gait by shooting; print D, residual, Floquet multipliers",
+        description="Shoot for the periodic gait (fixed point of the period map of the shape).",
+    )
+    _add_model_args(orbit, ranges=False)
+    orbit.add_argument(
+        "--period-multiple", type=int, default=1, help="orbit period in field periods (default 1)"
+    )
+    orbit.add_argument("--json", action="store_true", help="print one JSON object")
+    orbit.set_defaults(handler=_cmd_orbit)
+
+    cont = subparsers.add_parser(
+        "continue",
+        help="continue a branch of gaits in Sp, M0 or Mn; detect folds, period doublings, tori",
+        description="Pseudo-arclength continuation of periodic gaits; one of --sp/--m0/--mn is a range a:b.",
+    )
+    _add_model_args(cont, ranges=True)
+    cont.add_argument("--out", default="branch.nc", help="NetCDF file of the branch (default branch.nc)")
+    cont.add_argument("--step", type=float, default=0.05, help="first arclength step (default 0.05)")
+    cont.add_argument("--max-step", type=float, default=0.2, help="largest arclength step (default 0.2)")
+    cont.add_argument("--max-points", type=int, default=300, help="most points on the branch (default 300)")
+    cont.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cont.set_defaults(handler=_cmd_continue)
+
+
+def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
+    kind = str if ranges else float
+    what = " (a number, or a range a:b to continue in)" if ranges else ""
+    p.add_argument("--sp", type=kind, required=not ranges, default=None, help=f"sperm number Sp{what}")
+    p.add_argument(
+        "--m0", type=kind, default=0.0 if not ranges else "0", help=f"left moment fraction M0{what}"
+    )
+    p.add_argument("--mn", type=kind, default=1.0 if not ranges else "1", help=f"Mason number Mn{what}")
+    p.add_argument("--polarity", default="same", help="'same' or 'opposite' (default same)")
+    p.add_argument("--links", type=int, default=100, help="number of links N (default 100)")
+    p.add_argument("--gamma", type=float, default=2.0, help="drag ratio xi_perp/xi_par (default 2)")
+    p.add_argument("--rtol", type=float, default=1e-11, help="integration rtol = atol (default 1e-11)")
+    p.add_argument("--tol", type=float, default=1e-8, help="residual max|P(theta) - theta| (default 1e-8)")
+    p.add_argument("--method", default="auto", help="'auto', 'dense' or 'krylov' (default auto)")
+
+
+def _params(args, values: dict):
+    from ..params import FilamentParams
+
+    return FilamentParams(
+        sperm_number=values["sperm_number"],
+        mason_number=values["mason_number"],
+        m0_fraction=values["m0_fraction"],
+        polarity=args.polarity,
+        n_links=args.links,
+        drag_ratio=args.gamma,
+    )
+
+
+def _options(args):
+    from ..params import SolverOptions
+
+    return SolverOptions(rtol=args.rtol, atol=args.rtol)
+
+
+def _method(args) -> str:
+    from ..validation import require_choice
+
+    return require_choice("--method", args.method, ("auto", "dense", "krylov"))
+
+
+def _format_multipliers(mu) -> str:
+    return ", ".join(f"{m.real:+.6g}{m.imag:+.3g}j" if abs(m.imag) > 0 else f"{m.real:+.6g}" for m in mu)
+
+
+def _cmd_orbit(args) -> int:
+    from ..orbit import find_orbit
+    from ..validation import require_positive
+
+    params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
+    orbit = find_orbit(
+        params,
+        period_multiple=args.period_multiple,
+        options=_options(args),
+        tol=require_positive("--tol", args.tol),
+        method=_method(args),
+    )
+    if args.json:
+        print(json.dumps(orbit.to_dict()))
+        return 0
+    p = params
+    print(
+        f"Sp={p.sperm_number:g} M0={p.m0_fraction:g} polarity={p.polarity} Mn={p.mason_number:g} N={p.n_links}"
+    )
+    print(
+        f"period {orbit.period:.6f} ({orbit.period_multiple} field period(s)), D = {orbit.drift:+.9f} per field period"
+    )
+    print(f"residual max|P(theta) - theta| = {orbit.residual:.2e}")
+    print(f"Floquet multipliers: {_format_multipliers(orbit.multipliers)}")
+    print(
+        f"{'stable' if orbit.stable else 'unstable'} (spectral radius {orbit.spectral_radius:.6g}), "
+        f"{'mirror-symmetric' if orbit.mirror_symmetric else 'not mirror-symmetric'}"
+    )
+    w = orbit.work
+    print(
+        f"cost: {w.periods:g} periods + {w.variational_periods:g} variational, {w.nfev} rhs, {w.njev} jacobians, "
+        f"{w.newton_iterations} Newton, {w.gmres_iterations} GMRES, {orbit.wall_seconds:.2f} s"
+    )
+    return 0
+
+
+def parse_value(flag: str, text: str) -> tuple[float, float | None]:
+    """``(start, stop)`` of ``"a:b"`` or ``(a, None)`` of ``"a"``; InputError otherwise."""
+    parts = text.split(":")
+    if len(parts) > 2:
+        raise InputError(f"{flag} must be a number or a range a:b, got {text!r}.")
+    try:
+        values = [float(x) for x in parts]
+    except ValueError:
+        raise InputError(f"{flag} must be a number or a range a:b, got {text!r}.") from None
+    if not all(math.isfinite(v) for v in values):
+        raise InputError(f"{flag} must be finite, got {text!r}.")
+    if len(values) == 2 and values[0] == values[1]:
+        raise InputError(f"{flag} range a:b needs a != b, got {text!r}.")
+    return values[0], values[1] if len(values) == 2 else None
+
+
+def _cmd_continue(args) -> int:
+    from pathlib import Path
+
+    from ..orbit.continuation import Continuation
+    from ..orbit.gait import find_orbit, gait_family
+    from ..orbit.storage import load_branch, save_branch
+    from ..validation import require_int, require_positive
+
+    if args.sp is None:
+        raise InputError("--sp is required (a number, or a range a:b to continue in).")
+    values, ranged = {}, []
+    for flag, name in RANGE_FLAGS.items():
+        start, stop = parse_value(flag, getattr(args, flag[2:]))
+        values[name] = start
+        if stop is not None:
+            ranged.append((flag, name, start, stop))
+    if len(ranged) != 1:
+        raise InputError(f"exactly one of --sp, --m0, --mn must be a range a:b, got {len(ranged)} ranges.")
+    flag, name, start, stop = ranged[0]
+    base = _params(args, values)
+    base.replace(**{name: stop})  # the far end must be a valid parameter too
+    options = _options(args)
+    step = require_positive("--step", args.step)
+    max_step = require_positive("--max-step", args.max_step)
+    max_points = require_int("--max-points", args.max_points, 2)
+    method = _method(args)
+    tol = require_positive("--tol", args.tol)
+    n_multipliers = 6
+    meta = {
+        "params": base.to_dict(),
+        "parameter": name,
+        "start": start,
+        "stop": stop,
+        "options": options.to_dict(),
+        "tol": tol,
+        "period_multiple": 1,
+        "n_multipliers": n_multipliers,
+        "method": method,
+    }
+    cont = Continuation(
+        gait_family(base, name, options),
+        options=options,
+        tol=tol,
+        method=method,
+        n_multipliers=n_multipliers,
+        step=step,
+        max_step=max(max_step, step),
+    )
+    out = Path(args.out)
+    points, bifurcations = [], []
+    if out.exists():
+        points, bifurcations, _ = load_branch(out, meta)
+    resumed = len(points)
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=abs(stop - start), unit=name, disable=args.no_progress, leave=False)
+
+    def on_point(point, found) -> None:
+        if not (points and point is points[-1]):
+            points.append(point)
+        bifurcations.extend(found)
+        save_branch(out, points, bifurcations, meta, n_multipliers)
+        bar.n = min(abs(point.parameter - start), abs(stop - start))
+        bar.refresh()
+        for b in found:
+            bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
+
+    if points:
+        first = points[-1]
+        h = first.step if first.step else step
+    else:
+        orbit = find_orbit(base, options=options, tol=tol, method=method)
+        first = cont.start(orbit.theta, start, stop - start)
+        h = None
+    try:
+        cont.run(first, (start, stop), max_points=max_points, on_point=on_point, previous=tuple(points), h=h)
+    finally:
+        bar.close()
+    stable = sum(p.stable for p in points)
+    print(
+        f"{len(points)} points ({resumed} resumed), {stable} stable, {name} from "
+        f"{points[0].parameter:g} to {points[-1].parameter:g} -> {out}"
+    )
+    for b in bifurcations:
+        print(
+            f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
+        )
+    return 0
