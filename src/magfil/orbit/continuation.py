@@ -44,8 +44,8 @@ LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
 LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
 DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
 NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
-MAX_TURN_DEGREES = 20.0  # largest angle between consecutive tangents
-MAX_CORRECTION = 0.5  # largest corrector displacement, in units of the step
+MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
+MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 

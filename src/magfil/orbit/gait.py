@@ -148,7 +148,8 @@ def orbit_drift(params: FilamentParams, state, period_multiple: int, options: So
     drift = float(np.mean(run.cycle_displacements(estimator="velocity")))
     theta = run.angles
     half = D_SAMPLES // 2
-    asymmetry = np.max(np.abs(theta[half] + theta[0]))
+    # Angles are defined modulo 2 pi: -theta and -theta + 2 pi are the same mirrored shape.
+    asymmetry = np.max(np.abs(np.angle(np.exp(1j * (theta[half] + theta[0])))))
     return drift, bool(asymmetry < SYMMETRY_TOL), run
 
 

@@ -1,0 +1,118 @@
+"""Branches of gaits in Sp and their bifurcations: the numbers and figure of docs/bifurcations.md.
+
+Solves, for each case (polarity, M0) at Mn = 1, gamma = 2, N links: the periodic gaits
+``P(theta) = theta`` of the filament (seed §2) continued in Sp by pseudo-arclength
+(magfil.orbit), from Sp = 1 upwards and from the gait that the straight start falls onto at
+Sp = 3.5 in both directions, with their folds, branch points, period doublings and tori.
+
+Run: ``python docs/scripts/bifurcations.py [--links 10] [--cases opposite:0.05,same:0]``
+(about 4 minutes per case at N = 10 on one core). Prints the Markdown table of
+docs/bifurcations.md, writes each branch to ``--data`` (NetCDF) and the figure
+``docs/bifurcations.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from magfil import FilamentParams  # noqa: E402
+from magfil.orbit import find_orbit  # noqa: E402
+from magfil.orbit.continuation import Continuation  # noqa: E402
+from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
+from magfil.orbit.storage import save_branch  # noqa: E402
+
+SP_RANGE = (1.0, 6.0)
+SECOND_START = 3.5  # where a second start (from the straight filament) catches coexisting gaits
+MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
+
+
+def continue_case(polarity: str, m0: float, n: int, data: Path):
+    base = FilamentParams(sperm_number=SP_RANGE[0], m0_fraction=m0, polarity=polarity, n_links=n)
+    family = gait_family(base, "sperm_number", ORBIT_OPTIONS)
+    runs = []
+    for sp, direction in ((SP_RANGE[0], +1), (SECOND_START, -1), (SECOND_START, +1)):
+        cont = Continuation(family, options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05, max_step=0.1)
+        start = time.perf_counter()
+        orbit = find_orbit(base.replace(sperm_number=sp))
+        first = cont.start(orbit.theta, sp, direction)
+        branch = cont.run(first, SP_RANGE, max_points=400)
+        wall = time.perf_counter() - start
+        name = f"{polarity}_M0-{m0:g}_N{n}_from{sp:g}{'up' if direction > 0 else 'down'}.nc"
+        meta = {"params": base.to_dict(), "parameter": "sperm_number", "start": sp, "direction": direction}
+        save_branch(data / name, branch.points, branch.bifurcations, meta, cont.n_multipliers)
+        runs.append((sp, direction, branch, wall))
+    return runs
+
+
+def plot(cases, n: int, path: Path) -> None:
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
+    for ax, ((polarity, m0), runs) in zip(axes[0], cases.items(), strict=True):
+        for k, (_, _, branch, _) in enumerate(runs):
+            sp, D, stable = branch.parameter, branch.observable, branch.stable
+            colour = f"C{k}"
+            for i in range(len(sp) - 1):
+                style = "-" if stable[i] and stable[i + 1] else "--"
+                ax.plot(sp[i : i + 2], D[i : i + 2], style, color=colour, lw=1.4)
+            for b in branch.bifurcations:
+                ax.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc="none", ms=7)
+        for kind, marker in MARKERS.items():
+            ax.plot([], [], marker, color="k", mfc="none", label=kind.replace("_", " "))
+        ax.plot([], [], "-", color="0.4", label="stable")
+        ax.plot([], [], "--", color="0.4", label="unstable")
+        ax.axhline(0, color="0.8", lw=0.8)
+        ax.set_xlim(*SP_RANGE)
+        ax.set_xlabel("Sp")
+        ax.set_ylabel("D per field period")
+        ax.set_title(f"{polarity} polarity, M0 = {m0:g}, N = {n}")
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--links", type=int, default=10)
+    ap.add_argument("--cases", default="opposite:0.05,same:0")
+    ap.add_argument("--data", default="/tmp/magfil-bifurcations")
+    ap.add_argument("--figure", default=str(Path(__file__).resolve().parents[1] / "bifurcations.png"))
+    args = ap.parse_args()
+    data = Path(args.data)
+    data.mkdir(parents=True, exist_ok=True)
+    cases = {}
+    print(f"N = {args.links}, rtol = atol = {ORBIT_OPTIONS.rtol:g}, residual <= {ORBIT_TOL:g}\n")
+    print("| polarity | M0 | start | kind | Sp | D | critical multiplier |")
+    print("|---|---|---|---|---|---|---|")
+    for item in args.cases.split(","):
+        polarity, m0 = item.split(":")
+        runs = continue_case(polarity, float(m0), args.links, data)
+        cases[(polarity, float(m0))] = runs
+        for sp, direction, branch, wall in runs:
+            label = f"Sp = {sp:g} {'up' if direction > 0 else 'down'}"
+            for b in branch.bifurcations:
+                mu = b.multiplier
+                print(
+                    f"| {polarity} | {float(m0):g} | {label} | {b.kind} | {b.parameter:.4f} | "
+                    f"{b.observable:+.5f} | {mu.real:+.4f}{mu.imag:+.4f}i |"
+                )
+            stable = branch.stable
+            print(
+                f"<!-- {polarity} {m0} {label}: {len(branch.points)} points, {int(stable.sum())} stable, "
+                f"Sp {branch.parameter.min():.3f}..{branch.parameter.max():.3f}, {wall:.0f} s -->",
+                flush=True,
+            )
+    plot(cases, args.links, Path(args.figure))
+    print(f"\nfigure: {args.figure}")
+
+
+if __name__ == "__main__":
+    main()

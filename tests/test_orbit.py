@@ -1,0 +1,308 @@
+"""Gaits as periodic orbits (magfil.orbit): shooting, Floquet multipliers, continuation.
+
+Each test compares against an independent truth: long time-stepping, the definition of a
+periodic orbit, a finite-difference monodromy, the mirror symmetry, harmonic balance for
+the Duffing oscillator, and the Hénon map's closed-form bifurcations.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import scipy.linalg
+from scipy.optimize import fsolve
+
+from magfil import FilamentParams, SolverOptions, simulate
+from magfil.errors import InputError
+from magfil.model import geometry
+from magfil.orbit import PeriodicSystem, PeriodMap, filament_system, find_orbit, mirror_multipliers
+from magfil.orbit.continuation import Continuation, Family
+
+TIGHT = SolverOptions(rtol=1e-11, atol=1e-11)
+
+
+def small(**kw) -> FilamentParams:
+    base = dict(sperm_number=3.0, m0_fraction=0.0, polarity="same", n_links=10)
+    return FilamentParams(**(base | kw))
+
+
+# ---------------------------------------------------------------- (a) D against time-stepping
+@pytest.mark.parametrize(
+    "kw",
+    [dict(sperm_number=3.0), dict(sperm_number=3.0, m0_fraction=0.05, polarity="opposite", n_links=16)],
+)
+def test_orbit_drift_equals_long_time_stepping(kw):
+    """Where the gait is stable and unique, D on the orbit is D of the seed's 25-period run."""
+    params = small(**kw)
+    orbit = find_orbit(params)
+    assert orbit.stable and orbit.spectral_radius < 0.1  # transient gone after 24 periods
+    run = simulate(params, periods=25, samples_per_period=128, options=TIGHT)
+    assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
+    # ... and one period of simulate costs less than 25: the point of shooting
+    assert orbit.work.periods + orbit.work.variational_periods < 25 + 2 * params.n_links
+
+
+# ---------------------------------------------------------------- (b) the orbit closes
+def test_orbit_state_reproduces_itself_after_one_period_from_a_poor_guess():
+    params = small(sperm_number=5.0)  # slowest decay here: spectral radius ~0.6
+    orbit = find_orbit(params, guess=np.zeros(params.n_links))  # straight: Newton must work
+    assert orbit.work.newton_iterations >= 2 and orbit.residual <= 1e-8
+    assert orbit.work.newton_iterations <= 8  # quadratic convergence, no line-search crawl
+    run = simulate(params, periods=1, samples_per_period=4, options=TIGHT, initial_state=orbit.state)
+    closure = np.max(np.abs(run.angles[-1] - run.angles[0]))
+    assert closure <= 1e-8
+    # the shape closes, the filament has moved: the drift is the translation
+    assert abs(run.midpoint[-1, 0] - run.midpoint[0, 0] - orbit.drift) <= 1e-7
+
+
+def test_newton_krylov_and_dense_agree():
+    params = small(sperm_number=5.0)
+    dense = find_orbit(params, method="dense")
+    krylov = find_orbit(params, method="krylov")
+    assert np.max(np.abs(dense.theta - krylov.theta)) <= 1e-7
+    assert abs(dense.drift - krylov.drift) <= 1e-9
+    assert np.max(np.abs(dense.multipliers[:3] - krylov.multipliers[:3])) <= 1e-6
+    assert krylov.work.gmres_iterations <= 30 * max(krylov.work.newton_iterations, 1)
+
+
+def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():
+    params = small(sperm_number=5.0)
+    one = find_orbit(params)
+    two = find_orbit(params, guess=one, period_multiple=2)
+    assert two.period == pytest.approx(4 * np.pi)
+    assert np.max(np.abs(two.theta - one.theta)) <= 1e-7 and abs(two.drift - one.drift) <= 1e-9
+    # multipliers over two periods are the squares of those over one
+    assert np.max(np.abs(two.multipliers[:2] - one.multipliers[:2] ** 2)) <= 1e-7
+
+
+# ---------------------------------------------------------------- (c) Floquet multipliers
+def finite_difference_monodromy(params, state, eps=1e-4):
+    """Full-state (N + 2) monodromy by central differences of plain integrations."""
+    pmap = PeriodMap(filament_system(params), SolverOptions(rtol=1e-12, atol=1e-12))
+    m = state.size
+    M = np.empty((m, m))
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = eps
+        M[:, j] = (pmap.flow(state + e) - pmap.flow(state - e)) / (2 * eps)
+    return M
+
+
+def test_multipliers_match_a_finite_difference_monodromy_and_trivial_ones_sit_at_one():
+    params = small(sperm_number=5.0)
+    orbit = find_orbit(params)
+    M = finite_difference_monodromy(params, orbit.state)
+    # translation: the first two columns are unit vectors, the shape ignores the position
+    assert np.max(np.abs(M[:, :2] - np.eye(M.shape[0])[:, :2])) <= 1e-6
+    mu = np.linalg.eigvals(M)
+    trivial = np.argsort(np.abs(mu - 1.0))[:2]
+    assert np.max(np.abs(mu[trivial] - 1.0)) <= 1e-6
+    rest = np.delete(mu, trivial)
+    rest = rest[np.argsort(-np.abs(rest))][: orbit.multipliers.size]
+    assert np.max(np.abs(rest - orbit.multipliers)) <= 1e-6
+    assert abs(orbit.multipliers[0]) > 0.1  # a multiplier that matters is being compared
+
+
+def test_mirror_symmetric_gait_multipliers_are_squares_of_the_half_period_map():
+    orbit = find_orbit(small(sperm_number=5.0))
+    assert orbit.mirror_symmetric
+    mu = mirror_multipliers(orbit)
+    assert np.max(np.abs(mu[:3] ** 2 - orbit.multipliers[:3])) <= 1e-7
+
+
+def test_mirror_image_of_an_asymmetric_gait_is_a_gait_with_the_same_drift():
+    params = small(sperm_number=3.0, m0_fraction=0.05, polarity="opposite")
+    orbit = find_orbit(params)
+    assert not orbit.mirror_symmetric
+    run = simulate(params, periods=1, samples_per_period=2, options=TIGHT, initial_state=orbit.state)
+    image = -run.angles[1]  # S H(theta): mirror y -> -y of the shape half a period later
+    assert np.max(np.abs(image - orbit.theta)) > 1e-2  # a different shape
+    twin = find_orbit(params, guess=image)
+    assert twin.work.newton_iterations == 0  # already a fixed point to 1e-8
+    assert abs(twin.drift - orbit.drift) <= 1e-9
+
+
+def test_bad_guess_and_period_multiple_are_input_errors():
+    with pytest.raises(InputError, match="guess must be N = 10"):
+        find_orbit(small(), guess=np.zeros(3))
+    with pytest.raises(InputError, match="period_multiple"):
+        find_orbit(small(), period_multiple=0)
+
+
+# ---------------------------------------------------------------- (d) continuation, known answers
+Z, BETA, FORCE = 0.01, 1.0, 0.01  # Duffing: x'' + 2 Z x' + x + BETA x^3 = FORCE cos(W t)
+
+
+def duffing(W: float) -> PeriodicSystem:
+    """Duffing in the forcing phase tau = W t (period 2 pi); state (x, dx/dtau)."""
+
+    def rhs(t, y):
+        x, v = y
+        return np.array([v, (FORCE * np.cos(t) - 2 * Z * W * v - x - BETA * x**3) / W**2])
+
+    def jac(t, y):
+        return np.array([[0.0, 1.0], [(-1.0 - 3.0 * BETA * y[0] ** 2) / W**2, -2.0 * Z / W]])
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def harmonic_balance_folds(guesses):
+    """Folds (W, A) of the one-harmonic balance A^2 [(k - W^2)^2 + (2 Z W)^2] = F^2,
+    k = 1 + 3/4 BETA A^2: where that curve has dG/dA = 0."""
+
+    def G(A, W):
+        k = 1 + 0.75 * BETA * A**2
+        return A**2 * ((k - W**2) ** 2 + 4 * Z**2 * W**2) - FORCE**2
+
+    def equations(z):
+        A, W = z
+        return [G(A, W), (G(A + 1e-7, W) - G(A - 1e-7, W)) / 2e-7]
+
+    return [fsolve(equations, g, xtol=1e-12)[1] for g in guesses]
+
+
+def test_duffing_folds_match_harmonic_balance():
+    family = Family(duffing, "W", observable=lambda W, u: float(np.hypot(*u)))
+    cont = Continuation(family, step=0.01, max_step=0.02)
+    W0 = 0.95  # below resonance: the linear response, in phase with the force, is a fine guess
+    start = cont.start(np.array([FORCE / (1 - W0**2), 0.0]), W0, +1)
+    branch = cont.run(start, (W0, 1.1), max_points=120)
+    folds = [b for b in branch.bifurcations if b.kind == "fold"]
+    assert len(folds) == 2 and {b.kind for b in branch.bifurcations} == {"fold"}
+    upper, lower = sorted(folds, key=lambda b: -b.parameter)
+    hb_upper, hb_lower = harmonic_balance_folds(
+        [(upper.observable, upper.parameter), (lower.observable, lower.parameter)]
+    )
+    # One harmonic neglects the third, O((BETA A^2 / 32)^2): A ~ 0.46 above, ~ 0.19 below.
+    assert upper.parameter == pytest.approx(hb_upper, rel=1e-3)
+    assert lower.parameter == pytest.approx(hb_lower, rel=1e-4)
+    # between the folds the middle branch is unstable, outside both are stable
+    p, stable = branch.parameter, branch.stable
+    between = (p > lower.parameter + 1e-3) & (p < upper.parameter - 1e-3)
+    assert not stable[between & ~np.isnan(p)].all()
+
+
+HENON_B = -0.3  # orientation-preserving Hénon map, so that it is the period map of an ODE
+HENON_LOG = np.real(scipy.linalg.logm(np.array([[0.0, 1.0], [HENON_B, 0.0]])))
+
+
+def henon(a: float) -> PeriodicSystem:
+    """An ODE whose period map is exactly the Hénon map (x, y) -> (1 - a x^2 + y, b x).
+
+    First half period: the shear y += (1 - a x^2) (x frozen), with weight (2/pi) sin^2 t whose
+    integral over [0, pi] is 1; second half: the linear flow of log [[0, 1], [b, 0]].
+    """
+
+    def weights(t):
+        w = (2 / np.pi) * np.sin(t) ** 2
+        return (w, 0.0) if (t % (2 * np.pi)) < np.pi else (0.0, w)
+
+    def rhs(t, y):
+        w1, w2 = weights(t)
+        return np.array([0.0, w1 * (1 - a * y[0] ** 2)]) + w2 * (HENON_LOG @ y)
+
+    def jac(t, y):
+        w1, w2 = weights(t)
+        return np.array([[0.0, 0.0], [-2 * a * y[0] * w1, 0.0]]) + w2 * HENON_LOG
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def henon_fixed_point(a):
+    x = (-(1 - HENON_B) + np.sqrt((1 - HENON_B) ** 2 + 4 * a)) / (2 * a)
+    return np.array([x, HENON_B * x])
+
+
+def test_henon_period_map_is_the_map():
+    pmap = PeriodMap(henon(1.1), TIGHT)
+    u = np.array([0.3, -0.2])
+    assert np.allclose(pmap(u), [1 - 1.1 * 0.09 - 0.2, HENON_B * 0.3], atol=1e-9)
+
+
+def test_henon_period_doubling_and_fold_at_their_closed_forms():
+    b = HENON_B
+    cont = Continuation(Family(henon, "a"), step=0.05, max_step=0.1)
+    up = cont.run(cont.start(henon_fixed_point(0.5), 0.5, +1), (0.5, 1.5))
+    (pd,) = up.bifurcations
+    assert pd.kind == "period_doubling" and abs(pd.multiplier + 1) <= 1e-6
+    assert pd.parameter == pytest.approx(3 * (1 - b) ** 2 / 4, abs=1e-6)  # lambda = -1 in closed form
+    down = cont.run(cont.start(henon_fixed_point(0.5), 0.5, -1), (-1.0, 0.5), max_points=30)
+    (fold,) = down.bifurcations
+    assert fold.kind == "fold" and fold.parameter == pytest.approx(-((1 - b) ** 2) / 4, abs=1e-6)
+    assert cont.work.periods + cont.work.variational_periods < 2000  # bounded work
+
+
+@pytest.mark.slow
+def test_henon_switch_to_the_period_two_branch_and_its_period_doubling():
+    b = HENON_B
+    cont = Continuation(Family(henon, "a"), step=0.05, max_step=0.1)
+    up = cont.run(cont.start(henon_fixed_point(0.5), 0.5, +1), (0.5, 1.5))
+    first = cont.switch_period_doubling(up.bifurcations[0])
+    doubled = Continuation(Family(henon, "a"), step=0.02, max_step=0.1, period_multiple=2)
+    branch = doubled.run(first, (1.0, 2.0))
+    pd2 = [x for x in branch.bifurcations if x.kind == "period_doubling"]
+    assert pd2 and pd2[0].parameter == pytest.approx((1 - b) ** 2 + (1 + b) ** 2 / 4, abs=1e-6)
+
+
+# ---------------------------------------------------------------- CLI
+MAGFIL = shutil.which("magfil")
+
+
+def cli(*args):
+    cmd = [MAGFIL] if MAGFIL else [sys.executable, "-m", "magfil.cli"]
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=300)
+
+
+def test_cli_orbit_json():
+    out = cli("orbit", "--sp", "3", "--links", "10", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["stable"] and data["residual"] <= 1e-8 and data["period"] == pytest.approx(2 * np.pi)
+    assert abs(data["D"] - find_orbit(small()).drift) <= 1e-9
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (("orbit", "--sp", "-1", "--links", "10"), "sperm_number"),
+        (("continue", "--sp", "1:2:3", "--links", "10"), "--sp must be a number or a range"),
+        (("continue", "--sp", "2", "--links", "10"), "exactly one of --sp, --m0, --mn"),
+        (("continue", "--sp", "1:2", "--m0", "0:1", "--links", "10"), "exactly one"),
+        (("continue", "--sp", "1:2", "--method", "lu", "--links", "10"), "--method"),
+    ],
+)
+def test_cli_bad_input_exits_2_with_one_line(args, words):
+    out = cli(*args)
+    assert out.returncode == 2 and words in out.stderr and out.stderr.count("\n") == 1
+
+
+def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
+    import xarray as xr
+
+    path = tmp_path / "branch.nc"
+    # loose tolerances: this checks the plumbing; the accuracy is checked above
+    common = ("continue", "--sp", "3:3.3", "--links", "6", "--out", str(path), "--no-progress")
+    common += ("--rtol", "1e-9", "--tol", "1e-7", "--step", "0.1")
+    out = cli(*common, "--max-points", "2")
+    assert out.returncode == 0, out.stderr
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.sizes["point"] == 2 and json.loads(ds.attrs["parameter"]) == "sperm_number"
+        first = ds["parameter"].values.copy()
+    out = cli(*common, "--max-points", "4")
+    assert out.returncode == 0 and "(2 resumed)" in out.stdout
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert ds.sizes["point"] == 4 and np.array_equal(ds["parameter"].values[:2], first)
+        assert np.all(np.diff(ds["parameter"].values) > 0) and ds["stable"].values.all()
+    other = cli(*common[:2], "3:3.4", *common[3:], "--max-points", "4")
+    assert other.returncode == 2 and "different continuation" in other.stderr
+
+
+def test_state_layout_helpers_are_used():
+    orbit = find_orbit(small())
+    origin, theta = geometry.unpack(orbit.state)
+    assert np.array_equal(origin, [0.0, 0.0]) and theta.shape == (10,)
