@@ -33,33 +33,57 @@ from magfil.orbit.storage import save_branch  # noqa: E402
 
 SP_RANGE = (1.0, 6.0)
 SECOND_START = 3.5  # where a second start (from the straight filament) catches coexisting gaits
+MAX_POINTS = 300  # per branch
+SWITCH_AMPLITUDE = 1e-2  # distance along the critical eigenvector of a switched branch's first point
 MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
 
 
 def continue_case(polarity: str, m0: float, n: int, data: Path):
+    """Branches of one case: from Sp = 1 up, off its branch points and period doublings,
+    and from the straight start's gait at Sp = SECOND_START both ways."""
     base = FilamentParams(sperm_number=SP_RANGE[0], m0_fraction=m0, polarity=polarity, n_links=n)
     family = gait_family(base, "sperm_number", ORBIT_OPTIONS)
     runs = []
-    for sp, direction in ((SP_RANGE[0], +1), (SECOND_START, -1), (SECOND_START, +1)):
-        cont = Continuation(family, options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05, max_step=0.1)
-        start = time.perf_counter()
+
+    def continuation() -> Continuation:
+        return Continuation(family, options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05, max_step=0.2)
+
+    def record(label: str, cont: Continuation, first, start: float) -> None:
+        t0 = time.perf_counter()
+        branch = cont.run(first, SP_RANGE, max_points=MAX_POINTS)
+        wall = time.perf_counter() - t0 + start
+        slug = label.replace(" ", "_").replace("=", "")
+        meta = {"params": base.to_dict(), "parameter": "sperm_number", "label": label}
+        save_branch(
+            data / f"{polarity}_M0-{m0:g}_N{n}_{slug}.nc", branch.points, branch.bifurcations, meta, 6
+        )
+        runs.append((label, branch, wall))
+
+    def from_orbit(sp: float, direction: int) -> None:
+        t0 = time.perf_counter()
+        cont = continuation()
         orbit = find_orbit(base.replace(sperm_number=sp))
         first = cont.start(orbit.theta, sp, direction)
-        branch = cont.run(first, SP_RANGE, max_points=400)
-        wall = time.perf_counter() - start
-        name = f"{polarity}_M0-{m0:g}_N{n}_from{sp:g}{'up' if direction > 0 else 'down'}.nc"
-        meta = {"params": base.to_dict(), "parameter": "sperm_number", "start": sp, "direction": direction}
-        save_branch(data / name, branch.points, branch.bifurcations, meta, cont.n_multipliers)
-        runs.append((sp, direction, branch, wall))
+        record(f"from Sp={sp:g} {'up' if direction > 0 else 'down'}", cont, first, time.perf_counter() - t0)
+
+    from_orbit(SP_RANGE[0], +1)
+    for bif in runs[0][1].bifurcations:
+        if bif.kind in ("branch_point", "period_doubling"):
+            t0 = time.perf_counter()
+            cont, first = continuation().switch_branch(bif, SWITCH_AMPLITUDE)
+            record(f"off {bif.kind} at Sp={bif.parameter:.4f}", cont, first, time.perf_counter() - t0)
+    from_orbit(SECOND_START, -1)
+    from_orbit(SECOND_START, +1)
     return runs
 
 
 def plot(cases, n: int, path: Path) -> None:
     fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
     for ax, ((polarity, m0), runs) in zip(axes[0], cases.items(), strict=True):
-        for k, (_, _, branch, _) in enumerate(runs):
+        for k, (label, branch, _) in enumerate(runs):
             sp, D, stable = branch.parameter, branch.observable, branch.stable
             colour = f"C{k}"
+            ax.plot([], [], "-", color=colour, label=label)
             for i in range(len(sp) - 1):
                 style = "-" if stable[i] and stable[i + 1] else "--"
                 ax.plot(sp[i : i + 2], D[i : i + 2], style, color=colour, lw=1.4)
@@ -96,8 +120,7 @@ def main() -> None:
         polarity, m0 = item.split(":")
         runs = continue_case(polarity, float(m0), args.links, data)
         cases[(polarity, float(m0))] = runs
-        for sp, direction, branch, wall in runs:
-            label = f"Sp = {sp:g} {'up' if direction > 0 else 'down'}"
+        for label, branch, wall in runs:
             for b in branch.bifurcations:
                 mu = b.multiplier
                 print(
@@ -107,7 +130,8 @@ def main() -> None:
             stable = branch.stable
             print(
                 f"<!-- {polarity} {m0} {label}: {len(branch.points)} points, {int(stable.sum())} stable, "
-                f"Sp {branch.parameter.min():.3f}..{branch.parameter.max():.3f}, {wall:.0f} s -->",
+                f"Sp {branch.parameter.min():.4f}..{branch.parameter.max():.4f}, {wall:.0f} s; "
+                f"stopped: {branch.stop_reason} -->",
                 flush=True,
             )
     plot(cases, args.links, Path(args.figure))

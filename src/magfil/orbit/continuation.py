@@ -104,6 +104,7 @@ class Branch:
     points: tuple[BranchPoint, ...]
     bifurcations: tuple[Bifurcation, ...]
     work: object
+    stop_reason: str = "left the parameter bounds"
 
     @property
     def parameter(self) -> np.ndarray:
@@ -369,8 +370,19 @@ class Continuation:
         bifurcations: list[Bifurcation] = []
         h = self.step if h is None else h
         point = points[-1]
-        while len(points) < max_points and lo <= point.parameter <= hi:
-            new, used = self.advance(point, h)
+        reason = "left the parameter bounds"
+        while lo <= point.parameter <= hi:
+            if len(points) >= max_points:
+                reason = f"reached max_points = {max_points}"
+                break
+            try:
+                new, used = self.advance(point, h)
+            except ContinuationError as exc:
+                # Typically single shooting losing accuracy on a strongly unstable orbit
+                # (a multiplier of several hundred amplifies the integration error by as much).
+                rho = float(np.max(np.abs(point.multipliers)))
+                reason = f"{exc} (spectral radius there {rho:.3g})"
+                break
             found = [self.locate(k, point, new, len(points)) for k in self.detect(point, new)]
             bifurcations.extend(found)
             points.append(new)
@@ -379,35 +391,47 @@ class Continuation:
             h = self.next_step(new, used)
             point = new
         return Branch(
-            self.family.name, self.period_multiple, tuple(points), tuple(bifurcations), self.work.frozen()
+            self.family.name,
+            self.period_multiple,
+            tuple(points),
+            tuple(bifurcations),
+            self.work.frozen(),
+            reason,
         )
 
-    def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
-        """A first point on the period-doubled branch born at ``bif`` (dense only).
+    def switch_branch(self, bif: Bifurcation, amplitude: float = 1e-2) -> tuple[Continuation, BranchPoint]:
+        """A first point on the branch that crosses at ``bif`` (dense only).
 
-        At a flip the orbit's period-2 map has a multiplier +1 with the flip eigenvector
-        ``v``; the doubled orbits are ``u* +- a v + O(a^2)``. Correct ``(u, p)`` for the
-        doubled period on the hyperplane ``v . (u - u*) = a``; returns the point (its tangent
-        is along the new branch, oriented away from ``u*``).
+        At a ``branch_point`` the other branch has the same period; at a ``period_doubling``
+        it has twice the period, and the orbit's period-2 map has a multiplier +1 with the
+        flip eigenvector. In both cases the new orbits are ``u* + a v + O(a^2)`` with ``v``
+        the critical eigenvector: ``(u, p)`` is corrected on the hyperplane
+        ``v . (u - u*) = a`` (the sign of ``amplitude`` picks the side). Returns the
+        :class:`Continuation` for the new branch and its first point, whose tangent points
+        away from ``u*``.
         """
-        if bif.kind != "period_doubling" or bif.eigenvector is None:
-            raise ContinuationError("branch switching needs a period-doubling point with its eigenvector.")
-        doubled = Continuation(
-            **{**self.__dict__, "period_multiple": 2 * self.period_multiple, "work": self.work}
-        )
+        if bif.kind not in ("branch_point", "period_doubling") or bif.eigenvector is None:
+            raise ContinuationError(
+                "branch switching needs a branch point or a period doubling with its eigenvector."
+            )
+        multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
+        other = Continuation(**{**self.__dict__, "period_multiple": multiple, "work": self.work})
         v = np.real(bif.eigenvector)
-        v /= np.linalg.norm(v)
+        v = v / np.linalg.norm(v)
         row = np.concatenate([v, [0.0]])
         X0 = np.concatenate([bif.u + amplitude * v, [bif.parameter]])
-        out = doubled.correct(X0, row)
+        out = other.correct(X0, row)
         if out is None:
             raise ContinuationError(
-                f"no period-doubled orbit converged near {self.family.name} = {bif.parameter:g}."
+                f"no orbit of the other branch converged near {self.family.name} = {bif.parameter:g}."
             )
         X, lin, it = out
-        away = np.concatenate([v, [0.0]])
-        tau = doubled.tangent(lin, away)
-        return doubled._point(X, lin, tau, it, 0.0)
+        tau = other.tangent(lin, np.sign(amplitude) * row)
+        return other, other._point(X, lin, tau, it, 0.0)
+
+    def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
+        """The first point of :meth:`switch_branch` at a period doubling."""
+        return self.switch_branch(bif, amplitude)[1]
 
 
 def _crossings(mu) -> dict[str, int]:
