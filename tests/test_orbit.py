@@ -115,6 +115,22 @@ def test_mirror_symmetric_gait_multipliers_are_squares_of_the_half_period_map():
     assert np.max(np.abs(mu[:3] ** 2 - orbit.multipliers[:3])) <= 1e-7
 
 
+def test_half_period_map_multipliers_match_its_finite_difference():
+    """G(theta) = -theta(pi): its Jacobian by central differences of half-period runs."""
+    orbit = find_orbit(small(sperm_number=5.0))
+    pmap = PeriodMap(filament_system(orbit.params), SolverOptions(rtol=1e-12, atol=1e-12), duration=np.pi)
+    n, eps = orbit.theta.size, 1e-4
+    J = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = eps
+        J[:, j] = -(pmap(orbit.theta + e) - pmap(orbit.theta - e)) / (2 * eps)
+    fd = np.linalg.eigvals(J)
+    fd = fd[np.argsort(-np.abs(fd))][:3]
+    assert np.max(np.abs(mirror_multipliers(orbit)[:3] - fd)) <= 1e-6
+    assert np.max(np.abs(-pmap(orbit.theta) - orbit.theta)) <= 1e-8  # G fixes the gait
+
+
 def test_mirror_image_of_an_asymmetric_gait_is_a_gait_with_the_same_drift():
     params = small(sperm_number=3.0, m0_fraction=0.05, polarity="opposite")
     orbit = find_orbit(params)
@@ -185,6 +201,32 @@ def test_duffing_folds_match_harmonic_balance():
     p, stable = branch.parameter, branch.stable
     between = (p > lower.parameter + 1e-3) & (p < upper.parameter - 1e-3)
     assert not stable[between & ~np.isnan(p)].all()
+
+
+def pitchfork(p: float) -> PeriodicSystem:
+    """x' = p x - x^3 beside a forced y' = -y + cos t: the period map of x has the fixed
+    points 0 and +-sqrt(p) (equilibria), with multiplier exp(2 pi p) at 0."""
+
+    def rhs(t, y):
+        return np.array([p * y[0] - y[0] ** 3, -y[1] + np.cos(t)])
+
+    def jac(t, y):
+        return np.array([[p - 3 * y[0] ** 2, 0.0], [0.0, -1.0]])
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def test_pitchfork_is_a_branch_point_and_switching_finds_the_other_branch():
+    cont = Continuation(Family(pitchfork, "p"), step=0.05, max_step=0.1)
+    y_orbit = np.array([0.0, 0.5])  # y = (cos t + sin t) / 2 at t = 0
+    branch = cont.run(cont.start(y_orbit, -0.3, +1), (-0.3, 0.3))
+    (bp,) = branch.bifurcations
+    assert bp.kind == "branch_point" and abs(bp.parameter) <= 1e-6
+    other, first = cont.switch_branch(bp, 0.05)
+    new = other.run(first, (-0.3, 0.3), max_points=8)
+    p, x = new.parameter, np.array([pt.u[0] for pt in new.points])
+    assert np.all(p >= -1e-9) and np.max(np.abs(x**2 - p)) <= 1e-7  # x = sqrt(p)
+    assert new.stable[1:].all() and not branch.stable[-1]  # supercritical: exchange of stability
 
 
 HENON_B = -0.3  # orientation-preserving Hénon map, so that it is the period map of an ODE
