@@ -39,7 +39,8 @@ def small(**kw) -> FilamentParams:
 def test_orbit_drift_equals_long_time_stepping(kw):
     """Where the gait is stable and unique, D on the orbit is D of the seed's 25-period run."""
     params = small(**kw)
-    orbit = find_orbit(params)
+    orbit = find_orbit(params, guess=np.zeros(params.n_links))  # straight: the solver must work
+    assert orbit.work.newton_iterations >= 1
     assert orbit.stable and orbit.spectral_radius < 0.1  # transient gone after 24 periods
     run = simulate(params, periods=25, samples_per_period=128, options=TIGHT)
     assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
