@@ -3,7 +3,7 @@
 Solves, for each case (polarity, M0) at Mn = 1, gamma = 2, N links: the periodic gaits
 ``P(theta) = theta`` of the filament (seed §2) continued in Sp by pseudo-arclength
 (magfil.orbit), from Sp = 1 upwards and from the gait that the straight start falls onto at
-Sp = 3.5 in both directions, with their folds, branch points, period doublings and tori.
+Sp = 3.5 in both directions (if no branch so far passes through it), with their folds, branch points, period doublings and tori.
 
 Run: ``python docs/scripts/bifurcations.py [--links 10] [--cases opposite:0.05,same:0]``
 (about 4 minutes per case at N = 10 on one core). Prints the Markdown table of
@@ -70,11 +70,25 @@ def continue_case(polarity: str, m0: float, n: int, data: Path):
     for bif in runs[0][1].bifurcations:
         if bif.kind in ("branch_point", "period_doubling"):
             t0 = time.perf_counter()
-            cont, first = continuation().switch_branch(bif, SWITCH_AMPLITUDE)
+            cont, first = continuation().switch_branch(bif, SWITCH_AMPLITUDE)  # one of a mirror pair
             record(f"off {bif.kind} at Sp={bif.parameter:.4f}", cont, first, time.perf_counter() - t0)
-    from_orbit(SECOND_START, -1)
-    from_orbit(SECOND_START, +1)
+    # The straight start's gait at SECOND_START: continued only if no branch so far has it.
+    second = find_orbit(base.replace(sperm_number=SECOND_START))
+    if not any(_passes(branch, SECOND_START, second.drift) for _, branch, _ in runs):
+        from_orbit(SECOND_START, -1)
+        from_orbit(SECOND_START, +1)
     return runs
+
+
+def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
+    """Whether the branch crosses ``sp`` with ``D`` there (linear interpolation)."""
+    p, d = branch.parameter, branch.observable
+    for i in range(len(p) - 1):
+        if (p[i] - sp) * (p[i + 1] - sp) <= 0 and p[i] != p[i + 1]:
+            w = (sp - p[i]) / (p[i + 1] - p[i])
+            if abs(d[i] + w * (d[i + 1] - d[i]) - D) < tol:
+                return True
+    return False
 
 
 def plot(cases, n: int, path: Path) -> None:
