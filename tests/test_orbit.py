@@ -184,7 +184,7 @@ def harmonic_balance_folds(guesses):
 
 
 def test_duffing_folds_match_harmonic_balance():
-    family = Family(duffing, "W", observable=lambda W, u: float(np.hypot(*u)))
+    family = Family(duffing, "W", observable=lambda W, u, m: float(np.hypot(*u)))
     cont = Continuation(family, step=0.01, max_step=0.02)
     W0 = 0.95  # below resonance: the linear response, in phase with the force, is a fine guess
     start = cont.start(np.array([FORCE / (1 - W0**2), 0.0]), W0, +1)

@@ -57,12 +57,13 @@ class ContinuationError(ComputationError):
 class Family:
     """A one-parameter family ``p -> PeriodicSystem`` and an optional scalar observable.
 
-    ``observable(p, u)`` (e.g. the filament's ``D``) is evaluated at every converged point.
+    ``observable(p, u, period_multiple)`` (e.g. the filament's ``D``) is evaluated at every
+    converged point.
     """
 
     system: Callable[[float], PeriodicSystem]
     name: str = "p"
-    observable: Callable[[float, np.ndarray], float] | None = None
+    observable: Callable[[float, np.ndarray, int], float] | None = None
 
 
 @dataclass(frozen=True)
@@ -252,7 +253,7 @@ class Continuation:
     def _point(self, X, lin, tau, iterations, step) -> BranchPoint:
         mu, _ = lin.multipliers(self.n_multipliers)
         p, u = float(X[-1]), X[:-1].copy()
-        obs = self.family.observable(p, u) if self.family.observable else float("nan")
+        obs = self.family.observable(p, u, self.period_multiple) if self.family.observable else float("nan")
         return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step)
 
     def advance(self, point: BranchPoint, h: float):

@@ -245,8 +245,8 @@ def gait_family(
     def system(p: float) -> PeriodicSystem:
         return filament_system(params.replace(**{parameter: float(p)}))
 
-    def drift(p: float, u) -> float:
+    def drift(p: float, u, period_multiple: int) -> float:
         state = geometry.pack((0.0, 0.0), u)
-        return orbit_drift(params.replace(**{parameter: float(p)}), state, 1, options)[0]
+        return orbit_drift(params.replace(**{parameter: float(p)}), state, period_multiple, options)[0]
 
     return Family(system, parameter, drift)
