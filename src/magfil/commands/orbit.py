@@ -222,7 +222,9 @@ def _cmd_continue(args) -> int:
         first = cont.start(orbit.theta, start, stop - start)
         h = None
     try:
-        cont.run(first, (start, stop), max_points=max_points, on_point=on_point, previous=tuple(points), h=h)
+        branch = cont.run(
+            first, (start, stop), max_points=max_points, on_point=on_point, previous=tuple(points), h=h
+        )
     finally:
         bar.close()
     stable = sum(p.stable for p in points)
@@ -230,6 +232,7 @@ def _cmd_continue(args) -> int:
         f"{len(points)} points ({resumed} resumed), {stable} stable, {name} from "
         f"{points[0].parameter:g} to {points[-1].parameter:g} -> {out}"
     )
+    print(f"stopped: {branch.stop_reason}")
     for b in bifurcations:
         print(
             f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
