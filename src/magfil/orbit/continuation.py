@@ -46,6 +46,9 @@ DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this f
 NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
 MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
 MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
+# Single shooting amplifies the integration error by the largest multiplier: beyond this the
+# corrector stalls at the noise and the step collapses (multiple shooting would be needed).
+MAX_SPECTRAL_RADIUS = 100.0
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 
@@ -186,6 +189,7 @@ class Continuation:
     step: float = 0.05
     min_step: float = 1e-5
     max_step: float = 0.2
+    max_spectral_radius: float = MAX_SPECTRAL_RADIUS
     work: Work = field(default_factory=Work)
 
     def _pmap(self, p: float) -> PeriodMap:
@@ -375,6 +379,10 @@ class Continuation:
         while lo <= point.parameter <= hi:
             if len(points) >= max_points:
                 reason = f"reached max_points = {max_points}"
+                break
+            rho = float(np.max(np.abs(point.multipliers)))
+            if rho > self.max_spectral_radius:
+                reason = f"spectral radius {rho:.3g} > {self.max_spectral_radius:g}: single shooting too inaccurate"
                 break
             try:
                 new, used = self.advance(point, h)
