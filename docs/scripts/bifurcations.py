@@ -24,6 +24,7 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
@@ -58,6 +59,7 @@ def continue_case(polarity: str, m0: float, n: int, data: Path):
             data / f"{polarity}_M0-{m0:g}_N{n}_{slug}.nc", branch.points, branch.bifurcations, meta, 6
         )
         runs.append((label, branch, wall))
+        report(polarity, m0, label, branch, wall)
 
     def from_orbit(sp: float, direction: int) -> None:
         t0 = time.perf_counter()
@@ -78,6 +80,24 @@ def continue_case(polarity: str, m0: float, n: int, data: Path):
         from_orbit(SECOND_START, -1)
         from_orbit(SECOND_START, +1)
     return runs
+
+
+def report(polarity: str, m0: float, label: str, branch, wall: float) -> None:
+    """Markdown rows of the bifurcations of one branch, and a comment on the branch."""
+    for b in branch.bifurcations:
+        mu = b.multiplier
+        print(
+            f"| {polarity} | {m0:g} | {label} | {b.kind} | {b.parameter:.5f} | "
+            f"{b.observable:+.5f} | {mu.real:+.4f}{mu.imag:+.4f}i |"
+        )
+    stable = branch.stable
+    res = np.nanmax([p.residual for p in branch.points])
+    print(
+        f"<!-- {polarity} {m0:g} {label}: {len(branch.points)} points, {int(stable.sum())} stable, "
+        f"Sp {branch.parameter.min():.5f}..{branch.parameter.max():.5f}, max residual {res:.1e}, "
+        f"{wall:.0f} s; stopped: {branch.stop_reason} -->",
+        flush=True,
+    )
 
 
 def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
@@ -134,20 +154,6 @@ def main() -> None:
         polarity, m0 = item.split(":")
         runs = continue_case(polarity, float(m0), args.links, data)
         cases[(polarity, float(m0))] = runs
-        for label, branch, wall in runs:
-            for b in branch.bifurcations:
-                mu = b.multiplier
-                print(
-                    f"| {polarity} | {float(m0):g} | {label} | {b.kind} | {b.parameter:.4f} | "
-                    f"{b.observable:+.5f} | {mu.real:+.4f}{mu.imag:+.4f}i |"
-                )
-            stable = branch.stable
-            print(
-                f"<!-- {polarity} {m0} {label}: {len(branch.points)} points, {int(stable.sum())} stable, "
-                f"Sp {branch.parameter.min():.4f}..{branch.parameter.max():.4f}, {wall:.0f} s; "
-                f"stopped: {branch.stop_reason} -->",
-                flush=True,
-            )
     plot(cases, args.links, Path(args.figure))
     print(f"\nfigure: {args.figure}")
 

@@ -49,6 +49,7 @@ MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # Single shooting amplifies the integration error by the largest multiplier: beyond this the
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
 MAX_SPECTRAL_RADIUS = 100.0
+STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 
@@ -80,6 +81,7 @@ class BranchPoint:
     observable: float
     iterations: int
     step: float  # arclength step that reached it
+    residual: float = float("nan")  # max |P(u) - u| at the last evaluation of the corrector
 
     @property
     def stable(self) -> bool:
@@ -237,7 +239,12 @@ class Continuation:
                 return None
             previous = size
             self.work.newton_iterations += 1
-            X = X + lin.bordered_solve(row, -lin.F, -g)
+            step = lin.bordered_solve(row, -lin.F, -g)
+            X = X + step
+            # Stalled at the integration noise with a negligible update: converged as far as
+            # this tolerance of the integrator allows (the point records its residual).
+            if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
+                return X, lin, it + 1
         return None
 
     def start(self, u0, p0, direction: float = 1.0) -> BranchPoint:
@@ -258,7 +265,8 @@ class Continuation:
         mu, _ = lin.multipliers(self.n_multipliers)
         p, u = float(X[-1]), X[:-1].copy()
         obs = self.family.observable(p, u, self.period_multiple) if self.family.observable else float("nan")
-        return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step)
+        residual = float(np.max(np.abs(lin.F)))
+        return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step, residual)
 
     def advance(self, point: BranchPoint, h: float):
         """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""

@@ -45,6 +45,7 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
             ),
             "iterations": ("point", np.array([p.iterations for p in points], dtype=np.int32)),
             "step": ("point", np.array([p.step for p in points])),
+            "residual": ("point", np.array([p.residual for p in points])),
             "bifurcation_kind": ("bifurcation", np.array([b.kind for b in bifurcations], dtype=object)),
             "bifurcation_parameter": ("bifurcation", np.array([b.parameter for b in bifurcations])),
             "bifurcation_D": ("bifurcation", np.array([b.observable for b in bifurcations])),
@@ -105,6 +106,7 @@ def load_branch(path, meta: dict | None = None):
             observable=float(ds["D"][i]),
             iterations=int(ds["iterations"][i]),
             step=float(ds["step"][i]),
+            residual=float(ds["residual"][i]) if "residual" in ds else float("nan"),
         )
         for i in range(ds.sizes["point"])
     ]
