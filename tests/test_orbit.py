@@ -267,14 +267,20 @@ def test_henon_period_map_is_the_map():
     assert np.allclose(pmap(u), [1 - 1.1 * 0.09 - 0.2, HENON_B * 0.3], atol=1e-9)
 
 
-def test_henon_period_doubling_and_fold_at_their_closed_forms():
+def test_henon_period_doubling_at_its_closed_form():
     b = HENON_B
     cont = Continuation(Family(henon, "a"), step=0.05, max_step=0.1)
     up = cont.run(cont.start(henon_fixed_point(0.5), 0.5, +1), (0.5, 1.5))
     (pd,) = up.bifurcations
     assert pd.kind == "period_doubling" and abs(pd.multiplier + 1) <= 1e-6
     assert pd.parameter == pytest.approx(3 * (1 - b) ** 2 / 4, abs=1e-6)  # lambda = -1 in closed form
-    down = cont.run(cont.start(henon_fixed_point(0.5), 0.5, -1), (-1.0, 0.5), max_points=30)
+    assert cont.work.periods + cont.work.variational_periods < 2000  # bounded work
+
+
+def test_henon_fold_at_its_closed_form():
+    b = HENON_B
+    cont = Continuation(Family(henon, "a"), step=0.05, max_step=0.1)
+    down = cont.run(cont.start(henon_fixed_point(0.5), 0.5, -1), (-1.0, 0.5), max_points=60)
     (fold,) = down.bifurcations
     assert fold.kind == "fold" and fold.parameter == pytest.approx(-((1 - b) ** 2) / 4, abs=1e-6)
     assert cont.work.periods + cont.work.variational_periods < 2000  # bounded work

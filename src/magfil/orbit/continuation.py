@@ -50,6 +50,8 @@ MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
 MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
+MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step
+LEADING = 2  # multipliers compared by that test
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 
@@ -281,7 +283,13 @@ class Continuation:
                 turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
-                    return self._point(Xn, lin, tau, it, h), h
+                    new = self._point(Xn, lin, tau, it, h)
+                    # Two nearly parallel branches (a pitchfork's, near its fold) can pass
+                    # both tests above; the leading multipliers still tell them apart.
+                    lead = min(LEADING, new.multipliers.size, point.multipliers.size)
+                    jump = np.max(np.abs(new.multipliers[:lead] - point.multipliers[:lead]))
+                    if jump <= MAX_MULTIPLIER_CHANGE or abs(h) <= 4 * self.min_step:
+                        return new, h
             h *= 0.5
         raise ContinuationError(
             f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
