@@ -50,7 +50,7 @@ MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
 MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
-MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step
+MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
@@ -287,7 +287,8 @@ class Continuation:
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
                     # both tests above; the leading multipliers still tell them apart.
                     lead = min(LEADING, new.multipliers.size, point.multipliers.size)
-                    jump = np.max(np.abs(new.multipliers[:lead] - point.multipliers[:lead]))
+                    old = point.multipliers[:lead]
+                    jump = np.max(np.abs(new.multipliers[:lead] - old) / np.maximum(1.0, np.abs(old)))
                     if jump <= MAX_MULTIPLIER_CHANGE or abs(h) <= 4 * self.min_step:
                         return new, h
             h *= 0.5
