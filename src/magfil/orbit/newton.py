@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ComputationError
+from ..validation import require_choice
 from .shooting import PeriodMap, leading_multipliers, sort_multipliers
 
 NEWTON_MAXITER = 25  # Newton steps before giving up
@@ -46,10 +47,10 @@ class FixedPoint:
 
 
 def choose_method(method: str, n: int) -> str:
+    """``"dense"`` or ``"krylov"`` for ``n`` unknowns; ``"auto"`` picks by ``DENSE_MAX``."""
+    require_choice("method", method, ("auto", "dense", "krylov"))
     if method == "auto":
         return "dense" if n <= DENSE_MAX else "krylov"
-    if method not in ("dense", "krylov"):
-        raise ValueError(f"method must be 'auto', 'dense' or 'krylov', got {method!r}.")
     return method
 
 
