@@ -70,6 +70,10 @@ class Family:
     system: Callable[[float], PeriodicSystem]
     name: str = "p"
     observable: Callable[[float, np.ndarray, int], float] | None = None
+    # A discrete invariant of an orbit (e.g. "mirror-symmetric"): a step that changes it has
+    # jumped to another branch (a symmetric and an asymmetric branch only meet at a branch
+    # point, which the multipliers flag); such a step is shortened.
+    invariant: Callable[[float, np.ndarray, int], bool] | None = None
 
 
 @dataclass(frozen=True)
@@ -289,7 +293,10 @@ class Continuation:
                     lead = min(LEADING, new.multipliers.size, point.multipliers.size)
                     old = point.multipliers[:lead]
                     jump = np.max(np.abs(new.multipliers[:lead] - old) / np.maximum(1.0, np.abs(old)))
-                    if jump <= MAX_MULTIPLIER_CHANGE or abs(h) <= 4 * self.min_step:
+                    same_kind = self.family.invariant is None or self.family.invariant(
+                        new.parameter, new.u, self.period_multiple
+                    ) == self.family.invariant(point.parameter, point.u, self.period_multiple)
+                    if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
                         return new, h
             h *= 0.5
         raise ContinuationError(

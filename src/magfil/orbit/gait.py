@@ -245,8 +245,22 @@ def gait_family(
     def system(p: float) -> PeriodicSystem:
         return filament_system(params.replace(**{parameter: float(p)}))
 
-    def drift(p: float, u, period_multiple: int) -> float:
-        state = geometry.pack((0.0, 0.0), u)
-        return orbit_drift(params.replace(**{parameter: float(p)}), state, period_multiple, options)[0]
+    cache: dict = {}
 
-    return Family(system, parameter, drift)
+    def measured(p: float, u, period_multiple: int) -> tuple[float, bool]:
+        key = (float(p), np.asarray(u).tobytes(), period_multiple)
+        if key not in cache:
+            cache.clear()  # one orbit at a time: D and the symmetry of the newest point
+            state = geometry.pack((0.0, 0.0), u)
+            cache[key] = orbit_drift(
+                params.replace(**{parameter: float(p)}), state, period_multiple, options
+            )[:2]
+        return cache[key]
+
+    def drift(p: float, u, period_multiple: int) -> float:
+        return measured(p, u, period_multiple)[0]
+
+    def mirror_symmetric(p: float, u, period_multiple: int) -> bool:
+        return measured(p, u, period_multiple)[1]
+
+    return Family(system, parameter, drift, mirror_symmetric)
