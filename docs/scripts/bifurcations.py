@@ -6,7 +6,8 @@ Solves, for each case (polarity, M0) at Mn = 1, gamma = 2, N links: the periodic
 Sp = 3.5 in both directions (if no branch so far passes through it), with their folds, branch points, period doublings and tori.
 
 Run: ``python docs/scripts/bifurcations.py [--links 10] [--cases opposite:0.05,same:0]``
-(about 4 minutes per case at N = 10 on one core). Prints the Markdown table of
+(about 4 minutes per case at N = 10 on one core; ``--plot-only`` redraws the figure from
+the branch files of an interrupted run). Prints the Markdown table of
 docs/bifurcations.md, writes each branch to ``--data`` (NetCDF) and the figure
 ``docs/bifurcations.png``.
 """
@@ -100,6 +101,26 @@ def report(polarity: str, m0: float, label: str, branch, wall: float) -> None:
     )
 
 
+def _load_cases(data: Path, cases: str, n: int) -> dict:
+    """The branches written by earlier runs, as ``{(polarity, M0): [(label, branch, wall)]}``."""
+    from magfil.orbit.continuation import Branch
+    from magfil.orbit.storage import load_branch
+
+    out = {}
+    for item in cases.split(","):
+        polarity, m0 = item.split(":")
+        runs = []
+        for path in sorted(
+            data.glob(f"{polarity}_M0-{float(m0):g}_N{n}_*.nc"), key=lambda p: p.stat().st_mtime
+        ):
+            points, bifurcations, meta = load_branch(path)
+            runs.append(
+                (meta["label"], Branch("sperm_number", 1, tuple(points), tuple(bifurcations), None), 0.0)
+            )
+        out[(polarity, float(m0))] = runs
+    return out
+
+
 def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
     """Whether the branch crosses ``sp`` with ``D`` there (linear interpolation)."""
     p, d = branch.parameter, branch.observable
@@ -143,8 +164,13 @@ def main() -> None:
     ap.add_argument("--cases", default="opposite:0.05,same:0")
     ap.add_argument("--data", default="/tmp/magfil-bifurcations")
     ap.add_argument("--figure", default=str(Path(__file__).resolve().parents[1] / "bifurcations.png"))
+    ap.add_argument("--plot-only", action="store_true", help="plot the branches already in --data")
     args = ap.parse_args()
     data = Path(args.data)
+    if args.plot_only:
+        plot(_load_cases(data, args.cases, args.links), args.links, Path(args.figure))
+        print(f"figure: {args.figure}")
+        return
     data.mkdir(parents=True, exist_ok=True)
     cases = {}
     print(f"N = {args.links}, rtol = atol = {ORBIT_OPTIONS.rtol:g}, residual <= {ORBIT_TOL:g}\n")
