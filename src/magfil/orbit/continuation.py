@@ -1,0 +1,489 @@
+"""Pseudo-arclength continuation of periodic orbits and their bifurcations.
+
+Knows nothing of filaments: a :class:`Family` maps a parameter ``p`` to a
+:class:`~magfil.orbit.shooting.PeriodicSystem`. The unknowns are ``X = (u, p)`` with
+``F(u, p) = P(u; p) - u`` (``n`` equations for ``n + 1`` unknowns). Keller's method:
+
+* tangent ``tau``: ``[F_u  F_p] tau = 0``, ``|tau| = 1``, oriented along the previous one;
+* predictor ``X~ = X + h tau``; corrector: Newton on ``F = 0``, ``tau . (X - X~) = 0`` with the
+  bordered matrix ``[[M - I, F_p], [tau_u^T, tau_p]]``, ``M = dP/du`` (dense monodromy or
+  matrix-free GMRES, as in :mod:`~magfil.orbit.newton`), ``F_p`` by a central difference;
+* step control: ``h`` grows by ``STEP_GROW`` after an easy correction, shrinks by half after a
+  hard or failed one.
+
+Between consecutive points the Floquet multipliers (Kuznetsov, *Elements of Applied
+Bifurcation Theory*, ch. 7) and the tangent flag:
+
+* ``fold`` - ``tau_p`` changes sign (a multiplier passes +1 and the branch turns back);
+* ``branch_point`` - a real multiplier passes +1 while ``tau_p`` keeps its sign (pitchfork or
+  transcritical: another branch crosses; for the filament, mirror-symmetry breaking);
+* ``period_doubling`` - a real multiplier passes -1;
+* ``torus`` - a complex pair leaves the unit circle (Neimark-Sacker).
+
+Each is then located by the Illinois (regula falsi) method on the arclength of the secant
+step, on its test function (``tau_p``, ``mu - 1``, ``mu + 1`` or ``|mu| - 1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ComputationError
+from ..params import SolverOptions
+from .newton import choose_method
+from .shooting import PeriodicSystem, PeriodMap, Work, leading_multipliers, sort_multipliers
+
+CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
+EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
+STEP_GROW = 1.5
+PARAM_FD = 1e-5  # relative step of the central difference F_p
+LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
+LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
+DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
+NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
+MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
+MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
+# Single shooting amplifies the integration error by the largest multiplier: beyond this the
+# corrector stalls at the noise and the step collapses (multiple shooting would be needed).
+MAX_SPECTRAL_RADIUS = 100.0
+STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
+MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
+LEADING = 2  # multipliers compared by that test
+KINDS = ("fold", "branch_point", "period_doubling", "torus")
+
+
+class ContinuationError(ComputationError):
+    """The continuation could not go on (the step fell below its minimum)."""
+
+
+@dataclass(frozen=True)
+class Family:
+    """A one-parameter family ``p -> PeriodicSystem`` and an optional scalar observable.
+
+    ``observable(p, u, period_multiple)`` (e.g. the filament's ``D``) is evaluated at every
+    converged point.
+    """
+
+    system: Callable[[float], PeriodicSystem]
+    name: str = "p"
+    observable: Callable[[float, np.ndarray, int], float] | None = None
+    # A discrete invariant of an orbit (e.g. "mirror-symmetric"): a step that changes it has
+    # jumped to another branch (a symmetric and an asymmetric branch only meet at a branch
+    # point, which the multipliers flag); such a step is shortened.
+    invariant: Callable[[float, np.ndarray, int], bool] | None = None
+
+
+@dataclass(frozen=True)
+class BranchPoint:
+    """A converged point: parameter, shape, tangent, multipliers, observable."""
+
+    parameter: float
+    u: np.ndarray  # (n,)
+    tangent: np.ndarray  # (n + 1,), unit, parameter component last
+    multipliers: np.ndarray  # (k,) complex, by decreasing modulus
+    observable: float
+    iterations: int
+    step: float  # arclength step that reached it
+    residual: float = float("nan")  # max |P(u) - u| at the last evaluation of the corrector
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+
+
+@dataclass(frozen=True)
+class Bifurcation:
+    """A located bifurcation on a branch, between points ``index - 1`` and ``index``."""
+
+    kind: str
+    parameter: float
+    u: np.ndarray
+    observable: float
+    multiplier: complex  # the critical multiplier at the located point (tau_p for a fold)
+    index: int
+    eigenvector: np.ndarray | None = None  # (n,) of the critical multiplier (dense only)
+
+
+@dataclass(frozen=True)
+class Branch:
+    """A continued branch: its points in order and the bifurcations found on it."""
+
+    name: str
+    period_multiple: int
+    points: tuple[BranchPoint, ...]
+    bifurcations: tuple[Bifurcation, ...]
+    work: object
+    stop_reason: str = "left the parameter bounds"
+
+    @property
+    def parameter(self) -> np.ndarray:
+        return np.array([p.parameter for p in self.points])
+
+    @property
+    def observable(self) -> np.ndarray:
+        return np.array([p.observable for p in self.points])
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([p.stable for p in self.points])
+
+
+@dataclass
+class _Linear:
+    """The linearisation at ``X = (u, p)``."""
+
+    u: np.ndarray
+    p: float
+    F: np.ndarray  # (n,)
+    Fp: np.ndarray  # (n,)
+    pmap: PeriodMap
+    M: np.ndarray | None  # (n, n) dense monodromy, or None (matrix-free)
+
+    def apply(self, v) -> np.ndarray:
+        """``(M - I) v``."""
+        if self.M is not None:
+            return self.M @ v - v
+        return self.pmap.jvp(self.u, v) - v
+
+    def bordered_solve(self, row, rhs_top, rhs_last) -> np.ndarray:
+        """Solve ``[[M - I, F_p], [row^T]] x = (rhs_top, rhs_last)``; ``x (n + 1,)``."""
+        n = self.u.size
+        if self.M is not None:
+            A = np.zeros((n + 1, n + 1))
+            A[:n, :n] = self.M - np.eye(n)
+            A[:n, n] = self.Fp
+            A[n] = row
+            return np.linalg.solve(A, np.concatenate([rhs_top, [rhs_last]]))
+        from scipy.sparse.linalg import LinearOperator, gmres
+
+        def matvec(x):
+            return np.concatenate([self.apply(x[:n]) + self.Fp * x[n], [row @ x]])
+
+        op = LinearOperator((n + 1, n + 1), matvec=matvec, dtype=float)
+        b = np.concatenate([rhs_top, [rhs_last]])
+        counter = [0]
+        x, info = gmres(
+            op, b, rtol=1e-10, atol=0.0, restart=min(n + 1, 60), maxiter=20,
+            callback=lambda _: counter.__setitem__(0, counter[0] + 1), callback_type="pr_norm",
+        )  # fmt: skip
+        self.pmap.work.gmres_iterations += counter[0]
+        if info < 0:
+            raise ContinuationError(f"GMRES failed on the bordered system (info = {info}).")
+        return x
+
+    def multipliers(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """Leading multipliers and (dense) their eigenvectors ``(n, k)``."""
+        if self.M is not None:
+            mu, vec = np.linalg.eig(self.M)
+            order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]
+            return mu[order], vec[:, order]
+        n = self.u.size
+        return leading_multipliers(lambda v: self.pmap.jvp(self.u, v), n, min(count, n - 2)), None
+
+
+@dataclass
+class Continuation:
+    """How to continue: tolerances, step bounds, period multiple, linear algebra."""
+
+    family: Family
+    options: SolverOptions = field(default_factory=lambda: SolverOptions(rtol=1e-11, atol=1e-11))
+    tol: float = 1e-8
+    period_multiple: int = 1
+    method: str = "auto"
+    n_multipliers: int = 6
+    step: float = 0.05
+    min_step: float = 1e-5
+    max_step: float = 0.2
+    max_spectral_radius: float = MAX_SPECTRAL_RADIUS
+    work: Work = field(default_factory=Work)
+
+    def _pmap(self, p: float) -> PeriodMap:
+        return PeriodMap(self.family.system(p), self.options, multiple=self.period_multiple, work=self.work)
+
+    def linearise(self, u, p) -> _Linear:
+        pmap = self._pmap(p)
+        method = choose_method(self.method, u.size)
+        if method == "dense":
+            Pu, M = pmap.monodromy(u)
+        else:
+            Pu, M = pmap(u), None
+        dp = PARAM_FD * max(1.0, abs(p))
+        Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
+        return _Linear(u, p, Pu - u, Fp, pmap, M)
+
+    def tangent(self, lin: _Linear, previous) -> np.ndarray:
+        """Unit null vector of ``[F_u F_p]``, oriented along ``previous (n + 1,)``."""
+        t = lin.bordered_solve(previous, np.zeros(lin.u.size), 1.0)
+        t /= np.linalg.norm(t)
+        return t if t @ previous >= 0 else -t
+
+    def correct(self, X_pred, row, offset: float = 0.0):
+        """Newton on ``F(u, p) = 0``, ``row . X = row . X_pred + offset``.
+
+        Returns ``(X, linearisation at X, iterations)`` or ``None`` if it does not converge.
+        """
+        X = np.array(X_pred, dtype=float)
+        n = X.size - 1
+        target = row @ X_pred + offset
+        previous = np.inf
+        for it in range(CORRECTOR_MAXITER + 1):
+            try:
+                lin = self.linearise(X[:n], X[n])
+            except (ComputationError, ValueError):  # a failed run, or a parameter out of range
+                return None
+            g = row @ X - target
+            size = max(float(np.max(np.abs(lin.F))), abs(g))
+            if size <= self.tol:
+                return X, lin, it
+            # Diverging (or stuck at the integration noise): give up, the caller halves h.
+            # Only above the noise of the integration: below it the residual may stall.
+            diverging = size > DIVERGENCE * previous and size > NOISE_FACTOR * self.tol
+            if it == CORRECTOR_MAXITER or not np.isfinite(size) or diverging:
+                return None
+            previous = size
+            self.work.newton_iterations += 1
+            step = lin.bordered_solve(row, -lin.F, -g)
+            X = X + step
+            # Stalled at the integration noise with a negligible update: converged as far as
+            # this tolerance of the integrator allows (the point records its residual).
+            if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
+                return X, lin, it + 1
+        return None
+
+    def start(self, u0, p0, direction: float = 1.0) -> BranchPoint:
+        """Correct ``u0`` at fixed ``p0`` and take the tangent pointing to ``direction * p``."""
+        X0 = np.concatenate([u0, [p0]])
+        row = np.zeros(X0.size)
+        row[-1] = 1.0
+        out = self.correct(X0, row)
+        if out is None:
+            raise ContinuationError(
+                f"no periodic orbit converged near the guess at {self.family.name} = {p0:g}."
+            )
+        X, lin, it = out
+        tau = self.tangent(lin, np.sign(direction) * row)
+        return self._point(X, lin, tau, it, 0.0)
+
+    def _point(self, X, lin, tau, iterations, step) -> BranchPoint:
+        mu, _ = lin.multipliers(self.n_multipliers)
+        p, u = float(X[-1]), X[:-1].copy()
+        obs = self.family.observable(p, u, self.period_multiple) if self.family.observable else float("nan")
+        residual = float(np.max(np.abs(lin.F)))
+        return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step, residual)
+
+    def advance(self, point: BranchPoint, h: float):
+        """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""
+        X = np.concatenate([point.u, [point.parameter]])
+        while abs(h) >= self.min_step:
+            out = self.correct(X + h * point.tangent, point.tangent)
+            if out is not None:
+                Xn, lin, it = out
+                tau = self.tangent(lin, point.tangent)
+                # A sharp turn or a long correction means the corrector may have jumped to
+                # another branch (near a fold the branches come close): take a shorter step.
+                turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
+                moved = np.linalg.norm(Xn - (X + h * point.tangent))
+                if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
+                    new = self._point(Xn, lin, tau, it, h)
+                    # Two nearly parallel branches (a pitchfork's, near its fold) can pass
+                    # both tests above; the leading multipliers still tell them apart.
+                    lead = min(LEADING, new.multipliers.size, point.multipliers.size)
+                    old = point.multipliers[:lead]
+                    jump = np.max(np.abs(new.multipliers[:lead] - old) / np.maximum(1.0, np.abs(old)))
+                    same_kind = self.family.invariant is None or self.family.invariant(
+                        new.parameter, new.u, self.period_multiple
+                    ) == self.family.invariant(point.parameter, point.u, self.period_multiple)
+                    if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
+                        return new, h
+            h *= 0.5
+        raise ContinuationError(
+            f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
+        )
+
+    def next_step(self, point: BranchPoint, h: float) -> float:
+        if point.iterations <= EASY_ITERATIONS:
+            h *= STEP_GROW
+        elif point.iterations >= CORRECTOR_MAXITER - 2:
+            h *= 0.5
+        return float(np.clip(h, self.min_step, self.max_step))
+
+    # ------------------------------------------------------------- bifurcations
+    def detect(self, a: BranchPoint, b: BranchPoint) -> list[str]:
+        """Kinds of bifurcation between consecutive points ``a`` and ``b``."""
+        kinds = []
+        fold = np.sign(a.tangent[-1]) != np.sign(b.tangent[-1])
+        if fold:
+            kinds.append("fold")
+        ca, cb = _crossings(a.multipliers), _crossings(b.multipliers)
+        if ca["plus"] != cb["plus"] and not fold:
+            kinds.append("branch_point")
+        if ca["minus"] != cb["minus"]:
+            kinds.append("period_doubling")
+        if ca["complex"] != cb["complex"]:
+            kinds.append("torus")
+        return kinds
+
+    def test_function(self, kind: str, point: BranchPoint) -> float:
+        if kind == "fold":
+            return float(point.tangent[-1])
+        mu = point.multipliers
+        if kind == "torus":
+            cplx = mu[np.abs(mu.imag) > 1e-9 * np.maximum(1, np.abs(mu))]
+            return float(np.max(np.abs(cplx)) - 1.0) if cplx.size else -1.0
+        real = mu[np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))].real
+        target = 1.0 if kind == "branch_point" else -1.0
+        if real.size == 0:
+            return float("nan")
+        nearest = real[np.argmin(np.abs(real - target))]
+        return float(nearest - target) if target > 0 else float(-(nearest - target))
+
+    def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
+        """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
+
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
+        """
+        Xa = np.concatenate([a.u, [a.parameter]])
+        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
+        f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
+        best, lin_best = b, None
+        side = 0
+        for _ in range(LOCATE_MAXITER):
+            if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
+                break
+            s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            out = self.correct(Xa + s * a.tangent, a.tangent)
+            if out is None:
+                break
+            X, lin, it = out
+            tau = self.tangent(lin, a.tangent)
+            point = self._point(X, lin, tau, it, s)
+            best, lin_best = point, lin
+            f = self.test_function(kind, point)
+            if np.sign(f) == np.sign(f_lo):
+                lo, f_lo = s, f
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
+            else:
+                hi, f_hi = s, f
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+            width = abs(hi - lo) * max(abs(a.tangent[-1]), 1e-3)
+            if abs(f) < 1e-9 or width < LOCATE_TOL:
+                break
+        multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
+        return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
+
+    def run(
+        self,
+        start: BranchPoint,
+        bounds: tuple[float, float],
+        max_points: int = 200,
+        on_point: Callable[[BranchPoint, list[Bifurcation]], None] | None = None,
+        previous: tuple[BranchPoint, ...] = (),
+        h: float | None = None,
+    ) -> Branch:
+        """Continue from ``start`` until the parameter leaves ``bounds`` or ``max_points``.
+
+        ``previous`` are points already on the branch (a resumed run); ``on_point`` is called
+        with each new point and the bifurcations found just before it.
+        """
+        lo, hi = min(bounds), max(bounds)
+        points = list(previous) or [start]
+        if not previous and on_point:
+            on_point(start, [])
+        bifurcations: list[Bifurcation] = []
+        h = self.step if h is None else h
+        point = points[-1]
+        reason = "left the parameter bounds"
+        while lo <= point.parameter <= hi:
+            if len(points) >= max_points:
+                reason = f"reached max_points = {max_points}"
+                break
+            rho = float(np.max(np.abs(point.multipliers)))
+            if rho > self.max_spectral_radius:
+                reason = f"spectral radius {rho:.3g} > {self.max_spectral_radius:g}: single shooting too inaccurate"
+                break
+            try:
+                new, used = self.advance(point, h)
+            except ContinuationError as exc:
+                # Typically single shooting losing accuracy on a strongly unstable orbit
+                # (a multiplier of several hundred amplifies the integration error by as much).
+                rho = float(np.max(np.abs(point.multipliers)))
+                reason = f"{exc} (spectral radius there {rho:.3g})"
+                break
+            found = [self.locate(k, point, new, len(points)) for k in self.detect(point, new)]
+            bifurcations.extend(found)
+            points.append(new)
+            if on_point:
+                on_point(new, found)
+            h = self.next_step(new, used)
+            point = new
+        return Branch(
+            self.family.name,
+            self.period_multiple,
+            tuple(points),
+            tuple(bifurcations),
+            self.work.frozen(),
+            reason,
+        )
+
+    def switch_branch(self, bif: Bifurcation, amplitude: float = 1e-2) -> tuple[Continuation, BranchPoint]:
+        """A first point on the branch that crosses at ``bif`` (dense only).
+
+        At a ``branch_point`` the other branch has the same period; at a ``period_doubling``
+        it has twice the period, and the orbit's period-2 map has a multiplier +1 with the
+        flip eigenvector. In both cases the new orbits are ``u* + a v + O(a^2)`` with ``v``
+        the critical eigenvector: ``(u, p)`` is corrected on the hyperplane
+        ``v . (u - u*) = a`` (the sign of ``amplitude`` picks the side). Returns the
+        :class:`Continuation` for the new branch and its first point, whose tangent points
+        away from ``u*``.
+        """
+        if bif.kind not in ("branch_point", "period_doubling") or bif.eigenvector is None:
+            raise ContinuationError(
+                "branch switching needs a branch point or a period doubling with its eigenvector."
+            )
+        multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
+        other = Continuation(**{**self.__dict__, "period_multiple": multiple, "work": self.work})
+        v = np.real(bif.eigenvector)
+        v = v / np.linalg.norm(v)
+        row = np.concatenate([v, [0.0]])
+        X0 = np.concatenate([bif.u + amplitude * v, [bif.parameter]])
+        out = other.correct(X0, row)
+        if out is None:
+            raise ContinuationError(
+                f"no orbit of the other branch converged near {self.family.name} = {bif.parameter:g}."
+            )
+        X, lin, it = out
+        tau = other.tangent(lin, np.sign(amplitude) * row)
+        return other, other._point(X, lin, tau, it, 0.0)
+
+    def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
+        """The first point of :meth:`switch_branch` at a period doubling."""
+        return self.switch_branch(bif, amplitude)[1]
+
+
+def _crossings(mu) -> dict[str, int]:
+    """Counts of multipliers outside the unit circle: real > 1, real < -1, complex."""
+    mu = np.asarray(mu)
+    real = np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))
+    out = np.abs(mu) > 1.0
+    return {
+        "plus": int(np.sum(out & real & (mu.real > 0))),
+        "minus": int(np.sum(out & real & (mu.real < 0))),
+        "complex": int(np.sum(out & ~real)),
+    }
+
+
+def _critical(kind, point: BranchPoint, lin, count):
+    """The critical multiplier at a located point and (dense) its eigenvector."""
+    mu, vecs = lin.multipliers(count) if lin is not None else (point.multipliers, None)
+    if kind == "torus":
+        k = int(np.argmin(np.abs(np.abs(mu) - 1.0) + 10.0 * (np.abs(mu.imag) < 1e-12)))
+    else:
+        k = int(np.argmin(np.abs(mu - (-1.0 if kind == "period_doubling" else 1.0))))
+    return complex(mu[k]), None if vecs is None else vecs[:, k]
