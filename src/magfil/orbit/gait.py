@@ -33,7 +33,7 @@ from ..errors import InputError
 from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, simulate
-from ..validation import require_int, require_positive
+from ..validation import MIN_PERIODS, MIN_SAMPLES_PER_PERIOD, require_int, require_positive
 from .newton import choose_method, solve_fixed_point
 from .shooting import PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
 
@@ -120,7 +120,9 @@ class OrbitResult:
 def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> np.ndarray:
     n = params.n_links
     if guess is None:
-        run = simulate(params, periods=GUESS_PERIODS, samples_per_period=1, options=options)
+        run = simulate(
+            params, periods=GUESS_PERIODS, samples_per_period=MIN_SAMPLES_PER_PERIOD, options=options
+        )
         return geometry.unpack(run.states[-1])[1].copy()
     if isinstance(guess, OrbitResult):
         guess = guess.theta
@@ -142,8 +144,13 @@ def orbit_drift(params: FilamentParams, state, period_multiple: int, options: So
     (spectrally accurate on a periodic motion), averaged over the ``period_multiple`` field
     periods of the orbit.
     """
+    # Two orbit periods (simulate's one rule: periods >= MIN_PERIODS); both lie on the orbit.
     run = simulate(
-        params, periods=period_multiple, samples_per_period=D_SAMPLES, options=options, initial_state=state
+        params,
+        periods=max(MIN_PERIODS, 2 * period_multiple),
+        samples_per_period=D_SAMPLES,
+        options=options,
+        initial_state=state,
     )
     drift = float(np.mean(run.cycle_displacements(estimator="velocity")))
     theta = run.angles
