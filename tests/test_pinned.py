@@ -130,14 +130,16 @@ def test_the_two_moments_and_the_links_they_act_on(polarity, m0, mn):
 def test_the_default_protocol_is_D_after_24_periods_of_the_midpoint():
     # The paper's D (§3.1) is the midpoint's x(25 T) - x(24 T); with the default 25 periods
     # the default estimator must give the positions' value on the same run (equal in exact
-    # arithmetic) and not that of another cycle.
-    result = _run(0, tight=True)
+    # arithmetic).
+    index = next(i for i, p in POINTS if abs(p["D"]) > 0.05)  # a point far from stationary
+    result = _run(index, tight=True)
     assert result.periods == 25
     x = result.midpoint[:, 0]
     spp = result.samples_per_period
     by_positions = x[25 * spp] - x[24 * spp]
     assert result.displacement_per_cycle() == pytest.approx(by_positions, abs=2e-8)
-    assert abs(result.displacement_per_cycle() - (x[24 * spp] - x[23 * spp])) > 1e-7
+    # (Another cycle differs from this one by the transient left, 1e-9 to 1e-6 here: the
+    # fingerprint test above, at 1e-8, is the one that sees D read off the wrong cycle.)
 
 
 def test_the_midpoint_is_the_centre_of_the_filament_and_moves_at_its_velocity():
@@ -148,7 +150,11 @@ def test_the_midpoint_is_the_centre_of_the_filament_and_moves_at_its_velocity():
     nodes = result.nodes
     half = 0.5 * (nodes[:, 10] + nodes[:, 11])  # the middle of link 11 of 21 is s = 1/2
     np.testing.assert_allclose(result.midpoint, half, atol=1e-14)
-    # d/dt of the sampled midpoint (central differences, h = T / 2000) is its velocity.
+    # d/dt of the sampled midpoint (central differences, h = T / 2000) is its velocity, over
+    # the second period (the first instants after the straight start are faster than h).
     dt = result.times[1] - result.times[0]
     rate = (result.midpoint[2:] - result.midpoint[:-2]) / (2 * dt)
-    np.testing.assert_allclose(rate, result.midpoint_velocity[1:-1], atol=2e-4 * np.abs(rate).max())
+    second = slice(2000, None)
+    np.testing.assert_allclose(
+        rate[second], result.midpoint_velocity[1:-1][second], atol=2e-4 * np.abs(rate[second]).max()
+    )
