@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from magfil import FilamentParams, SolverOptions, simulate
-from magfil.simulation import D_CHECK_NODES, D_QUADRATURE_NODES, QUADRATURE_CHECK
+from magfil.simulation import D_CHECK_NODES, D_QUADRATURE_NODES, QUADRATURE_CHECK, QUADRATURE_FLOOR
 from magfil.theory import continuum_thrust
 from magfil.thrust import heaving_thrust
 
@@ -77,7 +77,7 @@ def main() -> None:
         f"equations, integrated over the cycle by {D_QUADRATURE_NODES}-node Gauss–Legendre quadrature at "
         "instants the solver is sampled at besides the output. It does not depend on "
         f"`samples_per_period`. A {D_CHECK_NODES}-node rule checks it: in a cycle where the two differ by "
-        f"more than {QUADRATURE_CHECK:g} × rtol (a field with high harmonics, such as a square wave, "
+        f"more than {QUADRATURE_CHECK:g} × rtol + {QUADRATURE_FLOOR:g} (a field with high harmonics, such as a square wave, "
         "which no fixed rule resolves) that cycle's D is taken from the positions instead, which "
         "cannot alias;",
         "* **velocity** — the same velocity at the output samples, trapezoidal rule;",

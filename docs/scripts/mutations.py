@@ -95,13 +95,16 @@ def run(mutation) -> tuple[str, list[str]]:
         if not path.is_file():
             path = src / Path(rel).relative_to("src")
         text = path.read_text()
-        if text.count(old) == 0:
+        if not old:  # the baseline: no change
+            pass
+        elif text.count(old) == 0:
             # pieces may have moved between files: look for the line anywhere in src/
             hits = [p for p in src.rglob("*.py") if old in p.read_text()]
             if len(hits) != 1:
                 return "not applied (the original line was not found exactly once)", []
             path, text = hits[0], hits[0].read_text()
-        path.write_text(text.replace(old, new, 1))
+        if old:
+            path.write_text(text.replace(old, new, 1))
         env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(Path(tmp) / "numba"))
         done = subprocess.run(
             [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-x", "--no-header", "-rf", *TESTS],
@@ -116,6 +119,9 @@ def run(mutation) -> tuple[str, list[str]]:
 
 
 def main() -> None:
+    status, failed = run(("baseline", "src/magfil/params.py", "", ""))
+    if failed or status != "NOT caught (pytest exit 0)":
+        raise SystemExit(f"the unmutated tree does not pass {TESTS}: {failed or status}")
     rows = []
     for m in MUTATIONS:
         status, failed = run(m)

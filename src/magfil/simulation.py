@@ -23,11 +23,13 @@ MIN_VELOCITY_SAMPLES = 40  # output samples per period for the trapezoidal veloc
 # whatever the output sampling (docs/convergence.md).
 D_QUADRATURE_NODES = 64
 # A second, 48-node rule checks the first: where the two differ by more than
-# QUADRATURE_CHECK x rtol (noise of the interpolated states is ~rtol per node), the velocity
-# is not resolved (a field with high harmonics: a square wave, a long Fourier series) and that
-# cycle's D falls back to the positions, which cannot alias.
+# QUADRATURE_CHECK x rtol + QUADRATURE_FLOOR (the noise of the interpolated states is ~rtol
+# per node; the 48-node rule's own error reaches 2e-8 on the paper's backward gait), the
+# velocity is not resolved (a field with high harmonics: a square wave, a long Fourier
+# series) and that cycle's D falls back to the positions, which cannot alias.
 D_CHECK_NODES = 48
 QUADRATURE_CHECK = 100.0
+QUADRATURE_FLOOR = 1e-7
 ESTIMATORS = ("auto", "quadrature", "velocity", "positions")
 MAX_OUTPUT_VALUES = 50_000_000  # samples x (N + 2) floats kept in memory: 0.4 GB
 
@@ -300,7 +302,7 @@ def simulate(
     d_quad = u_quad.reshape(periods, -1) @ weights
     d_check = u_check.reshape(periods, -1) @ check_weights
     x_mid = geometry.point_at(out.y[out_rows][::samples_per_period], 0.5)[:, 0]  # at t = k T
-    unresolved = np.abs(d_quad - d_check) > QUADRATURE_CHECK * options.rtol
+    unresolved = np.abs(d_quad - d_check) > QUADRATURE_CHECK * options.rtol + QUADRATURE_FLOOR
     cycle_d = np.where(unresolved, np.diff(x_mid), d_quad)
     attrs = {}
     if unresolved.any():
