@@ -19,15 +19,25 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "pinned.md"
-TESTS = ["tests/test_pinned.py", "tests/test_simulation.py", "tests/test_model.py", "tests/test_observables.py"]
+# The quick, direct checks first and the 25-period fingerprint next, so that pytest -x stops early.
+TESTS = [
+    "tests/test_pinned.py::test_spring_constant_is_A_N_over_L",
+    "tests/test_pinned.py::test_the_two_moments_and_the_links_they_act_on",
+    "tests/test_pinned.py::test_the_midpoint_is_the_centre_of_the_filament_and_moves_at_its_velocity",
+    "tests/test_pinned.py::test_production_D_and_mode_are_those_pinned_for_this_model_version",
+    "tests/test_pinned.py",
+    "tests/test_simulation.py",
+    "tests/test_model.py",
+    "tests/test_observables.py",
+]
 
 # (what the issue or we call it, file, the exact original text, its mutant)
 MUTATIONS = [
     (
         "spring constant k = (N - 1) / Sp^4",
-        "src/magfil/params.py",
-        "return self.n_links / self.sperm_number**4",
-        "return (self.n_links - 1) / self.sperm_number**4",
+        "src/magfil/groups.py",
+        "return n_links / sperm_number**4",
+        "return (n_links - 1) / sperm_number**4",
     ),
     (
         "default periods 24",
@@ -74,8 +84,8 @@ MUTATIONS = [
     (
         "end torque on link N - 1 instead of N",
         "src/magfil/model/actuation.py",
-        "for row, strength, (bx, by) in ((0, self.left, b_left), (-1, self.right, b_right)):",
-        "for row, strength, (bx, by) in ((0, self.left, b_left), (-2, self.right, b_right)):",
+        "return (LinkMoment(0, self.left, 0.0), LinkMoment(-1, self.right, 1.0))",
+        "return (LinkMoment(0, self.left, 0.0), LinkMoment(-2, self.right, 1.0))",
     ),
     (
         "drag ratio inverted (xi_par = gamma)",
@@ -107,7 +117,21 @@ def run(mutation) -> tuple[str, list[str]]:
             path.write_text(text.replace(old, new, 1))
         env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(Path(tmp) / "numba"))
         done = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-x", "--no-header", "-rf", *TESTS],
+            [
+                sys.executable,
+                "-m",
+                "pytest",
+                "-q",
+                "-p",
+                "no:cacheprovider",
+                "-x",
+                "--no-header",
+                "-rf",
+                # what the table spans is a property of the data file, not of src/
+                "--deselect",
+                "tests/test_pinned.py::test_the_table_spans_what_it_must_pin",
+                *TESTS,
+            ],
             cwd=ROOT,
             env=env,
             capture_output=True,
@@ -119,16 +143,22 @@ def run(mutation) -> tuple[str, list[str]]:
 
 
 def main() -> None:
-    status, failed = run(("baseline", "src/magfil/params.py", "", ""))
-    if failed or status != "NOT caught (pytest exit 0)":
-        raise SystemExit(f"the unmutated tree does not pass {TESTS}: {failed or status}")
+    only = sys.argv[1] if len(sys.argv) > 1 else None  # a substring of one mutation's name: just print its row
+    if only is None:
+        status, failed = run(("baseline", "src/magfil/params.py", "", ""))
+        if failed or status != "NOT caught (pytest exit 0)":
+            raise SystemExit(f"the unmutated tree does not pass {TESTS}: {failed or status}")
     rows = []
     for m in MUTATIONS:
+        if only is not None and only not in m[0]:
+            continue
         status, failed = run(m)
         first = failed[0].split("::", 1) if failed else ["", ""]
         cell = f"`{first[0]}::{first[1]}`" if failed else "—"
         rows.append(f"| {m[0]} | `{m[1]}` | {status} | {cell} |")
         print(rows[-1], flush=True)
+    if only is not None:
+        return
     table = "\n".join(["| mutation | file | result | first failing test (pytest -x) |", "|---|---|---|---|", *rows])
     text = OUT.read_text(encoding="utf-8")
     start, end = "<!-- mutations:start -->", "<!-- mutations:end -->"
