@@ -13,4 +13,6 @@ is regenerated (``python docs/scripts/pinned_production.py``), which refuses to 
 the values of an unchanged version.
 """
 
-MODEL_VERSION = "1"
+# History: "1" - D by 32-node quadrature (never on main; records of it exist in caches);
+# "2" - D by 64-node Gauss-Legendre quadrature checked by a 48-node rule.
+MODEL_VERSION = "2"
