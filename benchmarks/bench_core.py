@@ -71,7 +71,7 @@ def main() -> None:
         f"# magfil core benchmark on {platform.processor() or platform.machine()}, Python {platform.python_version()}"
     )
     base = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=100)
-    simulate(base.replace(n_links=10), periods=1)  # compile / load the numba kernels
+    simulate(base.replace(n_links=10), periods=2)  # compile / load the numba kernels
 
     fast_s, fast_D, fast_nfev, fast_njev = time_fast(base)
     base_s, base_D, base_nfev, base_njev = time_baseline(base)

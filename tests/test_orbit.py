@@ -54,11 +54,12 @@ def test_orbit_state_reproduces_itself_after_one_period_from_a_poor_guess():
     orbit = find_orbit(params, guess=np.zeros(params.n_links))  # straight: Newton must work
     assert orbit.work.newton_iterations >= 2 and orbit.residual <= 1e-8
     assert orbit.work.newton_iterations <= 8  # quadratic convergence, no line-search crawl
-    run = simulate(params, periods=1, samples_per_period=4, options=TIGHT, initial_state=orbit.state)
-    closure = np.max(np.abs(run.angles[-1] - run.angles[0]))
+    # two periods (simulate's rule: periods >= 2); the first one is checked
+    run = simulate(params, periods=2, samples_per_period=4, options=TIGHT, initial_state=orbit.state)
+    closure = np.max(np.abs(run.angles[4] - run.angles[0]))
     assert closure <= 1e-8
     # the shape closes, the filament has moved: the drift is the translation
-    assert abs(run.midpoint[-1, 0] - run.midpoint[0, 0] - orbit.drift) <= 1e-7
+    assert abs(run.midpoint[4, 0] - run.midpoint[0, 0] - orbit.drift) <= 1e-7
 
 
 def test_newton_krylov_and_dense_agree():
@@ -136,8 +137,8 @@ def test_mirror_image_of_an_asymmetric_gait_is_a_gait_with_the_same_drift():
     params = small(sperm_number=3.0, m0_fraction=0.05, polarity="opposite")
     orbit = find_orbit(params)
     assert not orbit.mirror_symmetric
-    run = simulate(params, periods=1, samples_per_period=2, options=TIGHT, initial_state=orbit.state)
-    image = -run.angles[1]  # S H(theta): mirror y -> -y of the shape half a period later
+    run = simulate(params, periods=2, samples_per_period=4, options=TIGHT, initial_state=orbit.state)
+    image = -run.angles[2]  # S H(theta): mirror y -> -y of the shape half a period later
     assert np.max(np.abs(image - orbit.theta)) > 1e-2  # a different shape
     twin = find_orbit(params, guess=image)
     assert twin.work.newton_iterations == 0  # already a fixed point to 1e-8
