@@ -20,6 +20,7 @@ scikit-sundae otherwise, and whenever the libraries cannot be found.
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import importlib.util
 import math
@@ -29,6 +30,7 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
+from . import dense_lu
 from .model import kernels
 
 CV_BDF, CV_NORMAL = 2, 1
@@ -153,6 +155,48 @@ def _jac_c(t, y, fy, jac, user, tmp1, tmp2, tmp3):
     return 0
 
 
+_LS_SETUP_SIG = types.intc(types.voidptr, types.voidptr)
+_LS_SOLVE_SIG = types.intc(types.voidptr, types.voidptr, types.voidptr, types.voidptr, types.double)
+_LUFACT_FAIL = 808  # SUNLS_LUFACT_FAIL of SUNDIALS 7 (a singular matrix; the probe checks it)
+
+
+@njit(cache=True)
+def _dense_solver_parts(ls, mat):
+    """Size, factor storage, pivots and last flag of SUNDIALS' dense solver ``ls`` on ``mat``.
+
+    ``ls->content`` is ``struct {sunindextype N; sunindextype *pivots; sunindextype
+    last_flag;}`` (32-bit indices, so the pivots pointer at byte 8, the flag at byte 16);
+    the matrix data as in :func:`_serial_data`. Checked at import by :func:`_solver_slots`.
+    """
+    content = carray(ls, (1,), dtype=np.uint64)[0]
+    head = carray(_pointer(content), (6,), dtype=np.int32)  # N, pad, pivots (2), flag
+    n = int(head[0])
+    pivots = carray(_pointer(carray(_pointer(content), (2,), dtype=np.uint64)[1]), (n,), dtype=np.int32)
+    return n, _serial_data(mat, n * n), pivots, head
+
+
+@cfunc(_LS_SETUP_SIG, cache=True)
+def _ls_setup_c(ls, mat):
+    """The dense solver's setup: :func:`magfil.dense_lu.lu_factor` of CVODE's ``I - gamma J``."""
+    n, a, pivots, head = _dense_solver_parts(ls, mat)
+    failed = dense_lu.lu_factor(a, n, pivots)
+    head[4] = failed
+    return _LUFACT_FAIL if failed else 0
+
+
+@cfunc(_LS_SOLVE_SIG, cache=True)
+def _ls_solve_c(ls, mat, x, b, tol):
+    """The dense solver's solve: ``x = A^-1 b`` by :func:`magfil.dense_lu.lu_solve`."""
+    n, a, pivots, head = _dense_solver_parts(ls, mat)
+    xv = _serial_data(x, n)
+    bv = _serial_data(b, n)
+    for i in range(n):
+        xv[i] = bv[i]
+    dense_lu.lu_solve(a, n, pivots, xv)
+    head[4] = 0
+    return 0
+
+
 def _api() -> dict:
     """ctypes prototypes of the SUNDIALS 7 calls used (``sunindextype`` is 32-bit here)."""
     vpp = ctypes.POINTER(_VP)
@@ -214,6 +258,86 @@ def _layout_holds(c) -> bool:
 _CALLS = _api() if _LIBS is not None else None
 if _CALLS is not None and not _layout_holds(_CALLS):  # another SUNDIALS build: use scikit-sundae
     _CALLS = None
+
+
+LU_FROM_SIZE = 40  # below it SUNDIALS' own loops are as fast (benchmarks/bench_dense_lu.py)
+
+
+@functools.cache
+def _solver_slots() -> tuple[int, int, int] | None:
+    """Where SUNDIALS' dense solver keeps its setup and solve, or ``None`` if unsure.
+
+    ``SUNLinearSolver`` is ``struct {void *content; [void *python;] SUNLinearSolver_Ops ops;
+    SUNContext sunctx}``: returns the ops pointer's place in it and the places of setup
+    and solve in the ops table, found by matching the dense solver's own functions. On a
+    3 x 3 probe that needs pivoting, our setup then feeds SUNDIALS' solve and SUNDIALS'
+    setup ours, and a singular probe compares the failure codes and last flags: any
+    difference (another layout of the solver's content) leaves SUNDIALS' solver in place.
+    """
+    if _CALLS is None:
+        return None
+    c, lib = _CALLS, _LIBS["sunlinsoldense"]
+    own = [ctypes.cast(getattr(lib, f"SUNLinSol{op}_Dense"), _VP).value for op in ("Setup", "Solve")]
+    setups = (
+        _fn("sunlinsoldense", "SUNLinSolSetup_Dense", _I, _VP, _VP),
+        ctypes.CFUNCTYPE(_I, _VP, _VP)(_ls_setup_c.address),
+    )
+    solves = (
+        _fn("sunlinsoldense", "SUNLinSolSolve_Dense", _I, _VP, _VP, _VP, _VP, _D),
+        ctypes.CFUNCTYPE(_I, _VP, _VP, _VP, _VP, _D)(_ls_solve_c.address),
+    )
+    last_flag = _fn("sunlinsoldense", "SUNLinSolLastFlag_Dense", _L, _VP)
+    ctx = _VP()
+    if c["ctx_create"](0, ctypes.byref(ctx)) != 0:
+        return None
+    x, b, m = c["nv_new"](3, ctx), c["nv_new"](3, ctx), c["mat_new"](3, 3, ctx)
+    ls = c["ls_new"](x, m, ctx)
+    try:
+        # the ops pointer: the one word of the header that is neither the content, a null
+        # (SUNDIALS >= 7.2 has a ``python`` slot) nor the context
+        head = ctypes.cast(ls, ctypes.POINTER(_VP))
+        words = [i for i in range(1, 4) if head[i] and head[i] != ctx.value]
+        if len(words) != 1:
+            return None
+        ops = ctypes.cast(head[words[0]], ctypes.POINTER(_VP))
+        table = [ops[i] for i in range(15)]  # SUNLinearSolver_Ops has at least 15 members
+        if table.count(own[0]) != 1 or table.count(own[1]) != 1:
+            return None
+        data = np.ctypeslib.as_array(c["mat_data"](m), shape=(9,))
+        rhs = np.ctypeslib.as_array(c["nv_data"](b), shape=(3,))
+        sol = np.ctypeslib.as_array(c["nv_data"](x), shape=(3,))
+
+        def run(setup, solve, matrix):
+            data[:], rhs[:], sol[:] = matrix, (1.0, -2.0, 0.5), 0.0
+            flags = [setup(ls, m), last_flag(ls)]
+            if flags[0] == 0:
+                flags.append(solve(ls, m, x, b, 0.0))
+            return flags, data.copy(), sol.copy()
+
+        pivoting = np.array([1.0, 4.0, 7.0, 2.0, 5.0, 8.0, 3.0, 6.0, 10.0])  # column-major
+        for matrix in (pivoting, np.zeros(9)):
+            runs = [run(setups[i], solves[j], matrix) for i, j in ((0, 0), (1, 0), (0, 1), (1, 1))]
+            if any(f != runs[0][0] or not (np.array_equal(d, runs[0][1]) and np.array_equal(v, runs[0][2])) for f, d, v in runs):
+                return None
+        if runs[0][0][0] != _LUFACT_FAIL:
+            return None
+        return words[0], table.index(own[0]), table.index(own[1])
+    finally:
+        c["ls_free"](ls)
+        c["mat_free"](m)
+        c["nv_free"](x)
+        c["nv_free"](b)
+        c["ctx_free"](ctypes.byref(ctx))
+
+
+def _fast_dense_solver(ls, size: int) -> bool:
+    """Put :func:`_ls_setup_c` and :func:`_ls_solve_c` into the dense solver ``ls``."""
+    slots = _solver_slots() if size >= LU_FROM_SIZE else None
+    if slots is None:
+        return False
+    ops = ctypes.cast(ctypes.cast(ls, ctypes.POINTER(_VP))[slots[0]], ctypes.POINTER(_VP))
+    ops[slots[1]], ops[slots[2]] = _ls_setup_c.address, _ls_solve_c.address
+    return True
 
 
 def available() -> bool:
@@ -300,6 +424,7 @@ def solve(model, y0: np.ndarray, t_eval: np.ndarray, options) -> tuple:
         ]
         A = c["mat_new"](n, n, ctx)
         LS = c["ls_new"](yy, A, ctx)
+        _fast_dense_solver(LS, n)
         checks += [
             c["linsol"](mem, LS, A),
             c["jac"](mem, _jac_c.address),
