@@ -34,7 +34,7 @@ from . import dense_lu
 from .model import kernels
 
 CV_BDF, CV_NORMAL = 2, 1
-_P0 = 12  # header of the parameter block, then links (K) and strengths (K)
+_P0 = 12  # header of the parameter block, then links (K), strengths (K) and the work array
 
 
 def _load_libraries():
@@ -117,8 +117,9 @@ def _rhs_c(t, y, ydot, user):
     out = _serial_data(ydot, n + 2)
     bx, by = _field(p, t)
     links = p[_P0 : _P0 + k].astype(np.int64)
-    ok = kernels.seed_rhs(
-        yv, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), out
+    work = p[_P0 + 2 * k :]
+    ok = kernels.seed_rhs_work(
+        yv, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), out, work
     )
     return 0 if ok else -1
 
@@ -317,7 +318,10 @@ def _solver_slots() -> tuple[int, int, int] | None:
         pivoting = np.array([1.0, 4.0, 7.0, 2.0, 5.0, 8.0, 3.0, 6.0, 10.0])  # column-major
         for matrix in (pivoting, np.zeros(9)):
             runs = [run(setups[i], solves[j], matrix) for i, j in ((0, 0), (1, 0), (0, 1), (1, 1))]
-            if any(f != runs[0][0] or not (np.array_equal(d, runs[0][1]) and np.array_equal(v, runs[0][2])) for f, d, v in runs):
+            if any(
+                f != runs[0][0] or not (np.array_equal(d, runs[0][1]) and np.array_equal(v, runs[0][2]))
+                for f, d, v in runs
+            ):
                 return None
         if runs[0][0][0] != _LUFACT_FAIL:
             return None
@@ -366,14 +370,14 @@ def parameters(model) -> np.ndarray:
     """The parameter block the callbacks read (layout in ``_rhs_c``)."""
     f, field = model.fused, model.field
     k = f.links.size
-    p = np.empty(_P0 + 2 * k)
+    p = np.empty(_P0 + 2 * k + kernels.rhs_work_size(model.n_links))  # then the rhs' work array
     p[0], p[1] = p.size, model.n_links
     p[2:4] = field.b_static
     p[4:6] = field.b_oscillating
     p[6], p[7] = field.frequency, field.phase
     p[8], p[9], p[10], p[11] = model.spring_constant, f.xi_perp, f.xi_par, k
     p[_P0 : _P0 + k] = f.links
-    p[_P0 + k :] = f.strengths
+    p[_P0 + k : _P0 + 2 * k] = f.strengths
     return p
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .mobility import _add_spring_jacobian, _add_spring_torques, _fast_jacobian, _fast_solve
+from .mobility import _add_spring_jacobian, _add_spring_torques, _factorize, _fast_jacobian, _solve_loads
 
 
 @njit(cache=True)
@@ -31,14 +31,49 @@ def moment_torques(theta, links, strengths, bx, by, tau):
 
 
 @njit(cache=True)
-def seed_rhs(y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, out):
-    """``out (N+2,) = dy/dt``: springs ``k`` plus point moments in the uniform field ``(bx, by)``."""
+def rhs_work_size(n):
+    """Length of the work array :func:`seed_rhs_work` needs for ``n`` links."""
+    return 19 * n + 9
+
+
+@njit(cache=True)
+def seed_rhs_work(y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, out, work):
+    """:func:`seed_rhs` without allocating: its arrays are views of ``work``
+    (:func:`rhs_work_size`), which a caller keeps across calls (the compiled callbacks of
+    :mod:`magfil.native`, the batched :func:`midpoint_velocities`). The calls and their
+    arithmetic are :func:`~magfil.model.mobility._fast_solve`'s, so the result is the same
+    to the last bit."""
     theta = y[2:]
     n = theta.shape[0]
-    tau = np.empty(n)
+    tau, ct, st, d, b, omega = (
+        work[:n],
+        work[n : 2 * n],
+        work[2 * n : 3 * n],
+        work[3 * n : 4 * n],
+        work[4 * n : 5 * n],
+        work[5 * n : 6 * n],
+    )
+    at = 6 * n
+    K = work[at : at + 3 * n + 3].reshape((n + 1, 3))
+    at += 3 * n + 3
+    g = work[at : at + 2 * n].reshape((n, 2))
+    at += 2 * n
+    vel = work[at : at + 2 * n + 2].reshape((n + 1, 2))
+    at += 2 * n + 2
+    lam = work[at : at + 2 * n + 2].reshape((n + 1, 2))
+    at += 2 * n + 2
+    c = work[at : at + 2 * n + 2].reshape((n + 1, 2))
+    at += 2 * n + 2
+    zeros = work[at : at + 2 * n].reshape((n, 2))  # the force and chain loads: none
+    zeros[:] = 0.0
     moment_torques(theta, links, strengths, bx, by, tau)
     _add_spring_torques(theta, k, tau)
-    vel, omega, _ = _fast_solve(theta, xi_perp, xi_par, tau, np.zeros((n, 2)), prescribed, v0)
+    for i in range(n):
+        ct[i] = np.cos(theta[i])
+        st[i] = np.sin(theta[i])
+    ell = 1.0 / n
+    _factorize(ct, st, ell, xi_perp, xi_par, K, g, d)
+    _solve_loads(ct, st, ell, K, g, d, tau, zeros, zeros, prescribed, v0, vel, omega, lam, c, b)
     out[0] = vel[0, 0]
     out[1] = vel[0, 1]
     for i in range(n):
@@ -48,6 +83,15 @@ def seed_rhs(y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, ou
     for i in range(n + 2):
         s += out[i] * 0.0
     return s == 0.0
+
+
+@njit(cache=True)
+def seed_rhs(y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, out):
+    """``out (N+2,) = dy/dt``: springs ``k`` plus point moments in the uniform field ``(bx, by)``."""
+    n = y.shape[0] - 2
+    return seed_rhs_work(
+        y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, out, np.empty(rhs_work_size(n))
+    )
 
 
 @njit(cache=True)
@@ -91,9 +135,12 @@ def midpoint_velocities(states, k, xi_perp, xi_par, links, strengths, b, prescri
     ell = 1.0 / n
     half = n // 2
     rate = np.empty(n + 2)
+    work = np.empty(rhs_work_size(n))
     for r in range(states.shape[0]):
         y = states[r]
-        seed_rhs(y, k, xi_perp, xi_par, links, strengths, b[r, 0], b[r, 1], prescribed[r], v0[r], rate)
+        seed_rhs_work(
+            y, k, xi_perp, xi_par, links, strengths, b[r, 0], b[r, 1], prescribed[r], v0[r], rate, work
+        )
         ux, uy = rate[0], rate[1]
         for i in range(half):
             th = y[2 + i]

@@ -35,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .columns import jacobian_columns as _jacobian_columns
 from .drag import block_diagonal, rft_link_blocks, rft_moments, rft_translational
 from .geometry import normals, tangents
 
@@ -273,51 +274,6 @@ def _base_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0):
 def _fast_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0):
     _, _, _, _, _, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0)
     return vel, omega, lam
-
-
-@njit(cache=True)
-def _jacobian_columns(ct, st, ell, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J):
-    """The columns of ``J = d(v1, omega)/d(state)``, one ``O(N)`` solve of the linearised
-    balance each (the factorisation ``K, g, d`` reused).
-
-    Column ``col`` loads every link with the state derivatives of the applied torques
-    ``dtau (N, N+2)`` and forces ``df (N, 2, N+2)``; for ``col = 2 + j`` link ``j`` also
-    carries the partial derivatives of its own residuals in ``theta_j`` at fixed velocities
-    and joint forces - ``own_force (N, 2)``, ``own_torque (N,)`` and the chain's
-    ``own_kappa (N, 2)`` - which depend on the hydrodynamics and are computed by the caller.
-    """
-    n = ct.shape[0]
-    force = np.empty((n, 2))  # force loads of one column: df plus link j's own term
-    kappa = np.zeros((n, 2))  # extra kinematic load of one column, reset after it
-    dvel = np.empty((n + 1, 2))
-    dlam = np.empty((n + 1, 2))
-    domega = np.empty(n)
-    dtau_col = np.empty(n)
-    c = np.empty((n + 1, 2))
-    b = np.empty(n)
-    zero_v = np.zeros(2)
-    for col in range(n + 2):
-        for i in range(n):
-            dtau_col[i] = dtau[i, col]
-            force[i, 0] = df[i, 0, col]
-            force[i, 1] = df[i, 1, col]
-        j = col - 2
-        if j >= 0:
-            force[j, 0] += own_force[j, 0]
-            force[j, 1] += own_force[j, 1]
-            dtau_col[j] += own_torque[j]
-            kappa[j, 0] = own_kappa[j, 0]
-            kappa[j, 1] = own_kappa[j, 1]
-        _solve_loads(
-            ct, st, ell, K, g, d, dtau_col, force, kappa, prescribed, zero_v, dvel, domega, dlam, c, b
-        )
-        J[0, col] = dvel[0, 0]
-        J[1, col] = dvel[0, 1]
-        for i in range(n):
-            J[2 + i, col] = domega[i]
-        if j >= 0:
-            kappa[j, 0] = 0.0
-            kappa[j, 1] = 0.0
 
 
 @njit(cache=True)

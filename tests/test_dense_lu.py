@@ -1,0 +1,152 @@
+"""Arithmetic that must equal its reference to the last bit: the blocked dense LU against
+SUNDIALS' own ``denseGETRF``/``denseGETRS``, the batched Jacobian columns against one
+load solve per column, the allocation-free right-hand side against the allocating one.
+
+At the default tolerance a seed run is sensitive to the last bits of its Newton
+corrections (LAPACK's ``dgetrf`` in place of SUNDIALS' LU moves ``D`` by 1.3e-6 at the
+paper's point), so these fast paths are tested for identity, not closeness.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from magfil import FilamentModel, FilamentParams, native
+from magfil.dense_lu import lu_factor, lu_solve
+from magfil.model import columns, geometry, kernels, mobility
+
+needs_sundials = pytest.mark.skipif(not native.available(), reason="SUNDIALS' libraries not found")
+
+
+def _sundials_lu(matrix: np.ndarray):
+    """SUNDIALS' ``denseGETRF`` of ``matrix``, then ``denseGETRS`` of a fixed right side."""
+    n = matrix.shape[0]
+    core = native._LIBS["core"]
+    getrf, getrs = core.SUNDlsMat_denseGETRF, core.SUNDlsMat_denseGETRS
+    getrf.restype, getrs.restype = ctypes.c_long, None
+    a = np.array(matrix.T, order="C")  # row j of a = column j of the matrix
+    cols = (ctypes.c_void_p * n)(*[a.ctypes.data + 8 * n * j for j in range(n)])
+    piv = (ctypes.c_int * n)()
+    flag = getrf(cols, n, n, piv)
+    b = np.linspace(-1.0, 2.0, n)
+    if flag == 0:
+        getrs(cols, n, piv, b.ctypes.data_as(ctypes.c_void_p))
+    return flag, a.ravel(), np.array(piv[:], dtype=np.int32), b
+
+
+def _ours(matrix: np.ndarray):
+    n = matrix.shape[0]
+    a = np.array(matrix.T, order="C").ravel()
+    piv = np.zeros(n, dtype=np.int32)
+    flag = lu_factor(a, n, piv)
+    b = np.linspace(-1.0, 2.0, n)
+    if flag == 0:
+        lu_solve(a, n, piv, b)
+    return flag, a, piv, b
+
+
+def _newton_like(n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.eye(n) - 0.05 * (0.3 * rng.standard_normal((n, n)) - np.diag(rng.uniform(0.0, 50.0, n)))
+
+
+def _pivoting(n: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).standard_normal((n, n))  # pivots on nearly every column
+
+
+@needs_sundials
+@pytest.mark.parametrize("n", [1, 3, 4, 5, 8, 13, 42, 102, 131])
+@pytest.mark.parametrize("make", [_newton_like, _pivoting])
+def test_blocked_lu_and_solve_are_sundials_bit_for_bit(n, make):
+    matrix = make(n, n)
+    flag, a, piv, b = _ours(matrix)
+    ref_flag, ref_a, ref_piv, ref_b = _sundials_lu(matrix)
+    assert flag == ref_flag == 0
+    np.testing.assert_array_equal(piv, ref_piv)
+    np.testing.assert_array_equal(a, ref_a)
+    np.testing.assert_array_equal(b, ref_b)
+    if make is _pivoting and n >= 8:
+        assert np.count_nonzero(piv != np.arange(n)) >= n // 4  # the test exercises the swaps
+    np.testing.assert_allclose(matrix @ b, np.linspace(-1.0, 2.0, n), rtol=1e-9, atol=1e-9)
+
+
+@needs_sundials
+def test_zero_multipliers_and_singular_columns_follow_sundials():
+    n = 23
+    matrix = _newton_like(n, 1)
+    matrix[3, 9:] = 0.0  # zero u_kj: SUNDIALS skips those updates (no 0 * inf)
+    matrix[:, 14] = 0.0  # singular: no pivot in column 14
+    assert _ours(matrix)[0] == _sundials_lu(matrix)[0] == 15
+    matrix[:, 14] = 1.0
+    ours, ref = _ours(matrix), _sundials_lu(matrix)
+    assert ours[0] == ref[0] == 0
+    for got, want in zip(ours[1:], ref[1:], strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize(("n", "prescribed"), [(3, False), (7, True), (37, False), (100, False)])
+def test_batched_jacobian_columns_are_one_load_solve_per_column(n, prescribed):
+    rng = np.random.default_rng(n)
+    theta = 0.8 * np.sin(np.linspace(0.0, 4.0, n)) + 0.1 * rng.standard_normal(n)
+    ct, st, K, g, d, *_ = mobility._base_solve(
+        theta, 2.0, 1.0, rng.standard_normal(n), np.zeros((n, 2)), prescribed, np.zeros(2)
+    )
+    own_force, own_torque, own_kappa = (
+        rng.standard_normal((n, 2)),
+        rng.standard_normal(n),
+        rng.standard_normal((n, 2)),
+    )
+    dtau, df = rng.standard_normal((n, n + 2)), rng.standard_normal((n, 2, n + 2))
+    J = np.empty((n + 2, n + 2))
+    columns.jacobian_columns(
+        ct, st, 1.0 / n, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J
+    )
+    vel, lam, c = (np.empty((n + 1, 2)) for _ in range(3))
+    omega, b = np.empty(n), np.empty(n)
+    for col in range(n + 2):
+        tau, force, kappa = dtau[:, col].copy(), df[:, :, col].copy(), np.zeros((n, 2))
+        if col >= 2:
+            j = col - 2
+            force[j] += own_force[j]
+            tau[j] += own_torque[j]
+            kappa[j] = own_kappa[j]
+        mobility._solve_loads(
+            ct, st, 1.0 / n, K, g, d, tau, force, kappa, prescribed, np.zeros(2), vel, omega, lam, c, b
+        )
+        np.testing.assert_array_equal(J[:, col], np.concatenate([vel[0], omega]))
+
+
+def test_allocation_free_rhs_is_the_allocating_one_and_keeps_no_state():
+    params = FilamentParams(sperm_number=2.5, m0_fraction=0.3, polarity="opposite", n_links=31)
+    model = FilamentModel.from_params(params)
+    f = model.fused
+    args = (model.spring_constant, f.xi_perp, f.xi_par, f.links, f.strengths, 0.7, -0.4, False, np.zeros(2))
+    work = np.full(kernels.rhs_work_size(params.n_links), np.nan)  # whatever a previous call left
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        y = geometry.pack(rng.standard_normal(2), 0.5 * rng.standard_normal(params.n_links))
+        ours, ref = np.empty(y.size), np.empty(y.size)
+        assert kernels.seed_rhs_work(y, *args, ours, work)
+        _, omega, _ = mobility._fast_solve(
+            y[2:],
+            f.xi_perp,
+            f.xi_par,
+            _torques(model, y, 0.7, -0.4),
+            np.zeros((params.n_links, 2)),
+            False,
+            np.zeros(2),
+        )
+        kernels.seed_rhs(y, *args, ref)
+        np.testing.assert_array_equal(ours, ref)
+        np.testing.assert_array_equal(ours[2:], omega)
+
+
+def _torques(model, y, bx, by):
+    theta = y[2:]
+    tau = np.empty(theta.size)
+    kernels.moment_torques(theta, model.fused.links, model.fused.strengths, bx, by, tau)
+    mobility._add_spring_torques(theta, model.spring_constant, tau)
+    return tau
