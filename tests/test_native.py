@@ -21,6 +21,7 @@ pytestmark = pytest.mark.skipif(not native.available(), reason="SUNDIALS' librar
     "params",
     [
         FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=40),
+        FilamentParams(sperm_number=2.2, m0_fraction=0.1, polarity="opposite", n_links=70),  # magfil.dense_lu
         FilamentParams(sperm_number=3.0, m0_fraction=0.2, polarity="opposite", n_links=15, mason_number=2.0),
         FilamentParams(
             sperm_number=2.0, n_links=12, field={"kind": "oscillating", "frequency": 2.0, "phase": 0.3}
@@ -34,6 +35,9 @@ def test_native_run_is_the_scikit_sundae_run_step_for_step(params):
     t = sample_times(3, 20)
     y0 = geometry.straight(params.n_links)
     ours = native.integrate_model(model, y0, t, options)
+    assert (params.n_links + 2 >= native.LU_FROM_SIZE) == (
+        native._solver_slots() is not None and params.n_links == 70
+    )
     ref = integrate(model.rhs, y0, t, options, jac=model.jacobian)
     assert (ours.nfev, ours.njev) == (ref.nfev, ref.njev)
     np.testing.assert_array_equal(ours.y, ref.y)
