@@ -375,3 +375,30 @@ def test_orbit_system_uses_an_exact_derivative():
     y = np.concatenate([[0, 0], 0.2 * np.sin(np.arange(6.0))])
     diff = dataclasses.replace(FilamentModel.from_params(p), drag=SlenderBody(0.01, "difference"))
     assert np.array_equal(system.jacobian(0.4, y), diff.jacobian(0.4, y))
+
+
+def test_pruned_closest_approach_equals_every_pair_checked():
+    """The pruning (warm start, skip far pairs) must not change the minimum."""
+    rng = np.random.default_rng(3)
+    n, min_arc = 40, 0.1
+    states = np.zeros((30, n + 2))
+    for t in range(30):  # curled shapes: a spiral of random pitch, with noise
+        states[t, 2:] = rng.uniform(4.0, 9.0) * np.linspace(0.0, 1.0, n) + 0.2 * rng.standard_normal(n)
+    ell = 1.0 / n
+    brute = np.empty(30)
+    for t, y in enumerate(states):
+        x = np.concatenate([[0.0], np.cumsum(ell * np.cos(y[2:]))])
+        z = np.concatenate([[0.0], np.cumsum(ell * np.sin(y[2:]))])
+        best = np.inf
+        for k in range(n + 1):
+            for j in range(n):
+                if max(j - k, k - j - 1) * ell < min_arc - 1e-12:
+                    continue
+                ex, ey = x[j + 1] - x[j], z[j + 1] - z[j]
+                u = min(1.0, max(0.0, ((x[k] - x[j]) * ex + (z[k] - z[j]) * ey) / ell**2))
+                best = min(best, math.hypot(x[k] - x[j] - u * ex, z[k] - z[j] - u * ey))
+        brute[t] = best
+    np.testing.assert_allclose(closest_approach(states, min_arc), brute.min(), rtol=1e-12)
+    from magfil.model.sbt_kernels import min_self_distance
+
+    np.testing.assert_allclose(min_self_distance(states, min_arc), brute, rtol=1e-12)

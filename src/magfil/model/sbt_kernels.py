@@ -459,34 +459,50 @@ def frozen_jacobian(theta, delta, inv8pimu, tau, force, dtau, dforce, prescribed
     return J
 
 
+@njit(cache=True, inline="always")
+def _node_to_link(xs, ys, k, j, ell):
+    """Distance from node ``k`` to link ``j`` (the segment from node ``j`` to ``j + 1``)."""
+    ex = xs[j + 1] - xs[j]
+    ey = ys[j + 1] - ys[j]
+    u = ((xs[k] - xs[j]) * ex + (ys[k] - ys[j]) * ey) / (ell * ell)
+    u = min(1.0, max(0.0, u))
+    return math.hypot(xs[k] - xs[j] - u * ex, ys[k] - ys[j] - u * ey)
+
+
 @njit(cache=True)
 def min_self_distance(states, min_arc):
     """Closest approach ``(T,)`` of points of the centreline at least ``min_arc`` apart in
-    arclength, per sample of ``states (T, N+2)`` (links as segments; node-to-segment)."""
+    arclength, per sample of ``states (T, N+2)`` (links as segments; node-to-segment).
+
+    Exact, with pruning: each sample starts from the distance of the previous sample's
+    closest pair, and a pair whose node lies farther than ``best + l`` from the link's
+    left node is skipped (every point of a link is within ``l`` of that node).
+    """
     t_count = states.shape[0]
     n = states.shape[1] - 2
     ell = 1.0 / n
     out = np.empty(t_count)
     xs = np.empty(n + 1)
     ys = np.empty(n + 1)
+    pair_k, pair_j = -1, -1
     for t in range(t_count):
         xs[0] = states[t, 0]
         ys[0] = states[t, 1]
         for i in range(n):
             xs[i + 1] = xs[i] + ell * math.cos(states[t, 2 + i])
             ys[i + 1] = ys[i] + ell * math.sin(states[t, 2 + i])
-        best = np.inf
+        best = np.inf if pair_k < 0 else _node_to_link(xs, ys, pair_k, pair_j, ell)
         for k in range(n + 1):  # node k at s = k l
             for j in range(n):  # link j spans [j l, (j + 1) l]
                 gap = max(j * ell - k * ell, k * ell - (j + 1) * ell)
                 if gap < min_arc - 1e-12:
                     continue
-                ex = xs[j + 1] - xs[j]
-                ey = ys[j + 1] - ys[j]
-                u = ((xs[k] - xs[j]) * ex + (ys[k] - ys[j]) * ey) / (ell * ell)
-                u = min(1.0, max(0.0, u))
-                d = math.hypot(xs[k] - xs[j] - u * ex, ys[k] - ys[j] - u * ey)
+                dx, dy = xs[k] - xs[j], ys[k] - ys[j]
+                reach = best + 1.000001 * ell  # the margin covers rounding
+                if dx * dx + dy * dy > reach * reach:
+                    continue
+                d = _node_to_link(xs, ys, k, j, ell)
                 if d < best:
-                    best = d
+                    best, pair_k, pair_j = d, k, j
         out[t] = best
     return out
