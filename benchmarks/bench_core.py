@@ -37,11 +37,12 @@ import json  # noqa: E402
 import platform  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from magfil import FilamentModel, FilamentParams, SolverOptions, simulate  # noqa: E402
+from magfil import FilamentModel, FilamentParams, SolverOptions, native, simulate  # noqa: E402
 from magfil.integrate import BANDED_FROM_SIZE  # noqa: E402
 from magfil.model import EndMagnets  # noqa: E402
 
@@ -78,16 +79,22 @@ def timed(params, repeats=1, **kwargs):
 def paper_point(repeats: int) -> None:
     general = general_model(SEED)
     simulate(SEED, periods=2, model=general)
-    walls = {"fused": np.inf, "sksundae": np.inf, "general": np.inf}
+    walls = {"fused": np.inf, "sundials_lu": np.inf, "sksundae": np.inf, "general": np.inf}
     res = {}
     via_sksundae = SolverOptions(max_wall_seconds=1e6)  # a budget: its checks need Python callbacks
+    lu_from = native.LU_FROM_SIZE
     for _ in range(repeats):  # interleaved, so that a change of load hits all
         for name, model, opts in (
             ("fused", None, SolverOptions()),
+            ("sundials_lu", None, SolverOptions()),
             ("sksundae", None, via_sksundae),
             ("general", general, SolverOptions()),
         ):
-            wall, run = timed(SEED, model=model, options=opts)
+            native.LU_FROM_SIZE = 10**9 if name == "sundials_lu" else lu_from
+            try:
+                wall, run = timed(SEED, model=model, options=opts)
+            finally:
+                native.LU_FROM_SIZE = lu_from
             if wall < walls[name]:
                 walls[name], res[name] = wall, run
     print("\n### The paper's point: N = 100, Sp = 2.5, M0 = 0, 25 periods, rtol = atol = 1e-7, warm\n")
@@ -96,7 +103,8 @@ def paper_point(repeats: int) -> None:
     for name, label in (
         ("general", "general path (Python sources, per-state loop for D)"),
         ("sksundae", "fused kernels, CVODE through scikit-sundae's Python callbacks"),
-        ("fused", "fused kernels, CVODE with compiled callbacks (default)"),
+        ("sundials_lu", "compiled callbacks, SUNDIALS' own dense LU"),
+        ("fused", "compiled callbacks, magfil.dense_lu in the dense solver (default)"),
     ):
         r = res[name]
         print(
@@ -104,7 +112,8 @@ def paper_point(repeats: int) -> None:
             f"{r.displacement_per_cycle():.12f} | {r.nfev} | {r.njev} |"
         )
     dd = abs(res["fused"].displacement_per_cycle() - res["general"].displacement_per_cycle())
-    print(f"\n|D_fused - D_general| = {dd:.1e}")
+    same = np.array_equal(res["fused"].states, res["sundials_lu"].states)
+    print(f"\n|D_fused - D_general| = {dd:.1e}; dense_lu and SUNDIALS' LU runs identical: {same}")
 
 
 def port_baseline() -> None:
@@ -199,6 +208,16 @@ def start_up(repeats: int) -> None:
         runs.append(time.perf_counter() - t0)
         reported.append(json.loads(out.stdout)["wall_seconds"])
     bare = min(_timed_process([sys.executable, "-c", "pass"]) for _ in range(repeats))
+    with tempfile.TemporaryDirectory() as folder:  # numba's own floor: one trivial cached function
+        with open(os.path.join(folder, "trivial_kernel.py"), "w") as f:
+            f.write("from numba import njit\n@njit(cache=True)\ndef one(x):\n    return x + 1.0\n")
+        floor_cmd = [
+            sys.executable,
+            "-c",
+            f"import sys; sys.path.insert(0, {folder!r}); import trivial_kernel; trivial_kernel.one(1.0)",
+        ]
+        _timed_process(floor_cmd)  # compiles and caches it
+        floor = min(_timed_process(floor_cmd) for _ in range(repeats))
     parts = _fresh(
         "import time, json, sys; t0 = time.perf_counter(); import magfil; t1 = time.perf_counter(); "
         "from magfil.model import FilamentModel; import numpy as np; "
@@ -219,6 +238,7 @@ def start_up(repeats: int) -> None:
         ("its own wall_seconds (CVODE)", min(reported)),
         ("warm in-process simulate()", warm),
         ("bare `python -c pass`", bare),
+        ("numba's floor: numpy + numba + one trivial cached kernel, fresh process", floor),
         ("`import magfil`", parts["import"]),
         ("first kernel call (numba start-up, cache load)", parts["kernels"]),
         ("`import sksundae.cvode` (scipy.optimize with it; not needed by this run)", parts["sksundae"]),
