@@ -245,6 +245,8 @@ def test_frozen_newton_matrix_is_the_stiff_part_of_the_jacobian():
     for t, y in zip(run.times[4::2], run.states[4::2], strict=True):
         Jf, Jd = model.jacobian(t, y), diff.jacobian(t, y)
         assert np.abs(Jf - Jd).max() < 0.02 * np.abs(Jd).max()
+        # ... and it is the frozen matrix the model uses, not differences again
+        assert np.abs(Jf - Jd).max() > 1e-7 * np.abs(Jd).max()
 
 
 def test_newton_matrices_give_the_same_d_with_less_work():

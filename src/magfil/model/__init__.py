@@ -16,7 +16,14 @@ from .fields import PAPER_FIELD, NoField, OscillatingField, make_field, register
 from .filament import FilamentModel
 from .geometry import nodes, pack, point_at, state_size, straight, unpack
 from .heads import HeadedDrag, SphereHead
-from .protocols import ClampedEndCondition, EndCondition, Field, Hydrodynamics, LoadSource
+from .protocols import (
+    ChoosesNewtonMatrix,
+    ClampedEndCondition,
+    EndCondition,
+    Field,
+    Hydrodynamics,
+    LoadSource,
+)
 
 __all__ = [
     "PAPER_FIELD",
@@ -29,6 +36,7 @@ __all__ = [
     "FreeEnd",
     "HeadedDrag",
     "HeavingEnd",
+    "ChoosesNewtonMatrix",
     "Hydrodynamics",
     "LinkMoment",
     "LinkMoments",

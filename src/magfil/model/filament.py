@@ -32,6 +32,7 @@ from .actuation import EndMagnets, FreeEnd, PointMoments
 from .drag import ResistiveForceTheory, link_loads
 from .fields import PAPER_FIELD
 from .protocols import (
+    ChoosesNewtonMatrix,
     ClampedEndCondition,
     EndCondition,
     Field,
@@ -384,7 +385,8 @@ class FilamentModel:
             # (the stiffness is elastic, seed eq. 8); "local" - the exact Jacobian of RFT
             # with the same slenderness; else central differences, 2 (N + 2) right-hand sides.
             # A clamp has no Newton matrix of its own here yet: central differences.
-            newton = getattr(self.drag, "newton", "difference") if self._solver == "dense" else "difference"
+            chooses = self._solver == "dense" and isinstance(self.drag, ChoosesNewtonMatrix)
+            newton = self.drag.newton if chooses else "difference"
             if newton == "frozen":
                 theta, _, _, tau, left, force = self._mobility_problem(t, y)
                 dtau = elastic_jacobian(self.n_links, self.spring_constant)

@@ -122,6 +122,22 @@ class Hydrodynamics(Protocol):
         """``q . R q`` per link ``(N,)`` (local) or its share (non-local), ``>= 0``."""
 
 
+@runtime_checkable
+class ChoosesNewtonMatrix(Hydrodynamics, Protocol):
+    """A non-local hydrodynamics that names the stiff integrator's Newton matrix.
+
+    ``newton`` is ``"frozen"`` (the applied loads differentiated through the mobility at
+    the current shape; the model then calls ``frozen_jacobian``), ``"local"`` (the exact
+    Jacobian of the local RFT counterpart) or ``"difference"`` (central differences, the
+    default of any hydrodynamics that does not choose).
+    """
+
+    newton: str
+
+    def frozen_jacobian(self, theta, tau, dtau, left_velocity, force, dforce) -> np.ndarray:
+        """``(N + 2, N + 2)``: ``d(v_1, omega)/dy`` with the mobility held at ``theta``."""
+
+
 def _members(protocol: type) -> list[str]:
     """Names a protocol requires: its annotated attributes and its methods, bases included."""
     names: list[str] = []
