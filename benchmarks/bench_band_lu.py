@@ -56,7 +56,9 @@ def main() -> None:
         repeats = 300 if links < 1000 else 50
         t_ours = best_time(lambda a=ours, p=piv: banded.band_lu(a.copy(), p), repeats)
         t_lapack = best_time(lambda a=lapack: dgbtrf(a.copy(), kl, ku), repeats)
-        print(f"| {links} | {n} | {t_ours * 1e6:.0f} | {t_lapack * 1e6:.0f} | {t_lapack / t_ours:.2f} | {same} |")
+        print(
+            f"| {links} | {n} | {t_ours * 1e6:.0f} | {t_lapack * 1e6:.0f} | {t_lapack / t_ours:.2f} | {same} |"
+        )
 
 
 if __name__ == "__main__":

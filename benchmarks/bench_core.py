@@ -192,18 +192,30 @@ def n_scan(ns) -> None:
     )
 
 
+# Fresh processes as a user's: byte-code caches written and read (an installed package has
+# them; a session with PYTHONDONTWRITEBYTECODE recompiles every module at each start).
+_USER_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _fresh(code: str) -> dict:
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=_USER_ENV
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def start_up(repeats: int) -> None:
     magfil = [os.path.join(os.path.dirname(sys.executable), "magfil")]  # the installed console script
     runs, reported = [], []
+    subprocess.run([*magfil, "run", "--sp", "2.5", "--json"], capture_output=True, check=True, env=_USER_ENV)
     for _ in range(repeats):
         t0 = time.perf_counter()
         out = subprocess.run(
-            [*magfil, "run", "--sp", "2.5", "--json"], capture_output=True, text=True, check=True
+            [*magfil, "run", "--sp", "2.5", "--json"],
+            capture_output=True,
+            text=True,
+            check=True,
+            env=_USER_ENV,
         )
         runs.append(time.perf_counter() - t0)
         reported.append(json.loads(out.stdout)["wall_seconds"])
@@ -251,7 +263,7 @@ def start_up(repeats: int) -> None:
 
 def _timed_process(cmd) -> float:
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True)
+    subprocess.run(cmd, check=True, capture_output=True, env=_USER_ENV)
     return time.perf_counter() - t0
 
 

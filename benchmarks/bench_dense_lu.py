@@ -5,7 +5,10 @@ of one factorisation of a Newton-like matrix by SUNDIALS' ``denseGETRF`` and by
 :func:`magfil.dense_lu.lu_factor` (best of several repeats, one core), and the time of a
 whole 25-period seed run with SUNDIALS' solver and with ours in its slots, as a ratio
 measured in this process; the runs must be the same step for step (identical states).
-This is what sets ``magfil.native.LU_FROM_SIZE``.
+This is what sets ``magfil.native.LU_FROM_SIZE``. Last, the paper's point with LAPACK's
+``dgetrf`` (SUNDIALS' ``SUNLinSol_LapackDense``, OpenBLAS) in place of either: the same
+matrices factorised with other rounding, which shows how far D at the default tolerance
+moves with the last bits of the Newton corrections alone.
 """
 
 from __future__ import annotations
@@ -87,8 +90,38 @@ def runs() -> None:
         native.LU_FROM_SIZE = saved
 
 
+def lapack_rounding() -> None:
+    import glob
+
+    libs = os.path.dirname(native._LIBS["core"]._name)
+    found = glob.glob(os.path.join(libs, "libsundials_sunlinsollapackdense-*.so*"))
+    if not found:
+        print("\n(LAPACK dense solver not in this SUNDIALS build: skipped)")
+        return
+    lapack = ctypes.CDLL(found[0], mode=ctypes.RTLD_GLOBAL).SUNLinSol_LapackDense
+    lapack.restype, lapack.argtypes = ctypes.c_void_p, [ctypes.c_void_p] * 3
+    params = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=100)
+    ours = simulate(params)
+    saved, lu_from = native._CALLS["ls_new"], native.LU_FROM_SIZE
+    native._CALLS["ls_new"], native.LU_FROM_SIZE = lapack, 10**9  # LAPACK's own setup and solve
+    try:
+        theirs = simulate(params)
+    finally:
+        native._CALLS["ls_new"], native.LU_FROM_SIZE = saved, lu_from
+    print("\n| paper's point, N = 100 | D | rhs evals | Jacobians |")
+    print("|---|---|---|---|")
+    for label, run in (
+        ("magfil.dense_lu (= SUNDIALS' LU, bit for bit)", ours),
+        ("LAPACK dgetrf (OpenBLAS)", theirs),
+    ):
+        print(f"| {label} | {run.displacement_per_cycle():.10f} | {run.nfev} | {run.njev} |")
+    dd = theirs.displacement_per_cycle() - ours.displacement_per_cycle()
+    print(f"\nD moves by {dd:.2e} with the rounding of the LU alone (rtol = atol = 1e-7)")
+
+
 if __name__ == "__main__":
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     factorisations()
     runs()
+    lapack_rounding()
     print(f"load average at the end: {os.getloadavg()[0]:.2f}")
