@@ -87,6 +87,18 @@ def test_zero_multipliers_and_singular_columns_follow_sundials():
         np.testing.assert_array_equal(got, want)
 
 
+@needs_sundials
+def test_not_a_number_takes_sundials_pivots():
+    """A NaN never wins the pivot search, and one on the diagonal keeps its row."""
+    for where in ((5, 2), (2, 2), (9, 0)):
+        matrix = _pivoting(17, 4)
+        matrix[where] = np.nan
+        ours, ref = _ours(matrix), _sundials_lu(matrix)
+        assert ours[0] == ref[0]
+        for got, want in zip(ours[1:], ref[1:], strict=True):
+            np.testing.assert_array_equal(got, want)  # NaN where NaN
+
+
 @pytest.mark.parametrize(("n", "prescribed"), [(3, False), (7, True), (37, False), (100, False)])
 def test_batched_jacobian_columns_are_one_load_solve_per_column(n, prescribed):
     rng = np.random.default_rng(n)

@@ -61,7 +61,9 @@ def test_the_table_spans_what_it_must_pin():
     assert REFERENCE["rtol"] <= 1e-10 and REFERENCE["periods"] == 25
     modes = {q["mode"] for q in PRODUCTION["points"]}
     assert {"forward", "backward", "horseshoe"} <= modes
-    assert [[q[k] for k in PARAM_KEYS] for q in PRODUCTION["points"]] == [[p[k] for k in PARAM_KEYS] for p in pts]
+    assert [[q[k] for k in PARAM_KEYS] for q in PRODUCTION["points"]] == [
+        [p[k] for k in PARAM_KEYS] for p in pts
+    ]
 
 
 @pytest.mark.parametrize(("index", "point"), POINTS, ids=[_id(p) for _, p in POINTS])
@@ -145,7 +147,9 @@ def test_the_default_protocol_is_D_after_24_periods_of_the_midpoint():
 def test_the_midpoint_is_the_centre_of_the_filament_and_moves_at_its_velocity():
     # Straight start from the origin along +x: the centre s = 1/2 is at (1/2, 0).
     params = FilamentParams(sperm_number=2.5, m0_fraction=0.3, polarity="opposite", n_links=21)
-    result = simulate(params, periods=2, samples_per_period=2000, options=SolverOptions(rtol=1e-10, atol=1e-10))
+    result = simulate(
+        params, periods=2, samples_per_period=2000, options=SolverOptions(rtol=1e-10, atol=1e-10)
+    )
     np.testing.assert_allclose(result.midpoint[0], [0.5, 0.0], atol=1e-15)
     nodes = result.nodes
     half = 0.5 * (nodes[:, 10] + nodes[:, 11])  # the middle of link 11 of 21 is s = 1/2

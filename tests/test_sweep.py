@@ -514,7 +514,9 @@ def test_records_of_another_model_version_are_recomputed_never_mixed(tmp_path, c
     again = run_sweep(cfg, workers=1, progress=False)
     assert len(counted.calls) == 2 and again.attrs["n_recomputed_stale"] == 2
     np.testing.assert_array_equal(again["D"].values, first["D"].values)
-    assert all(json.loads(p.read_text())["model_version"] == store_module.MODEL_VERSION for p in point_files(cfg))
+    assert all(
+        json.loads(p.read_text())["model_version"] == store_module.MODEL_VERSION for p in point_files(cfg)
+    )
 
 
 def test_a_bug_is_not_cached_as_a_failed_point(tmp_path, counted):

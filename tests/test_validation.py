@@ -42,7 +42,9 @@ def test_periods_below_the_minimum_are_refused_with_the_same_rule(call):
     ids=["simulate", "sweep-config", "thrust"],
 )
 def test_samples_below_the_minimum_are_refused_with_the_same_rule(call):
-    with pytest.raises(InputError, match=rf"samples_per_period must be an integer >= {MIN_SAMPLES_PER_PERIOD}"):
+    with pytest.raises(
+        InputError, match=rf"samples_per_period must be an integer >= {MIN_SAMPLES_PER_PERIOD}"
+    ):
         call(MIN_SAMPLES_PER_PERIOD - 1)
 
 

@@ -55,12 +55,19 @@ def _eliminate_panel(a, n, piv, k0, k1):
     """
     for k in range(k0, k1):
         ck = a[k * n : (k + 1) * n]
-        pivot_row = k
+        # SUNDIALS' scan keeps the first row of the largest |a_ik| (a NaN never wins, and a
+        # NaN on the diagonal keeps row k): the largest first, then where it first occurs
         largest = abs(ck[k])
-        for i in range(k + 1, n):
+        for i in range(uint64(k + 1), uint64(n)):
             size = abs(ck[i])
             if size > largest:
-                largest, pivot_row = size, i
+                largest = size
+        pivot_row = k
+        if largest > abs(ck[k]):
+            for i in range(k + 1, n):
+                if abs(ck[i]) == largest:
+                    pivot_row = i
+                    break
         piv[k] = pivot_row
         if ck[pivot_row] == 0.0:
             return k + 1
@@ -98,21 +105,22 @@ def lu_factor(a, n, piv):
         c1 = a[(k0 + 1) * n : (k0 + 2) * n]
         c2 = a[(k0 + 2) * n : (k0 + 3) * n]
         c3 = a[(k0 + 3) * n : (k0 + 4) * n]
+        l10, l20, l30 = c0[k0 + 1], c0[k0 + 2], c0[k0 + 3]  # the panel's unit lower triangle
+        l21, l31, l32 = c1[k0 + 2], c1[k0 + 3], c2[k0 + 3]
         for j in range(k1, n):
             cj = a[j * n : (j + 1) * n]
-            # the panel's own rows: the unit lower triangle, in elimination order
-            u0 = cj[k0]
+            # the panel's own rows, in elimination order, in registers
+            u0, u1, u2, u3 = cj[k0], cj[k0 + 1], cj[k0 + 2], cj[k0 + 3]
             if u0 != 0.0:
-                for i in range(k0 + 1, k1):
-                    cj[i] = cj[i] - u0 * c0[i]
-            u1 = cj[k0 + 1]
+                u1 = u1 - u0 * l10
+                u2 = u2 - u0 * l20
+                u3 = u3 - u0 * l30
             if u1 != 0.0:
-                for i in range(k0 + 2, k1):
-                    cj[i] = cj[i] - u1 * c1[i]
-            u2 = cj[k0 + 2]
+                u2 = u2 - u1 * l21
+                u3 = u3 - u1 * l31
             if u2 != 0.0:
-                cj[k0 + 3] = cj[k0 + 3] - u2 * c2[k0 + 3]
-            u3 = cj[k0 + 3]
+                u3 = u3 - u2 * l32
+            cj[k0 + 1], cj[k0 + 2], cj[k0 + 3] = u1, u2, u3
             if u0 != 0.0 and u1 != 0.0 and u2 != 0.0 and u3 != 0.0:
                 _axpy4(cj, c0, c1, c2, c3, k1, n, u0, u1, u2, u3)
             else:  # SUNDIALS skips a zero multiplier's update: so do we

@@ -181,11 +181,17 @@ def cycle_power(result, model=None) -> dict[str, float]:
 
     model, t, states = _last_cycle(result, model)
     span = t[-1] - t[0]
-    dissipation = [model.power_balance(float(ti), yi)["dissipation"] for ti, yi in zip(t, states, strict=True)]
+    dissipation = [
+        model.power_balance(float(ti), yi)["dissipation"] for ti, yi in zip(t, states, strict=True)
+    ]
     mean_dissipation = float(trapezoid(dissipation, t) / span)
     energy = elastic_energy(states[:, 2:], model.spring_constant)
     elastic_rate = float((energy[-1] - energy[0]) / span)
-    return {"input": mean_dissipation + elastic_rate, "dissipation": mean_dissipation, "elastic_rate": elastic_rate}
+    return {
+        "input": mean_dissipation + elastic_rate,
+        "dissipation": mean_dissipation,
+        "elastic_rate": elastic_rate,
+    }
 
 
 def sampled_cycle_power(result, model=None) -> dict[str, float]:

@@ -59,7 +59,17 @@ from ..validation import show as _show
 FILAMENT_FIELDS = tuple(f.name for f in fields(FilamentParams) if f.name != "field")
 SOLVER_FIELDS = tuple(f.name for f in fields(SolverOptions))
 GRID_KEYS = FILAMENT_FIELDS + ("periods",)  # fields that may span a grid axis
-TOP_LEVEL_KEYS = ("name", "periods", "samples_per_period", "grid", "fixed", "solver", "field", "output", "path")
+TOP_LEVEL_KEYS = (
+    "name",
+    "periods",
+    "samples_per_period",
+    "grid",
+    "fixed",
+    "solver",
+    "field",
+    "output",
+    "path",
+)
 OUTPUT_KEYS = ("path", "shapes")
 PATH_DIM = "point"  # the dimension along which the fields of a [path] vary together
 LINSPACE_KEYS = ("start", "stop", "num")
