@@ -18,7 +18,7 @@ not contract them into fused multiply-adds without ``fastmath``), so the factors
 pivots are identical, while each column is read and written once per panel instead of
 four times, in vector registers. A zero ``u_k`` makes SUNDIALS skip that update (it
 never forms ``0 * inf``); such a column takes the unfused route. :func:`lu_solve` is the
-same forward and back substitution as ``denseGETRS``. ``tests/test_dense_lu.py`` compares
+same forward and back substitution as ``denseGETRS``, blocked the same way. ``tests/test_dense_lu.py`` compares
 both with the SUNDIALS functions bit for bit.
 
 Storage is SUNDIALS' dense matrix: column-major, column ``j`` at ``a[j n : (j + 1) n]``.
@@ -133,22 +133,48 @@ def lu_factor(a, n, piv):
 
 @njit(boundscheck=False, cache=True)
 def lu_solve(a, n, piv, b):
-    """Solve ``A x = b`` in place with the factors of :func:`lu_factor`."""
+    """Solve ``A x = b`` in place with the factors of :func:`lu_factor`.
+
+    SUNDIALS' ``denseGETRS``: the row swaps, then forward substitution with the unit lower
+    triangle column by column, then back substitution from the right. Four columns are
+    applied per pass over ``b``, each entry receiving their subtractions in the same order.
+    """
     for k in range(n):
         pk = piv[k]
         if pk != k:
             held = b[k]
             b[k] = b[pk]
             b[pk] = held
-    for k in range(n - 1):  # L y = P b, L unit lower
-        ck = a[k * n : (k + 1) * n]
-        bk = b[k]
-        for i in range(uint64(k + 1), uint64(n)):
-            b[i] = b[i] - ck[i] * bk
-    for k in range(n - 1, 0, -1):  # U x = y
+    k = 0  # L y = P b
+    while k + 4 <= n - 1:
+        c0, c1 = a[k * n : (k + 1) * n], a[(k + 1) * n : (k + 2) * n]
+        c2, c3 = a[(k + 2) * n : (k + 3) * n], a[(k + 3) * n : (k + 4) * n]
+        b0 = b[k]
+        b1 = b[k + 1] - c0[k + 1] * b0
+        b2 = (b[k + 2] - c0[k + 2] * b0) - c1[k + 2] * b1
+        b3 = ((b[k + 3] - c0[k + 3] * b0) - c1[k + 3] * b1) - c2[k + 3] * b2
+        b[k + 1], b[k + 2], b[k + 3] = b1, b2, b3
+        for i in range(uint64(k + 4), uint64(n)):
+            b[i] = (((b[i] - c0[i] * b0) - c1[i] * b1) - c2[i] * b2) - c3[i] * b3
+        k += 4
+    while k < n - 1:
+        _axpy(b, a[k * n : (k + 1) * n], k + 1, n, b[k])
+        k += 1
+    k = n - 1  # U x = y
+    while k - 3 >= 1:
+        c0, c1 = a[k * n : (k + 1) * n], a[(k - 1) * n : k * n]
+        c2, c3 = a[(k - 2) * n : (k - 1) * n], a[(k - 3) * n : (k - 2) * n]
+        b0 = b[k] / c0[k]
+        b1 = (b[k - 1] - c0[k - 1] * b0) / c1[k - 1]
+        b2 = ((b[k - 2] - c0[k - 2] * b0) - c1[k - 2] * b1) / c2[k - 2]
+        b3 = (((b[k - 3] - c0[k - 3] * b0) - c1[k - 3] * b1) - c2[k - 3] * b2) / c3[k - 3]
+        b[k], b[k - 1], b[k - 2], b[k - 3] = b0, b1, b2, b3
+        for i in range(uint64(0), uint64(k - 3)):
+            b[i] = (((b[i] - c0[i] * b0) - c1[i] * b1) - c2[i] * b2) - c3[i] * b3
+        k -= 4
+    while k > 0:
         ck = a[k * n : (k + 1) * n]
         b[k] = b[k] / ck[k]
-        bk = b[k]
-        for i in range(uint64(0), uint64(k)):
-            b[i] = b[i] - ck[i] * bk
+        _axpy(b, ck, 0, k, b[k])
+        k -= 1
     b[0] = b[0] / a[0]
