@@ -10,13 +10,15 @@ paper's point), so these fast paths are tested for identity, not closeness.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 
 import numpy as np
 import pytest
 
 from magfil import FilamentModel, FilamentParams, native
 from magfil.dense_lu import lu_factor, lu_solve
-from magfil.model import columns, geometry, kernels, mobility
+from magfil.model import HeavingEnd, batched, geometry, kernels, mobility
+from magfil.model.fields import OscillatingField, uniform_values
 
 needs_sundials = pytest.mark.skipif(not native.available(), reason="SUNDIALS' libraries not found")
 
@@ -113,7 +115,7 @@ def test_batched_jacobian_columns_are_one_load_solve_per_column(n, prescribed):
     )
     dtau, df = rng.standard_normal((n, n + 2)), rng.standard_normal((n, 2, n + 2))
     J = np.empty((n + 2, n + 2))
-    columns.jacobian_columns(
+    batched.jacobian_columns(
         ct, st, 1.0 / n, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J
     )
     vel, lam, c = (np.empty((n + 1, 2)) for _ in range(3))
@@ -162,3 +164,42 @@ def _torques(model, y, bx, by):
     kernels.moment_torques(theta, model.fused.links, model.fused.strengths, bx, by, tau)
     mobility._add_spring_torques(theta, model.spring_constant, tau)
     return tau
+
+
+@pytest.mark.parametrize("n", [7, 30])
+@pytest.mark.parametrize("held", [False, True])
+def test_batched_midpoint_velocities_are_the_chain_velocity_state_by_state(n, held):
+    params = FilamentParams(sperm_number=2.0, m0_fraction=0.2, polarity="opposite", n_links=n)
+    model = FilamentModel.from_params(params)
+    if held:
+        model = dataclasses.replace(model, left_end=HeavingEnd(0.1))
+    rng = np.random.default_rng(n)
+    count = 19  # two full batches and a partial one
+    times = np.sort(rng.uniform(0.0, 6.0, count))
+    states = np.array(
+        [geometry.pack(rng.standard_normal(2), 0.7 * rng.standard_normal(n)) for _ in range(count)]
+    )
+    got = model.midpoint_velocities(times, states)
+    f, ell, half = model.fused, 1.0 / n, n // 2
+    for r, (t, y) in enumerate(zip(times, states, strict=True)):
+        bx, by = model.field.value(t)
+        left = model.left_end.left_velocity(t)
+        rate = np.empty(n + 2)
+        kernels.seed_rhs(
+            y, model.spring_constant, f.xi_perp, f.xi_par, f.links, f.strengths, bx, by,
+            left is not None, np.zeros(2) if left is None else np.asarray(left, dtype=float), rate,
+        )  # fmt: skip
+        ux, uy = rate[0], rate[1]
+        for i in range(half):
+            ux -= ell * rate[2 + i] * np.sin(y[2 + i])
+            uy += ell * rate[2 + i] * np.cos(y[2 + i])
+        if n % 2:
+            ux -= 0.5 * ell * rate[2 + half] * np.sin(y[2 + half])
+            uy += 0.5 * ell * rate[2 + half] * np.cos(y[2 + half])
+        assert (got[r, 0], got[r, 1]) == (ux, uy)
+
+
+def test_compiled_field_values_are_value_bit_for_bit():
+    field = OscillatingField(b_static=(0.3, 1.0), b_oscillating=(0.5, -1.2), frequency=1.7, phase=0.4)
+    times = np.linspace(-3.0, 40.0, 101)
+    np.testing.assert_array_equal(uniform_values(field, times), [field.value(t) for t in times])

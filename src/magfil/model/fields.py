@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
 
 from ..errors import ContactError
 from ..validation import (
@@ -89,6 +90,26 @@ class OscillatingField(UniformField):
         """The field ``(Bx, By)`` at time ``t``."""
         s = math.sin(self.frequency * t + self.phase)
         return (self.b_static[0] + s * self.b_oscillating[0], self.b_static[1] + s * self.b_oscillating[1])
+
+
+def uniform_values(field, times) -> np.ndarray:
+    """``field.value(t)`` at each of ``times``, ``(T, 2)``: one compiled loop for the
+    seed's :class:`OscillatingField` (the same expression, so the same bits), else a
+    Python loop over ``value``."""
+    times = np.asarray(times, dtype=float)
+    if type(field) is OscillatingField:
+        out = np.empty((times.size, 2))
+        _oscillating_values(times, *field.b_static, *field.b_oscillating, field.frequency, field.phase, out)
+        return out
+    return np.array([field.value(t) for t in times], dtype=float).reshape(-1, 2)
+
+
+@njit(cache=True)
+def _oscillating_values(times, sx, sy, ox, oy, frequency, phase, out):
+    for r in range(times.shape[0]):
+        s = math.sin(frequency * times[r] + phase)
+        out[r, 0] = sx + s * ox
+        out[r, 1] = sy + s * oy
 
 
 @dataclass(frozen=True)

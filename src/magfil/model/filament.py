@@ -30,7 +30,7 @@ from ..validation import require_zero_gradient
 from . import elastic, geometry, kernels, mobility
 from .actuation import EndMagnets, FreeEnd, PointMoments
 from .drag import ResistiveForceTheory, link_loads
-from .fields import PAPER_FIELD
+from .fields import PAPER_FIELD, uniform_values
 from .protocols import (
     ChoosesNewtonMatrix,
     ClampedEndCondition,
@@ -307,10 +307,13 @@ class FilamentModel:
             if odd:
                 u += 0.5 / self.n_links * omega[:, half, None] * normal[:, half]
             return u
-        b = np.array([self.field.value(t) for t in times], dtype=float).reshape(-1, 2)
-        lefts = [self.left_end.left_velocity(t) for t in times]
-        prescribed = np.array([v is not None for v in lefts], dtype=bool)
-        v0 = np.array([_NO_VELOCITY if v is None else v for v in lefts], dtype=float).reshape(-1, 2)
+        b = uniform_values(self.field, times)
+        if type(self.left_end) is FreeEnd:
+            prescribed, v0 = np.zeros(times.size, dtype=bool), np.zeros((times.size, 2))
+        else:
+            lefts = [self.left_end.left_velocity(t) for t in times]
+            prescribed = np.array([v is not None for v in lefts], dtype=bool)
+            v0 = np.array([_NO_VELOCITY if v is None else v for v in lefts], dtype=float).reshape(-1, 2)
         out = np.empty((times.size, 2))
         kernels.midpoint_velocities(
             states,

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .batched import midpoint_batch
 from .mobility import _add_spring_jacobian, _add_spring_torques, _factorize, _fast_jacobian, _solve_loads
 
 
@@ -129,26 +130,14 @@ def midpoint_velocities(states, k, xi_perp, xi_par, links, strengths, b, prescri
     left-end flags ``prescribed (T,)`` and velocities ``v0 (T, 2)``.
 
     ``u(1/2) = v_1 + l sum_{i < N/2} omega_i n_i`` (the chain, seed eq. 2), plus half a
-    link of the middle link for odd ``N``.
+    link of the middle link for odd ``N``; the balance of eight states at a time
+    (:func:`magfil.model.batched.midpoint_batch`), the same to the last bit as
+    :func:`seed_rhs` state by state.
     """
-    n = states.shape[1] - 2
-    ell = 1.0 / n
-    half = n // 2
-    rate = np.empty(n + 2)
-    work = np.empty(rhs_work_size(n))
-    for r in range(states.shape[0]):
-        y = states[r]
-        seed_rhs_work(
-            y, k, xi_perp, xi_par, links, strengths, b[r, 0], b[r, 1], prescribed[r], v0[r], rate, work
-        )
-        ux, uy = rate[0], rate[1]
-        for i in range(half):
-            th = y[2 + i]
-            ux -= ell * rate[2 + i] * np.sin(th)
-            uy += ell * rate[2 + i] * np.cos(th)
-        if n % 2:
-            th = y[2 + half]
-            ux -= 0.5 * ell * rate[2 + half] * np.sin(th)
-            uy += 0.5 * ell * rate[2 + half] * np.cos(th)
-        out[r, 0] = ux
-        out[r, 1] = uy
+    count, n = states.shape[0], states.shape[1] - 2
+    tau = np.empty((count, n))
+    for r in range(count):
+        theta = states[r, 2:]
+        moment_torques(theta, links, strengths, b[r, 0], b[r, 1], tau[r])
+        _add_spring_torques(theta, k, tau[r])
+    midpoint_batch(states, tau, prescribed, v0, xi_perp, xi_par, out)

@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .columns import jacobian_columns as _jacobian_columns
+from .batched import jacobian_columns as _jacobian_columns
 from .drag import block_diagonal, rft_link_blocks, rft_moments, rft_translational
 from .geometry import normals, tangents
 
