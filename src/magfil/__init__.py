@@ -9,12 +9,16 @@ The public API, re-exported here::
 See ``docs/`` for the model (seed: Gürbüz, Qin, Abbott & Pak, Soft Matter 19, 7100, 2023).
 """
 
-from ._version import __version__
-from .errors import MagfilError, SolverError
-from .model import FilamentModel
-from .observables import classify_mode
-from .params import FieldSpec, FilamentParams, SolverOptions
-from .simulation import PERIOD, SimulationResult, simulate
+from ._kernel_cache import ensure_consistent as _ensure_consistent
+
+_ensure_consistent()  # before any kernel loads: a cache older than a kernel source is removed
+
+from ._version import __version__  # noqa: E402
+from .errors import MagfilError, SolverError  # noqa: E402
+from .model import FilamentModel  # noqa: E402
+from .observables import classify_mode  # noqa: E402
+from .params import FieldSpec, FilamentParams, SolverOptions  # noqa: E402
+from .simulation import PERIOD, SimulationResult, simulate  # noqa: E402
 
 __all__ = [
     "PERIOD",
