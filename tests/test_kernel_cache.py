@@ -23,9 +23,9 @@ def test_a_changed_kernel_source_removes_every_cached_kernel(tmp_path, monkeypat
         tmp_path / "__pycache__" / "a.f-1.py311.nbi",
         tmp_path / "model" / "__pycache__" / "b.g-2.py311.1.nbc",
     ]
-    monkeypatch.setattr(_kernel_cache, "PACKAGE", tmp_path)
+    monkeypatch.setattr(_kernel_cache, "PACKAGE", str(tmp_path))
     monkeypatch.setattr(_kernel_cache, "KERNEL_FILES", ("a.py", "model/b.py"))
-    monkeypatch.setattr(_kernel_cache, "RECORD", tmp_path / "__pycache__" / "kernel-sources.txt")
+    monkeypatch.setattr(_kernel_cache, "RECORD", str(tmp_path / "__pycache__" / "kernel-sources.txt"))
 
     def make_caches():
         for c in caches:

@@ -17,9 +17,8 @@ read-only installation is left as it is.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent
+PACKAGE = os.path.dirname(os.path.abspath(__file__))
 KERNEL_FILES = (  # every module with numba functions (tests/test_kernel_cache.py checks the list)
     "dense_lu.py",
     "integrate.py",
@@ -32,14 +31,14 @@ KERNEL_FILES = (  # every module with numba functions (tests/test_kernel_cache.p
     "model/mobility.py",
     "model/sbt_kernels.py",
 )
-RECORD = PACKAGE / "__pycache__" / "kernel-sources.txt"
+RECORD = os.path.join(PACKAGE, "__pycache__", "kernel-sources.txt")
 
 
 def _stamp() -> str:
     lines = []
     for name in KERNEL_FILES:
         try:
-            info = os.stat(PACKAGE / name)
+            info = os.stat(os.path.join(PACKAGE, name))
         except OSError:
             lines.append(f"{name} missing")
             continue
@@ -47,9 +46,13 @@ def _stamp() -> str:
     return "\n".join(lines) + "\n"
 
 
-def cached_kernels() -> list[Path]:
+def cached_kernels() -> list[str]:
     """The numba cache files of the package (index and data files)."""
-    return [p for p in PACKAGE.rglob("__pycache__/*") if p.suffix in (".nbi", ".nbc")]
+    found = []
+    for folder, _, files in os.walk(PACKAGE):
+        if os.path.basename(folder) == "__pycache__":
+            found += [os.path.join(folder, f) for f in files if f.endswith((".nbi", ".nbc"))]
+    return found
 
 
 def ensure_consistent() -> bool:
@@ -60,17 +63,22 @@ def ensure_consistent() -> bool:
     """
     stamp = _stamp()
     try:
-        if RECORD.read_text() == stamp:
-            return False
+        with open(RECORD) as f:
+            if f.read() == stamp:
+                return False
     except OSError:
         pass
     try:
         stale = cached_kernels()
         for path in stale:
-            path.unlink(missing_ok=True)
-        RECORD.parent.mkdir(exist_ok=True)
-        partial = RECORD.with_suffix(f".{os.getpid()}.tmp")
-        partial.write_text(stamp)
+            try:
+                os.remove(path)
+            except FileNotFoundError:  # another process removed it first
+                pass
+        os.makedirs(os.path.dirname(RECORD), exist_ok=True)
+        partial = f"{RECORD}.{os.getpid()}.tmp"
+        with open(partial, "w") as f:
+            f.write(stamp)
         os.replace(partial, RECORD)
     except OSError:
         return False
