@@ -1,11 +1,14 @@
-"""The blocked dense LU (magfil.dense_lu) against SUNDIALS' own, alone and inside a run.
+"""The blocked dense LU (magfil.dense_lu) against SUNDIALS' own, alone and inside a run;
+the batched balance solves (magfil.model.batched) against one solve at a time.
 
 Run: ``python benchmarks/bench_dense_lu.py`` (~1 minute). Prints, for each size, the time
 of one factorisation of a Newton-like matrix by SUNDIALS' ``denseGETRF`` and by
 :func:`magfil.dense_lu.lu_factor` (best of several repeats, one core), and the time of a
 whole 25-period seed run with SUNDIALS' solver and with ours in its slots, as a ratio
 measured in this process; the runs must be the same step for step (identical states).
-This is what sets ``magfil.native.LU_FROM_SIZE``. Last, the paper's point with LAPACK's
+This is what sets ``magfil.native.LU_FROM_SIZE``. Then the Jacobian's columns and the
+midpoint velocities of D's quadrature, eight problems at a time, against a compiled loop
+of one solve each (the references of ``tests/test_dense_lu.py``). Last, the paper's point with LAPACK's
 ``dgetrf`` (SUNDIALS' ``SUNLinSol_LapackDense``, OpenBLAS) in place of either: the same
 matrices factorised with other rounding, which shows how far D at the default tolerance
 moves with the last bits of the Newton corrections alone.
@@ -21,9 +24,11 @@ import ctypes  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
 
-from magfil import FilamentParams, native, simulate  # noqa: E402
+from magfil import FilamentModel, FilamentParams, native, simulate  # noqa: E402
 from magfil.dense_lu import lu_factor  # noqa: E402
+from magfil.model import batched, kernels, mobility  # noqa: E402
 
 
 def best_of(fn, repeats: int, rounds: int = 5) -> float:
@@ -90,6 +95,74 @@ def runs() -> None:
         native.LU_FROM_SIZE = saved
 
 
+@njit(cache=True)
+def _columns_one_by_one(ct, st, K, g, d, own_force, own_torque, own_kappa, dtau, df, J):
+    n = ct.shape[0]
+    vel, lam, c = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty((n + 1, 2))
+    omega, b = np.empty(n), np.empty(n)
+    for col in range(n + 2):
+        tau, force, kappa = dtau[:, col].copy(), df[:, :, col].copy(), np.zeros((n, 2))
+        if col >= 2:
+            j = col - 2
+            force[j] += own_force[j]
+            tau[j] += own_torque[j]
+            kappa[j] = own_kappa[j]
+        mobility._solve_loads(
+            ct, st, 1.0 / n, K, g, d, tau, force, kappa, False, np.zeros(2), vel, omega, lam, c, b
+        )
+        J[0, col], J[1, col] = vel[0, 0], vel[0, 1]
+        J[2:, col] = omega
+
+
+@njit(cache=True)
+def _midpoints_one_by_one(states, k, xi_perp, xi_par, links, strengths, b, out):
+    n = states.shape[1] - 2
+    ell, half, rate = 1.0 / n, n // 2, np.empty(n + 2)
+    for r in range(states.shape[0]):
+        y = states[r]
+        kernels.seed_rhs(y, k, xi_perp, xi_par, links, strengths, b[r, 0], b[r, 1], False, np.zeros(2), rate)
+        ux, uy = rate[0], rate[1]
+        for i in range(half):
+            ux -= ell * rate[2 + i] * np.sin(y[2 + i])
+            uy += ell * rate[2 + i] * np.cos(y[2 + i])
+        out[r, 0], out[r, 1] = ux, uy
+
+
+def batched_solves() -> None:
+    params = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=100)
+    run = simulate(params, periods=3)
+    model, n = FilamentModel.from_params(params), params.n_links
+    f, rng = model.fused, np.random.default_rng(0)
+    theta = run.states[-1, 2:].copy()
+    ct, st, K, g, d, *_ = mobility._base_solve(
+        theta, f.xi_perp, f.xi_par, rng.standard_normal(n), np.zeros((n, 2)), False, np.zeros(2)
+    )
+    loads = (
+        rng.standard_normal((n, 2)),
+        rng.standard_normal(n),
+        rng.standard_normal((n, 2)),
+        rng.standard_normal((n, n + 2)),
+        rng.standard_normal((n, 2, n + 2)),
+    )
+    J1, J2 = np.empty((n + 2, n + 2)), np.empty((n + 2, n + 2))
+    one = best_of(lambda: _columns_one_by_one(ct, st, K, g, d, *loads, J1), 200)
+    eight = best_of(lambda: batched.jacobian_columns(ct, st, 1.0 / n, K, g, d, *loads, False, J2), 200)
+    print("\n| N = 100 | one solve at a time [us] | eight at a time [us] | ratio | identical |")
+    print("|---|---|---|---|---|")
+    print(
+        f"| Jacobian columns (102 load solves) | {one * 1e6:.0f} | {eight * 1e6:.0f} | {eight / one:.2f} | {np.array_equal(J1, J2)} |"
+    )
+    states, b = run.states, np.column_stack([np.ones(len(run.times)), np.sin(run.times)])
+    u1, u2 = np.empty((len(states), 2)), np.empty((len(states), 2))
+    args = (model.spring_constant, f.xi_perp, f.xi_par, f.links, f.strengths, b)
+    held, v0 = np.zeros(len(states), dtype=bool), np.zeros((len(states), 2))
+    one = best_of(lambda: _midpoints_one_by_one(states, *args, u1), 10) / len(states)
+    eight = best_of(lambda: kernels.midpoint_velocities(states, *args, held, v0, u2), 10) / len(states)
+    print(
+        f"| midpoint velocity, per state ({len(states)} states) | {one * 1e6:.2f} | {eight * 1e6:.2f} | {eight / one:.2f} | {np.array_equal(u1, u2)} |"
+    )
+
+
 def lapack_rounding() -> None:
     import glob
 
@@ -123,5 +196,6 @@ if __name__ == "__main__":
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     factorisations()
     runs()
+    batched_solves()
     lapack_rounding()
     print(f"load average at the end: {os.getloadavg()[0]:.2f}")
