@@ -96,25 +96,6 @@ def runs() -> None:
 
 
 @njit(cache=True)
-def _columns_one_by_one(ct, st, K, g, d, own_force, own_torque, own_kappa, dtau, df, J):
-    n = ct.shape[0]
-    vel, lam, c = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty((n + 1, 2))
-    omega, b = np.empty(n), np.empty(n)
-    for col in range(n + 2):
-        tau, force, kappa = dtau[:, col].copy(), df[:, :, col].copy(), np.zeros((n, 2))
-        if col >= 2:
-            j = col - 2
-            force[j] += own_force[j]
-            tau[j] += own_torque[j]
-            kappa[j] = own_kappa[j]
-        mobility._solve_loads(
-            ct, st, 1.0 / n, K, g, d, tau, force, kappa, False, np.zeros(2), vel, omega, lam, c, b
-        )
-        J[0, col], J[1, col] = vel[0, 0], vel[0, 1]
-        J[2:, col] = omega
-
-
-@njit(cache=True)
 def _midpoints_one_by_one(states, k, xi_perp, xi_par, links, strengths, b, out):
     n = states.shape[1] - 2
     ell, half, rate = 1.0 / n, n // 2, np.empty(n + 2)
@@ -145,7 +126,9 @@ def batched_solves() -> None:
         rng.standard_normal((n, 2, n + 2)),
     )
     J1, J2 = np.empty((n + 2, n + 2)), np.empty((n + 2, n + 2))
-    one = best_of(lambda: _columns_one_by_one(ct, st, K, g, d, *loads, J1), 200)
+    one = best_of(
+        lambda: mobility.jacobian_columns_one_by_one(ct, st, 1.0 / n, K, g, d, *loads, False, J1), 200
+    )
     eight = best_of(lambda: batched.jacobian_columns(ct, st, 1.0 / n, K, g, d, *loads, False, J2), 200)
     print("\n| N = 100 | one solve at a time [us] | eight at a time [us] | ratio | identical |")
     print("|---|---|---|---|---|")

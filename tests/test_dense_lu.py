@@ -114,23 +114,11 @@ def test_batched_jacobian_columns_are_one_load_solve_per_column(n, prescribed):
         rng.standard_normal((n, 2)),
     )
     dtau, df = rng.standard_normal((n, n + 2)), rng.standard_normal((n, 2, n + 2))
-    J = np.empty((n + 2, n + 2))
-    batched.jacobian_columns(
-        ct, st, 1.0 / n, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J
-    )
-    vel, lam, c = (np.empty((n + 1, 2)) for _ in range(3))
-    omega, b = np.empty(n), np.empty(n)
-    for col in range(n + 2):
-        tau, force, kappa = dtau[:, col].copy(), df[:, :, col].copy(), np.zeros((n, 2))
-        if col >= 2:
-            j = col - 2
-            force[j] += own_force[j]
-            tau[j] += own_torque[j]
-            kappa[j] = own_kappa[j]
-        mobility._solve_loads(
-            ct, st, 1.0 / n, K, g, d, tau, force, kappa, prescribed, np.zeros(2), vel, omega, lam, c, b
-        )
-        np.testing.assert_array_equal(J[:, col], np.concatenate([vel[0], omega]))
+    loads = (own_force, own_torque, own_kappa, dtau, df, prescribed)
+    J, ref = np.empty((n + 2, n + 2)), np.empty((n + 2, n + 2))
+    batched.jacobian_columns(ct, st, 1.0 / n, K, g, d, *loads, J)
+    mobility.jacobian_columns_one_by_one(ct, st, 1.0 / n, K, g, d, *loads, ref)
+    np.testing.assert_array_equal(J, ref)
 
 
 def test_allocation_free_rhs_is_the_allocating_one_and_keeps_no_state():

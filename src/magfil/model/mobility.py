@@ -277,6 +277,31 @@ def _fast_solve(theta, xi_perp, xi_par, tau, force, prescribed, v0):
 
 
 @njit(cache=True)
+def jacobian_columns_one_by_one(
+    ct, st, ell, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J
+):
+    """:func:`~magfil.model.batched.jacobian_columns` as the definition reads: one load solve per column
+    (``mobility._solve_loads``); the reference the batched columns are tested and timed
+    against."""
+    n = ct.shape[0]
+    vel, lam, c = np.empty((n + 1, 2)), np.empty((n + 1, 2)), np.empty((n + 1, 2))
+    omega, b = np.empty(n), np.empty(n)
+    for col in range(n + 2):
+        tau, force, kappa = dtau[:, col].copy(), df[:, :, col].copy(), np.zeros((n, 2))
+        if col >= 2:
+            j = col - 2
+            force[j, 0] += own_force[j, 0]
+            force[j, 1] += own_force[j, 1]
+            tau[j] += own_torque[j]
+            kappa[j, 0] = own_kappa[j, 0]
+            kappa[j, 1] = own_kappa[j, 1]
+        _solve_loads(ct, st, ell, K, g, d, tau, force, kappa, prescribed, np.zeros(2), vel, omega, lam, c, b)
+        J[0, col] = vel[0, 0]
+        J[1, col] = vel[0, 1]
+        J[2:, col] = omega
+
+
+@njit(cache=True)
 def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
     """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``.
 
