@@ -102,9 +102,12 @@ def test_tiny_reproduce_writes_every_file_and_claim(tmp_path):
     report = reproduce(out, workers=1, movies=False, plan=TINY)
     rows = _check_folder(out, report)
     assert len(rows) >= 30
+    claims = (out / "claims.json").read_text(encoding="utf-8")
     # Resumable: the sweep stores are reused, and the report is regenerated identically in shape.
-    again = reproduce(out, workers=1, movies=False, plan=TINY)
+    # On two workers the stages run side by side (Runs.together): the same claims, word for word.
+    again = reproduce(out, workers=2, movies=False, plan=TINY)
     assert len(_claim_rows(again.read_text(encoding="utf-8"))) == len(rows)
+    assert (out / "claims.json").read_text(encoding="utf-8") == claims
 
 
 @pytest.fixture(scope="module")

@@ -284,6 +284,11 @@ def make_paper_movies(
 
 
 # ----------------------------------------------------------------------------- internals
+GIF_COLORS = 255  # palette size of the GIFs (at most 256)
+FASTOCTREE = 2  # PIL.Image.Quantize.FASTOCTREE (the enum exists only from Pillow 9.1)
+NO_DITHER = 0  # PIL.Image.Dither.NONE: nearest palette colour, no noise between frames
+
+
 def _output_paths(out: str | Path) -> list[Path]:
     """``[gif]`` or ``[gif, mp4]`` for ``out``; checks the suffix and the MP4 encoder."""
     out = Path(out)
@@ -323,10 +328,18 @@ def _write(frames: Iterable[np.ndarray], paths: list[Path], fps: int) -> None:
         )
 
     def images() -> Iterator:
+        # One palette for the whole GIF, from the first frame (it already shows every colour:
+        # the filament, the magnets, the trail's marker, the field arrow); mapping each frame
+        # to it is ~10x cheaper than Pillow's default adaptive palette per frame, which made
+        # GIF encoding most of a movie's cost, and the file is smaller.
+        palette = None
         for frame in frames:
             for writer in mp4_writers:
                 writer.append_data(frame)
-            yield Image.fromarray(frame)
+            image = Image.fromarray(frame)
+            if palette is None:
+                palette = image.quantize(colors=GIF_COLORS, method=FASTOCTREE)
+            yield image.quantize(palette=palette, dither=NO_DITHER)
 
     try:
         stream = images()

@@ -1,8 +1,9 @@
 """The reproduction's drawn outputs: Figs. 3-6, the ESI movies and the explorer page.
 
-They are independent of one another, so :func:`draw_outputs` hands them to the shared
-backend as one batch - four movies, the figures, the explorer - which keeps both cores busy
-where drawing in turn would leave one idle.
+They are independent of one another, so they go to the shared backend as batches: the
+movies (which need no curve) with the shape, thrust and mirror runs, while the curves are
+computed; each figure and the explorer, once everything is known, in one batch with the
+remaining numerical checks (:func:`draw_outputs`).
 """
 
 from __future__ import annotations
@@ -13,16 +14,27 @@ from typing import Any
 from .plan import FIG3_ROWS, FIG4_ROWS, PAPER_M0, Plan
 from .runs import Runs, call
 
+FIGURE_TABLES = {  # the tables each figure is drawn from, in its drawing function's order
+    "fig3": ("same", "shapes3"),
+    "fig4": ("opp", "shapes4"),
+    "fig5": ("shapes5",),
+    "fig6": ("thrust",),
+}
 
-def draw_figures(out: Path, plan: Plan, same, opp, shapes3, shapes4, shapes5, thrust) -> list[Path]:
-    """``fig3``-``fig6`` as PNG and PDF (:mod:`magfil.figures.paper`)."""
+
+def draw_figure(out: Path, plan: Plan, name: str, *tables) -> list[Path]:
+    """One of ``fig3``-``fig6`` as PNG and PDF (:mod:`magfil.figures.paper`), from its tables."""
     from ..figures import paper
 
-    paths = paper.save_figure(paper.fig3(same, shapes3, FIG3_ROWS), out / "fig3")
-    paths += paper.save_figure(paper.fig4(opp, shapes4, FIG4_ROWS), out / "fig4")
-    paths += paper.save_figure(paper.fig5(shapes5, PAPER_M0, plan.fig5_sp), out / "fig5")
-    paths += paper.save_figure(paper.fig6(thrust), out / "fig6")
-    return paths
+    if name == "fig3":
+        fig = paper.fig3(*tables, FIG3_ROWS)
+    elif name == "fig4":
+        fig = paper.fig4(*tables, FIG4_ROWS)
+    elif name == "fig5":
+        fig = paper.fig5(*tables, PAPER_M0, plan.fig5_sp)
+    else:
+        fig = paper.fig6(*tables)
+    return paper.save_figure(fig, out / name)
 
 
 def write_explorer_page(out: Path, plan: Plan, coarse) -> Path:
@@ -35,49 +47,43 @@ def write_explorer_page(out: Path, plan: Plan, coarse) -> Path:
     return write_explorer(ds, out / "explorer.html", title=title)
 
 
-def _figures_job(args: tuple) -> list[Path]:
-    return draw_figures(*args)
+def _figure_job(args: tuple) -> list[Path]:
+    out, plan, name, keys, tables = args
+    return draw_figure(out, plan, name, *(tables[k] for k in keys))
 
 
 def _explorer_job(args: tuple) -> Path:
     return write_explorer_page(*args)
 
 
+def movie_jobs(out: Path, quick: bool) -> tuple[list[tuple], str]:
+    """ESI Movies 1-4 as jobs ``(fn, arg)`` for :func:`~magfil.reproduce.runs.call`, and why
+    there are none (if the movie module cannot be imported)."""
+    try:
+        from ..figures.movies import paper_movie_jobs, render_paper_movie
+    except ImportError as exc:  # the movie module is optional at run time
+        return [], f"not made: {exc}"
+    return [(render_paper_movie, job) for job in paper_movie_jobs(out / "movies", quick=quick)], ""
+
+
 def draw_outputs(
-    runs: Runs,
-    out: Path,
-    tables: dict[str, Any],
-    coarse,
-    movies: bool,
-    quick: bool,
-    extra: list[tuple] = (),
-) -> tuple[list[Path], str, Path | None, list]:
-    """Movies (if asked for), figures and explorer (if the plan has one), as one batch.
+    runs: Runs, out: Path, tables: dict[str, Any], coarse, extra: list[tuple] = ()
+) -> tuple[list[Path], Path | None, list]:
+    """The four figures and the explorer (if the plan has one), as one batch.
 
     ``tables`` holds ``same, opp, shapes3, shapes4, shapes5, thrust``; ``extra`` are more
-    jobs ``(fn, arg)`` to run in the same batch (the numerical checks). Returns the movie
-    files, why there are none (if so), the explorer page (or ``None``) and the results of
-    ``extra``.
+    jobs ``(fn, arg)`` to run in the same batch, submitted first (the numerical checks, the
+    longest jobs). Returns the figure files, the explorer page (or ``None``) and the results
+    of ``extra``.
     """
     plan = runs.plan
-    jobs: list[tuple] = []
-    note = ""
-    if movies:
-        try:
-            from ..figures.movies import paper_movie_jobs, render_paper_movie
-        except ImportError as exc:  # the movie module is optional at run time
-            note = f"not made: {exc}"
-        else:
-            jobs += [(render_paper_movie, job) for job in paper_movie_jobs(out / "movies", quick=quick)]
-    n_movies = len(jobs)
-    n_extra = len(extra)
-    jobs = jobs[:n_movies] + list(extra)  # the long jobs first: both workers stay busy to the end
-    order = ("same", "opp", "shapes3", "shapes4", "shapes5", "thrust")
-    jobs.append((_figures_job, (out, plan, *(tables[k] for k in order))))
+    jobs = list(extra)
+    for name, keys in FIGURE_TABLES.items():  # each figure gets only the tables it draws
+        jobs.append((_figure_job, (out, plan, name, keys, {k: tables[k] for k in keys})))
     if plan.explorer:
         jobs.append((_explorer_job, (out, plan, coarse)))
     res = runs.map(call, jobs)
-    movie_paths = [p for paths in res[:n_movies] for p in paths]
-    extra_res = res[n_movies : n_movies + n_extra]
-    explorer = res[n_movies + n_extra + 1] if plan.explorer else None
-    return movie_paths, note, explorer, extra_res
+    n = len(extra)
+    figures = [p for paths in res[n : n + len(FIGURE_TABLES)] for p in paths]
+    explorer = res[-1] if plan.explorer else None
+    return figures, explorer, res[:n]

@@ -10,7 +10,7 @@ from pathlib import Path
 from .checks import apply_checks, check_tasks
 from .claims import evaluate
 from .evidence import Evidence
-from .figures import draw_outputs
+from .figures import draw_outputs, movie_jobs
 from .plan import FIG3_ROWS, FIG4_ROWS, FULL, PAPER_M0, QUICK, Plan
 from .report import command_line, write_report
 from .runs import Runs, curves, cycle_run, extra_runs, stiff_table, write
@@ -53,41 +53,64 @@ def reproduce(
         timings[name] = time.perf_counter() - t0
         print(f"[reproduce] {name}: {timings[name]:.1f} s", file=sys.stderr, flush=True)
 
-    runs = Runs(out, plan, workers)
-    try:
-        with timed("Figs. 3-4 sweeps"):
+    shape_cases = [
+        ([(m0, sp) for m0, sps in FIG3_ROWS for sp in sps], "same"),
+        ([(m0, sp) for m0, sps in FIG4_ROWS for sp in sps], "opposite"),
+        ([(m0, sp) for m0 in PAPER_M0 for sp in plan.fig5_sp], "opposite"),
+    ]
+    movies, movie_note = movie_jobs(out, quick) if movies and plan.movies else ([], "")
+
+    def the_curves():
+        # Figs. 3(a)-4(a), then at once the numerical checks that the curves alone ask for.
+        with timed("Figs. 3-4 sweeps and refinement"):
             same, opp, coarse = curves(runs)
             write(same, out / "fig3a.nc")
             write(opp, out / "fig4a.nc")
-        with timed("shape, thrust and mirror runs"):
-            shape_cases = [
-                ([(m0, sp) for m0, sps in FIG3_ROWS for sp in sps], "same"),
-                ([(m0, sp) for m0, sps in FIG4_ROWS for sp in sps], "opposite"),
-                ([(m0, sp) for m0 in PAPER_M0 for sp in plan.fig5_sp], "opposite"),
-            ]
-            (shapes3, shapes4, shapes5), thrust, mirror = extra_runs(runs, shape_cases)
-            for ds, name in ((shapes3, "fig3_shapes"), (shapes4, "fig4_shapes"), (shapes5, "fig5_shapes")):
+        with timed("checks known from the curves"):
+            early = evaluate(Evidence(same, opp, *(None,) * 6))  # the other claims are n/a here
+            points, tasks = check_tasks(plan, early)
+            checked = dict(zip(map(repr, tasks), runs.map(cycle_run, tasks), strict=True))
+        return same, opp, coarse, checked
+
+    def the_other_runs():
+        # Independent of the curves: runs beside them, the movies (the longest jobs) first.
+        with timed("movies, shape, thrust and mirror runs"):
+            shapes, thrust, mirror, movie_res = extra_runs(runs, shape_cases, movies)
+            for ds, name in zip(shapes, ("fig3_shapes", "fig4_shapes", "fig5_shapes"), strict=True):
                 write(ds, out / f"{name}.nc")
             write(thrust, out / "fig6.nc")
             write(mirror, out / "checks.nc")
+        return shapes, thrust, mirror, [p for paths in movie_res for p in paths]
+
+    def the_stiff_runs():
         with timed("stiff-limit runs"):
             stiff = stiff_table(runs)
             write(stiff, out / "stiff.nc")
+        return stiff
+
+    start = time.perf_counter()
+    runs = Runs(out, plan, workers)
+    try:
+        (same, opp, coarse, checked), (shapes, thrust, mirror, movie_paths), stiff = runs.together(
+            the_curves, the_other_runs, the_stiff_runs
+        )
+        shapes3, shapes4, shapes5 = shapes
         claims = evaluate(Evidence(same, opp, shapes3, shapes4, shapes5, thrust, mirror, stiff))
-        points, checks = check_tasks(plan, claims)
-        # The numerical checks of the claims that do not hold run beside the drawing.
-        with timed("checks, movies, figures and explorer"):
+        points, tasks = check_tasks(plan, claims)
+        missing = [t for t in tasks if repr(t) not in checked]  # probes only the other tables name
+        # The remaining checks run beside the drawing.
+        with timed("figures, explorer and remaining checks"):
             tables = dict(
                 same=same, opp=opp, shapes3=shapes3, shapes4=shapes4, shapes5=shapes5, thrust=thrust
             )
-            movie_paths, movie_note, explorer, checked = draw_outputs(
-                runs, out, tables, coarse, movies and plan.movies, quick, [(cycle_run, t) for t in checks]
-            )
-            diagnostics = apply_checks(plan, claims, points, checked)
+            _, explorer, res = draw_outputs(runs, out, tables, coarse, [(cycle_run, t) for t in missing])
+            checked |= dict(zip(map(repr, missing), res, strict=True))
+            diagnostics = apply_checks(plan, claims, points, [checked[repr(t)] for t in tasks])
     finally:
         runs.close()
+    total = time.perf_counter() - start
     report = write_report(
-        out, plan, claims, diagnostics, opp, timings, command, movie_paths, movie_note, explorer
+        out, plan, claims, diagnostics, opp, timings, command, movie_paths, movie_note, explorer, total
     )
-    print(f"[reproduce] total {sum(timings.values()):.0f} s -> {report}", file=sys.stderr, flush=True)
+    print(f"[reproduce] total {total:.0f} s -> {report}", file=sys.stderr, flush=True)
     return report

@@ -35,12 +35,17 @@ def write_report(
     movie_paths,
     movie_note: str,
     explorer: Path | None = None,
+    total: float | None = None,
 ) -> Path:
-    """Write ``REPRODUCTION.md`` and ``claims.json`` into ``out``; returns the report's path."""
+    """Write ``REPRODUCTION.md`` and ``claims.json`` into ``out``; returns the report's path.
+
+    ``timings`` are the stages' wall times; they may overlap (stages run side by side), so
+    ``total`` is the wall time of the whole (by default their sum).
+    """
     n_ok = sum(c.verdict == "✓" for c in claims)
     n_partly = sum(c.verdict == "partly" for c in claims)
     n_no = sum(c.verdict == "✗" for c in claims)
-    total = sum(timings.values())
+    total = sum(timings.values()) if total is None else total
     lines = [
         "# Reproduction of Gürbüz, Qin, Abbott & Pak, Soft Matter 19, 7100 (2023)",
         "",
@@ -53,7 +58,7 @@ def write_report(
         f"- plan: **{plan.name}**: N = {plan.n_links} links, {len(plan.sp_grid)} coarse Sp values in "
         f"[{min(plan.sp_grid):g}, {max(plan.sp_grid):g}] per curve plus refinements, {plan.periods} periods, "
         f"D from cycle {plan.periods - 1} → {plan.periods} (seed: N = 100, after t = 24 T)",
-        f"- total wall time: **{total:.0f} s** ("
+        f"- total wall time: **{total:.0f} s** (stages, side by side: "
         + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
         + ")",
         f"- claims: {n_ok} ✓, {n_partly} partly, {n_no} ✗ of {len(claims)}",

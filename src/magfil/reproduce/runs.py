@@ -15,7 +15,10 @@ the shapes are those of the 10th cycle, drawn where they are (at the end of the 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -26,7 +29,7 @@ from .._version import __version__
 from ..observables import classify_mode, heading, shape_metrics
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, simulate
-from ..sweep import Backend, SweepConfig, local_backend, map_ordered, run_sweep
+from ..sweep import Backend, ExecutorBackend, SweepConfig, local_backend, map_ordered, run_sweep
 from ..sweep.store import write_dataset
 from .plan import MIRROR_M0, PAPER_M0, REFINE_OPPOSITE_M0, REFINE_SAME_M0, STIFF_SOLVER, Plan
 
@@ -154,14 +157,42 @@ class Runs:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = self.dir / "points"
         self.plan = plan
-        self.backend: Backend = local_backend(workers, n_tasks=1 << 20)
+        self.backend: Backend = _process_backend(workers)
 
     def close(self) -> None:
         self.backend.close()
 
-    def map(self, fn, tasks: Sequence) -> list:
-        """``[fn(t) for t in tasks]`` on the shared backend, in order."""
-        return map_ordered(self.backend, fn, tasks)
+    def map(self, fn, tasks: Sequence, cost: Sequence[float] | None = None, dedupe: bool = False) -> list:
+        """``[fn(t) for t in tasks]`` on the shared backend, in order.
+
+        With ``dedupe``, equal tasks run once; tasks are equal when their ``repr`` is (for
+        tuples of numbers, strings and dicts): Fig. 6's amplitude and resolution checks share
+        points with its main curve. With ``cost`` (one estimate per task) the costliest are
+        submitted first, so that the batch does not end on one long task while the other
+        worker idles.
+        """
+        keys = [repr(t) for t in tasks] if dedupe else list(range(len(tasks)))
+        first = {k: i for i, k in reversed(list(enumerate(keys)))}
+        unique = sorted(first.values())
+        if cost is not None:
+            unique.sort(key=lambda i: -cost[i])  # stable: equal costs keep their order
+        done = dict(zip(unique, map_ordered(self.backend, fn, [tasks[i] for i in unique]), strict=True))
+        return [done[first[k]] for k in keys]
+
+    def together(self, *jobs: Callable[[], Any]) -> list:
+        """Call each job (a function of no arguments that runs its work on this backend) at once.
+
+        Each job runs in a thread of this process and submits its tasks to the shared
+        process pool, so independent stages (the curves and their refinement, the shape,
+        thrust and mirror runs, the movies) fill both workers together instead of each
+        stage ending in a tail that leaves a worker idle. On a serial backend the jobs run
+        one after another. Returns their results in order.
+        """
+        if not isinstance(self.backend, ExecutorBackend) or len(jobs) < 2:
+            return [job() for job in jobs]
+        with ThreadPoolExecutor(len(jobs), thread_name_prefix="reproduce") as pool:
+            futures = [pool.submit(job) for job in jobs]
+            return [f.result() for f in futures]
 
     def sweep(
         self,
@@ -188,6 +219,25 @@ class Runs:
             data["path"] = {k: [p[k] for p in path] for k in POINT_FIELDS}
         config = replace(SweepConfig.from_dict(data), store=self.store)
         return run_sweep(config, executor=self.backend, progress=False)
+
+
+START_WAIT = 0.2  # seconds each worker sleeps at start-up, so that all of them are forked
+
+
+def _process_backend(workers: int | None) -> Backend:
+    """``workers`` local processes (default: all cores), every one forked before any thread.
+
+    :meth:`Runs.together` submits from several threads, and a process pool forks its
+    workers as tasks arrive; a worker forked while another thread of this process holds a
+    lock (an import, a file) inherits it held and hangs (a ``--quick`` run did, in its
+    figure jobs). So each worker is started here, from this thread alone: one sleeping task
+    per worker, submitted at once, finds no idle worker and forks a new one.
+    """
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    backend = local_backend(workers, n_tasks=1 << 20)
+    if isinstance(backend, ExecutorBackend):
+        map_ordered(backend, time.sleep, [START_WAIT] * workers)
+    return backend
 
 
 # =========================================================================== the curves
@@ -444,16 +494,31 @@ def stiff_table(runs: Runs):
     return stiff
 
 
-def extra_runs(runs: Runs, shape_cases: Sequence[tuple[Sequence[tuple[float, float]], str]]):
+def run_cost(job: tuple) -> float:
+    """A rough cost of a :func:`call` job of the workers above: links × periods simulated."""
+    fn, arg = job
+    if fn is thrust_run:
+        return float(arg[2] * arg[3])
+    if fn in (shape_run, cycle_run):
+        return float(arg[0]["n_links"] * arg[1])
+    return 0.0
+
+
+def extra_runs(
+    runs: Runs,
+    shape_cases: Sequence[tuple[Sequence[tuple[float, float]], str]],
+    first: Sequence[tuple] = (),
+):
     """The shape panels, the thrust and the mirror runs, as one batch on the backend.
 
-    Returns ``(shape tables in the order of shape_cases, thrust table, mirror table)``.
+    ``first`` are more jobs ``(fn, arg)`` for the same batch, submitted before the others
+    (the movies, the longest jobs of all). Returns ``(shape tables in the order of
+    shape_cases, thrust table, mirror table, results of first)``.
     """
     plan = runs.plan
-    jobs: list[tuple] = []
+    jobs: list[tuple] = list(first)
     for cases, polarity in shape_cases:
         jobs += [(shape_run, t) for t in shape_tasks(plan, cases, polarity)]
-    n_shapes = len(jobs)
     thrust = thrust_tasks(plan)
     jobs += [(thrust_run, t) for t in thrust]
     mirror = [
@@ -461,13 +526,15 @@ def extra_runs(runs: Runs, shape_cases: Sequence[tuple[Sequence[tuple[float, flo
         for pol, m0, sp in mirror_cases(plan)
     ]
     jobs += [(cycle_run, t) for t in mirror]
-    res = runs.map(call, jobs)
+    cost = [float("inf")] * len(first) + [run_cost(j) for j in jobs[len(first) :]]
+    res = runs.map(call, jobs, cost=cost, dedupe=True)
+    first_res, res = res[: len(first)], res[len(first) :]
     tables, k = [], 0
     for cases, polarity in shape_cases:
         tables.append(shape_table(plan, cases, polarity, res[k : k + len(cases)]))
         k += len(cases)
-    thrust_ds = thrust_table(plan, res[n_shapes : n_shapes + len(thrust)])
-    return tables, thrust_ds, mirror_table(plan, res[n_shapes + len(thrust) :])
+    thrust_ds = thrust_table(plan, res[k : k + len(thrust)])
+    return tables, thrust_ds, mirror_table(plan, res[k + len(thrust) :]), first_res
 
 
 def call(job: tuple) -> Any:
