@@ -83,18 +83,20 @@ def grid(start: float, stop: float, step: float) -> tuple[float, ...]:
     return tuple(float(round(start + i * step, 6)) for i in range(n + 1))
 
 
-# The full plan samples each curve every 0.25 in Sp (the explorer's grid, whose points it
-# shares) and puts its points where they matter: around each optimum and minimum, and inside
-# every bracket of a sign or mode change, three levels deep (to 0.25 / 216 ~ 0.001 in Sp:
-# the backward minimum lies next to a mode change, and two levels leave it 2 % shallow).
-# M0 = 0 is computed once for both polarities (it has no left magnet).
+# The full plan samples each curve every 0.25 in Sp up to Sp = 3.5 and every 0.5 beyond (the
+# explorer's grid, whose points it shares: past Sp = 3.5 every curve is smooth and in one
+# mode, decaying or horseshoe), then puts its points where they matter. Every bracket of a
+# sign or mode change is bisected eight times (to 0.25 / 256 ~ 0.001 in Sp: the backward
+# minimum lies next to a mode change, and a coarser bracket leaves it 2 % shallow); every
+# optimum and minimum is closed in on over the first four levels (to 0.25 / 16). M0 = 0 is
+# computed once for both polarities (it has no left magnet).
 FULL = Plan(
     name="full",
     n_links=100,
-    sp_grid=grid(0.5, 6.0, 0.25),
-    refine_points=5,
-    refine_levels=3,
-    refine_extrema_levels=3,
+    sp_grid=grid(0.5, 3.5, 0.25) + grid(4.0, 6.0, 0.5),
+    refine_points=1,
+    refine_levels=8,
+    refine_extrema_levels=4,
     fig5_sp=(1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0),
     thrust_sp=grid(0.5, 10.0, 0.25),
     thrust_conv_sp=(2.0, 4.0, 6.0),
@@ -109,10 +111,10 @@ FULL = Plan(
 QUICK = Plan(
     name="quick",
     n_links=50,
-    sp_grid=tuple(sorted(set(grid(0.5, 6.0, 0.5)) | {1.2, 1.8, 2.3})),
-    refine_points=3,
-    refine_levels=2,
-    refine_extrema_levels=1,
+    sp_grid=tuple(sorted(set(grid(0.5, 3.0, 0.5)) | {1.2, 1.8, 2.3, 4.0, 5.0, 6.0})),
+    refine_points=1,
+    refine_levels=4,
+    refine_extrema_levels=2,
     fig5_sp=(1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0),
     thrust_sp=grid(0.5, 10.0, 0.75),
     thrust_conv_sp=(2.0, 4.0),

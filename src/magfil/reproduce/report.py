@@ -96,8 +96,8 @@ def write_report(
         table_md(rows, ["M0", "mode", "from Sp ≈", "to Sp ≈", "sampled Sp"]),
         "",
         "Boundaries are half-way between the last sample of one mode and the first of the next; "
-        f"brackets of every sign or mode change were refined {plan.refine_levels} time(s) with "
-        f"{plan.refine_points} points each. Mode criterion: `magfil.observables` (horseshoe when "
+        f"brackets of every sign or mode change were refined over {plan.refine_levels} level(s) of "
+        f"{plan.refine_points} point(s) each. Mode criterion: `magfil.observables` (horseshoe when "
         "<cos(θ_N − θ_1)> < 0 over the last cycle; stationary when |D| < 1e-4).",
         "",
         "## Numerical checks of the claims that do not hold",

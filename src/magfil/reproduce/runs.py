@@ -332,24 +332,27 @@ def _coarse(runs: Runs):
 def curves(runs: Runs):
     """Figs. 3(a) and 4(a): the coarse grid of both polarities, then the refinements.
 
-    The coarse grid keeps each point's gait (it is also the explorer's grid); the optimum of
-    every same-polarity curve and the first level of brackets of the opposite polarity run
-    together, then each further level of brackets. Returns ``(same, opposite, coarse)``:
+    The coarse grid keeps each point's gait (it is also the explorer's grid). Each level of
+    refinement puts ``plan.refine_points`` points inside every bracket of a sign or mode
+    change of the opposite polarity (one point: bisection, so that the points go where the
+    mode changes) and, for the first ``plan.refine_extrema_levels`` levels, the same number
+    on each side of every curve's extrema (the same-polarity optima, the opposite-polarity
+    forward optimum and minimum), closing in on them. Returns ``(same, opposite, coarse)``:
     two curve tables and the coarse sweep dataset.
     """
     plan = runs.plan
     coarse = _coarse(runs)
     table = as_table(coarse, "coarse")
     same, opp = select(table, "same"), select(table, "opposite")
-    extra_same = _optimum_points(same, plan.refine_points)
     for level in range(1, plan.refine_levels + 1):
-        todo = _bracket_points(opp, plan.refine_points, level <= plan.refine_extrema_levels)
-        todo += extra_same if level == 1 else []
+        extrema = level <= plan.refine_extrema_levels
+        todo = _bracket_points(opp, plan.refine_points, extrema)
+        todo += _optimum_points(same, plan.refine_points) if extrema else []
         if not todo:
             break
         refined = as_table(runs.sweep(f"refine{level}", path=todo), f"refine-{level}")
-        if level == 1 and extra_same:
-            optimum = _restage(select(refined, "same"), "refine-optimum")
+        optimum = _restage(select(refined, "same"), "refine-optimum")
+        if optimum.sizes["point"]:
             same = concat([same, optimum])
             zero = optimum.isel(point=np.flatnonzero(optimum["m0_fraction"].values == 0.0))
             if zero.sizes["point"]:  # M0 = 0 serves both polarities (see _coarse)
@@ -369,9 +372,16 @@ def _restage(table, stage: str):
 # =========================================================================== other runs
 def shape_tasks(plan: Plan, cases: Sequence[tuple[float, float]], polarity: str) -> list[tuple]:
     """Tasks of :func:`shape_run` for ``cases`` ``(m0, sp)``."""
+    # M0 = 0 has no left magnet: its run is the same under either polarity (see _coarse), so
+    # it is one task for Figs. 3 and 5 alike.
     return [
         (
-            dict(sperm_number=sp, m0_fraction=m0, polarity=polarity, n_links=plan.n_links),
+            dict(
+                sperm_number=sp,
+                m0_fraction=m0,
+                polarity="same" if m0 == 0 else polarity,
+                n_links=plan.n_links,
+            ),
             plan.shape_periods,
             plan.shape_samples,
             plan.shape_instants,
