@@ -69,30 +69,30 @@ def reproduce(
         with timed("checks known from the curves"):
             early = evaluate(Evidence(same, opp, *(None,) * 6))  # the other claims are n/a here
             points, tasks = check_tasks(plan, early)
-            checked = dict(zip(map(repr, tasks), runs.map(cycle_run, tasks), strict=True))
+            cost = [t[0]["n_links"] * t[1] for t in tasks]  # the finer resolution first
+            checked = dict(zip(map(repr, tasks), runs.map(cycle_run, tasks, cost=cost), strict=True))
         return same, opp, coarse, checked
 
     def the_other_runs():
-        # Independent of the curves: runs beside them, the movies (the longest jobs) first.
+        # Independent of the curves: beside them, the stiff-limit sweep, then the movies
+        # (the longest jobs) first with the shape, thrust and mirror runs.
+        side = runs.beside()
+        with timed("stiff-limit runs"):
+            stiff = stiff_table(side)
+            write(stiff, out / "stiff.nc")
         with timed("movies, shape, thrust and mirror runs"):
-            shapes, thrust, mirror, movie_res = extra_runs(runs, shape_cases, movies)
+            shapes, thrust, mirror, movie_res = extra_runs(side, shape_cases, movies)
             for ds, name in zip(shapes, ("fig3_shapes", "fig4_shapes", "fig5_shapes"), strict=True):
                 write(ds, out / f"{name}.nc")
             write(thrust, out / "fig6.nc")
             write(mirror, out / "checks.nc")
-        return shapes, thrust, mirror, [p for paths in movie_res for p in paths]
-
-    def the_stiff_runs():
-        with timed("stiff-limit runs"):
-            stiff = stiff_table(runs)
-            write(stiff, out / "stiff.nc")
-        return stiff
+        return shapes, thrust, mirror, stiff, [p for paths in movie_res for p in paths]
 
     start = time.perf_counter()
     runs = Runs(out, plan, workers)
     try:
-        (same, opp, coarse, checked), (shapes, thrust, mirror, movie_paths), stiff = runs.together(
-            the_curves, the_other_runs, the_stiff_runs
+        (same, opp, coarse, checked), (shapes, thrust, mirror, stiff, movie_paths) = runs.together(
+            the_curves, the_other_runs
         )
         shapes3, shapes4, shapes5 = shapes
         claims = evaluate(Evidence(same, opp, shapes3, shapes4, shapes5, thrust, mirror, stiff))

@@ -15,6 +15,7 @@ the shapes are those of the 10th cycle, drawn where they are (at the end of the 
 
 from __future__ import annotations
 
+import copy
 import os
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -157,7 +158,8 @@ class Runs:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = self.dir / "points"
         self.plan = plan
-        self.backend: Backend = _process_backend(workers)
+        self.workers = (os.cpu_count() or 1) if workers is None else workers
+        self.backend: Backend = _process_backend(self.workers)
 
     def close(self) -> None:
         self.backend.close()
@@ -194,6 +196,21 @@ class Runs:
             futures = [pool.submit(job) for job in jobs]
             return [f.result() for f in futures]
 
+    def beside(self) -> Runs:
+        """This runner on the same pool with a narrower window, for work beside the curves.
+
+        The pool starts tasks in the order they arrive. The curves' refinement is a chain of
+        levels, each waiting for the one before: if it shared the queue equally it would be
+        left finishing alone at the end. Through this view a stage keeps at most one task
+        per worker queued, so the chain holds the larger share of the queue while it runs,
+        and the other stages still fill both workers while it waits between levels.
+        """
+        if not isinstance(self.backend, ExecutorBackend):
+            return self
+        view = copy.copy(self)
+        view.backend = ExecutorBackend(self.backend.executor, max_in_flight=self.workers)
+        return view
+
     def sweep(
         self,
         name: str,
@@ -224,8 +241,8 @@ class Runs:
 START_WAIT = 0.2  # seconds each worker sleeps at start-up, so that all of them are forked
 
 
-def _process_backend(workers: int | None) -> Backend:
-    """``workers`` local processes (default: all cores), every one forked before any thread.
+def _process_backend(workers: int) -> Backend:
+    """``workers`` local processes, every one forked before any thread.
 
     :meth:`Runs.together` submits from several threads, and a process pool forks its
     workers as tasks arrive; a worker forked while another thread of this process holds a
@@ -233,7 +250,6 @@ def _process_backend(workers: int | None) -> Backend:
     figure jobs). So each worker is started here, from this thread alone: one sleeping task
     per worker, submitted at once, finds no idle worker and forks a new one.
     """
-    workers = (os.cpu_count() or 1) if workers is None else workers
     backend = local_backend(workers, n_tasks=1 << 20)
     if isinstance(backend, ExecutorBackend):
         map_ordered(backend, time.sleep, [START_WAIT] * workers)
