@@ -207,3 +207,35 @@ def test_without_a_left_magnet_polarity_means_nothing():
         FilamentParams(sperm_number=2.5, m0_fraction=0.05, polarity="opposite", n_links=10), periods=2
     )
     assert not (flipped.states == runs[1].states).all()
+
+
+def test_runs_map_runs_equal_tasks_once_costliest_first_and_keeps_the_order(tmp_path):
+    from magfil.reproduce.runs import Runs
+
+    runs = Runs(tmp_path, TINY, workers=1)
+    calls = []
+
+    def fn(t):
+        calls.append(t)
+        return 10 * t
+
+    assert runs.map(fn, [3, 1, 3, 2, 1], cost=[1, 5, 1, 2, 5], dedupe=True) == [30, 10, 30, 20, 10]
+    assert calls == [1, 2, 3]  # each distinct task once, the costliest first
+    calls.clear()
+    assert runs.map(fn, [3, 3]) == [30, 30] and calls == [3, 3]  # no dedupe unless asked
+
+
+def test_side_stages_share_the_pool_with_a_narrower_window(tmp_path):
+    from magfil.reproduce.runs import Runs
+
+    runs = Runs(tmp_path, TINY, workers=2)
+    try:
+        side = runs.beside()
+        assert side.backend.executor is runs.backend.executor
+        assert side.backend.max_in_flight < runs.backend.max_in_flight and not side.backend.owns
+        assert runs.together(lambda: side.map(abs, [-1, -2, 3]), lambda: runs.map(abs, [-4])) == [
+            [1, 2, 3],
+            [4],
+        ]
+    finally:
+        runs.close()
