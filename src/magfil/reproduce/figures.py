@@ -66,24 +66,30 @@ def movie_jobs(out: Path, quick: bool) -> tuple[list[tuple], str]:
     return [(render_paper_movie, job) for job in paper_movie_jobs(out / "movies", quick=quick)], ""
 
 
-def draw_outputs(
-    runs: Runs, out: Path, tables: dict[str, Any], coarse, extra: list[tuple] = ()
-) -> tuple[list[Path], Path | None, list]:
-    """The four figures and the explorer (if the plan has one), as one batch.
+def figure_jobs(out: Path, plan: Plan, tables: dict[str, Any], names) -> list[tuple]:
+    """Jobs ``(fn, arg)`` drawing the figures ``names`` (of :data:`FIGURE_TABLES`) from ``tables``."""
+    return [
+        (_figure_job, (out, plan, name, FIGURE_TABLES[name], {k: tables[k] for k in FIGURE_TABLES[name]}))
+        for name in names
+    ]
 
-    ``tables`` holds ``same, opp, shapes3, shapes4, shapes5, thrust``; ``extra`` are more
-    jobs ``(fn, arg)`` to run in the same batch, submitted first (the numerical checks, the
-    longest jobs). Returns the figure files, the explorer page (or ``None``) and the results
-    of ``extra``.
+
+def draw_outputs(
+    runs: Runs, out: Path, tables: dict[str, Any], coarse, extra: list[tuple] = (), names=tuple(FIGURE_TABLES)
+) -> tuple[list[Path], Path | None, list]:
+    """The figures ``names`` (default: all four) and the explorer (if the plan has one), as one batch.
+
+    ``tables`` holds the tables of those figures (``same, opp, shapes3, shapes4, shapes5,
+    thrust``); ``extra`` are more jobs ``(fn, arg)`` to run in the same batch, submitted
+    first (the numerical checks, the longest jobs). Returns the figure files, the explorer
+    page (or ``None``) and the results of ``extra``.
     """
     plan = runs.plan
-    jobs = list(extra)
-    for name, keys in FIGURE_TABLES.items():  # each figure gets only the tables it draws
-        jobs.append((_figure_job, (out, plan, name, keys, {k: tables[k] for k in keys})))
+    jobs = list(extra) + figure_jobs(out, plan, tables, names)
     if plan.explorer:
         jobs.append((_explorer_job, (out, plan, coarse)))
     res = runs.map(call, jobs)
     n = len(extra)
-    figures = [p for paths in res[n : n + len(FIGURE_TABLES)] for p in paths]
+    figures = [p for paths in res[n : n + len(names)] for p in paths]
     explorer = res[-1] if plan.explorer else None
     return figures, explorer, res[:n]

@@ -10,10 +10,10 @@ from pathlib import Path
 from .checks import apply_checks, check_tasks
 from .claims import evaluate
 from .evidence import Evidence
-from .figures import draw_outputs, movie_jobs
+from .figures import draw_outputs, figure_jobs, movie_jobs
 from .plan import FIG3_ROWS, FIG4_ROWS, FULL, PAPER_M0, QUICK, Plan
 from .report import command_line, write_report
-from .runs import Runs, curves, cycle_run, extra_runs, stiff_table, write
+from .runs import Runs, call, curves, cycle_run, extra_runs, stiff_table, write
 
 
 def reproduce(
@@ -86,6 +86,8 @@ def reproduce(
                 write(ds, out / f"{name}.nc")
             write(thrust, out / "fig6.nc")
             write(mirror, out / "checks.nc")
+        with timed("Figs. 5 and 6"):  # they need no curve: drawn while the refinement goes on
+            side.map(call, figure_jobs(out, plan, dict(shapes5=shapes[2], thrust=thrust), ("fig5", "fig6")))
         return shapes, thrust, mirror, stiff, [p for paths in movie_res for p in paths]
 
     start = time.perf_counter()
@@ -99,11 +101,10 @@ def reproduce(
         points, tasks = check_tasks(plan, claims)
         missing = [t for t in tasks if repr(t) not in checked]  # probes only the other tables name
         # The remaining checks run beside the drawing.
-        with timed("figures, explorer and remaining checks"):
-            tables = dict(
-                same=same, opp=opp, shapes3=shapes3, shapes4=shapes4, shapes5=shapes5, thrust=thrust
-            )
-            _, explorer, res = draw_outputs(runs, out, tables, coarse, [(cycle_run, t) for t in missing])
+        with timed("Figs. 3-4, explorer and remaining checks"):
+            tables = dict(same=same, opp=opp, shapes3=shapes3, shapes4=shapes4)
+            checks = [(cycle_run, t) for t in missing]
+            _, explorer, res = draw_outputs(runs, out, tables, coarse, checks, names=("fig3", "fig4"))
             checked |= dict(zip(map(repr, missing), res, strict=True))
             diagnostics = apply_checks(plan, claims, points, [checked[repr(t)] for t in tasks])
     finally:
