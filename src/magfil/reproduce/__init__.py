@@ -17,6 +17,7 @@ The package, in the order the work flows:
 
 * :mod:`~magfil.reproduce.plan` - what is sampled (:class:`Plan`, :data:`FULL`, :data:`QUICK`);
 * :mod:`~magfil.reproduce.runs` - the runs, on one backend and one point store;
+* :mod:`~magfil.reproduce.refine` - the curves: coarse grid, bisection where the mode changes;
 * :mod:`~magfil.reproduce.evidence` and :mod:`~magfil.reproduce.quantities` - what is read
   off the runs for each claim;
 * :mod:`~magfil.reproduce.claims` - the claims as a declarative table with verdict rules;

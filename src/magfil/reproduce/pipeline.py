@@ -12,8 +12,9 @@ from .claims import evaluate
 from .evidence import Evidence
 from .figures import draw_outputs, figure_jobs, movie_jobs
 from .plan import FIG3_ROWS, FIG4_ROWS, FULL, PAPER_M0, QUICK, Plan
+from .refine import curves
 from .report import command_line, write_report
-from .runs import Runs, call, curves, cycle_run, extra_runs, stiff_table, write
+from .runs import Runs, call, cycle_run, extra_runs, stiff_table, write
 
 
 def reproduce(
@@ -27,7 +28,7 @@ def reproduce(
         Output folder (created). Points are stored in ``out/sweeps/points``, so calling again
         after an interruption resumes instead of recomputing.
     quick
-        Coarser grids (N = 50, ~15 Sp values per curve), the same figures and report.
+        Coarser grids (N = 50, 12 coarse Sp values per curve), the same figures and report.
     workers
         Local processes (default: all cores).
     movies
