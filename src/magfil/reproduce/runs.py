@@ -15,7 +15,11 @@ the shapes are those of the 10th cycle, drawn where they are (at the end of the 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import copy
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -26,9 +30,9 @@ from .._version import __version__
 from ..observables import classify_mode, heading, shape_metrics
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, simulate
-from ..sweep import Backend, SweepConfig, local_backend, map_ordered, run_sweep
+from ..sweep import Backend, ExecutorBackend, SweepConfig, local_backend, map_ordered, run_sweep
 from ..sweep.store import write_dataset
-from .plan import MIRROR_M0, PAPER_M0, REFINE_OPPOSITE_M0, REFINE_SAME_M0, STIFF_SOLVER, Plan
+from .plan import MIRROR_M0, REFINE_OPPOSITE_M0, STIFF_SOLVER, Plan
 
 TABLE_VARIABLES = ("D", "mode", "status", "wall_seconds")
 POINT_FIELDS = ("polarity", "m0_fraction", "sperm_number")
@@ -154,14 +158,58 @@ class Runs:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.store = self.dir / "points"
         self.plan = plan
-        self.backend: Backend = local_backend(workers, n_tasks=1 << 20)
+        self.workers = (os.cpu_count() or 1) if workers is None else workers
+        self.backend: Backend = _process_backend(self.workers)
 
     def close(self) -> None:
         self.backend.close()
 
-    def map(self, fn, tasks: Sequence) -> list:
-        """``[fn(t) for t in tasks]`` on the shared backend, in order."""
-        return map_ordered(self.backend, fn, tasks)
+    def map(self, fn, tasks: Sequence, cost: Sequence[float] | None = None, dedupe: bool = False) -> list:
+        """``[fn(t) for t in tasks]`` on the shared backend, in order.
+
+        With ``dedupe``, equal tasks run once; tasks are equal when their ``repr`` is (for
+        tuples of numbers, strings and dicts): Fig. 6's amplitude and resolution checks share
+        points with its main curve. With ``cost`` (one estimate per task) the costliest are
+        submitted first, so that the batch does not end on one long task while the other
+        worker idles.
+        """
+        keys = [repr(t) for t in tasks] if dedupe else list(range(len(tasks)))
+        first = {k: i for i, k in reversed(list(enumerate(keys)))}
+        unique = sorted(first.values())
+        if cost is not None:
+            unique.sort(key=lambda i: -cost[i])  # stable: equal costs keep their order
+        done = dict(zip(unique, map_ordered(self.backend, fn, [tasks[i] for i in unique]), strict=True))
+        return [done[first[k]] for k in keys]
+
+    def together(self, *jobs: Callable[[], Any]) -> list:
+        """Call each job (a function of no arguments that runs its work on this backend) at once.
+
+        Each job runs in a thread of this process and submits its tasks to the shared
+        process pool, so independent stages (the curves and their refinement, the shape,
+        thrust and mirror runs, the movies) fill both workers together instead of each
+        stage ending in a tail that leaves a worker idle. On a serial backend the jobs run
+        one after another. Returns their results in order.
+        """
+        if not isinstance(self.backend, ExecutorBackend) or len(jobs) < 2:
+            return [job() for job in jobs]
+        with ThreadPoolExecutor(len(jobs), thread_name_prefix="reproduce") as pool:
+            futures = [pool.submit(job) for job in jobs]
+            return [f.result() for f in futures]
+
+    def beside(self) -> Runs:
+        """This runner on the same pool with a narrower window, for work beside the curves.
+
+        The pool starts tasks in the order they arrive. The curves' refinement is a chain of
+        levels, each waiting for the one before: if it shared the queue equally it would be
+        left finishing alone at the end. Through this view a stage keeps at most one task
+        per worker queued, so the chain holds the larger share of the queue while it runs,
+        and the other stages still fill both workers while it waits between levels.
+        """
+        if not isinstance(self.backend, ExecutorBackend):
+            return self
+        view = copy.copy(self)
+        view.backend = ExecutorBackend(self.backend.executor, max_in_flight=self.workers)
+        return view
 
     def sweep(
         self,
@@ -190,138 +238,37 @@ class Runs:
         return run_sweep(config, executor=self.backend, progress=False)
 
 
-# =========================================================================== the curves
-def new_points(candidates: Iterable[float], existing: np.ndarray) -> list[float]:
-    """The candidates not yet sampled (to 1e-6), rounded to 5 decimals, sorted."""
-    out: list[float] = []
-    for sp in candidates:
-        sp = float(round(sp, 5))
-        if sp > 0 and not np.isclose(existing, sp, atol=1e-6).any() and not np.isclose(out, sp).any():
-            out.append(sp)
-    return sorted(out)
+START_WAIT = 0.2  # seconds each worker sleeps at start-up, so that all of them are forked
 
 
-def brackets(sp: np.ndarray, D: np.ndarray, mode: np.ndarray) -> list[tuple[float, float]]:
-    """Adjacent samples between which the mode or the sign of ``D`` changes."""
-    out = []
-    for i in range(sp.size - 1):
-        if mode[i] != mode[i + 1] or np.sign(D[i]) != np.sign(D[i + 1]):
-            out.append((float(sp[i]), float(sp[i + 1])))
-    return out
+def _process_backend(workers: int) -> Backend:
+    """``workers`` local processes, every one forked before any thread.
 
-
-def around(sp: np.ndarray, i: int, k: int) -> list[float]:
-    """``k`` points on each side of sample ``i``, up to its neighbours."""
-    lo = sp[max(i - 1, 0)]
-    hi = sp[min(i + 1, sp.size - 1)]
-    return list(np.linspace(lo, sp[i], k + 2)[1:-1]) + list(np.linspace(sp[i], hi, k + 2)[1:-1])
-
-
-def _optimum_points(same, k: int) -> list[dict]:
-    """Fig. 3(a): a local grid around each same-polarity curve's optimum."""
-    out = []
-    for m0 in REFINE_SAME_M0:
-        sp, D, _ = curve(same, m0)
-        if sp.size >= 3:
-            out += [
-                dict(polarity="same", m0_fraction=m0, sperm_number=s)
-                for s in new_points(around(sp, int(np.argmax(D)), k), sp)
-            ]
-    return out
-
-
-def _bracket_points(opp, k: int, extrema: bool) -> list[dict]:
-    """Fig. 4(a): points inside every sign and mode change (and, if ``extrema``, around the extrema)."""
-    out = []
-    for m0 in REFINE_OPPOSITE_M0:
-        sp, D, mode = curve(opp, m0)
-        if sp.size < 3:
-            continue
-        cand: list[float] = []
-        for a, b in brackets(sp, D, mode):
-            cand += list(np.linspace(a, b, k + 2)[1:-1])
-        if extrema:
-            fwd = np.flatnonzero(mode == "forward")
-            if fwd.size:
-                cand += around(sp, int(fwd[np.argmax(D[fwd])]), k)
-            cand += around(sp, int(np.argmin(D)), k)
-        out += [dict(polarity="opposite", m0_fraction=m0, sperm_number=s) for s in new_points(cand, sp)]
-    return out
-
-
-def _coarse(runs: Runs):
-    """The coarse grid of both polarities, as one dataset ``(polarity, m0_fraction, sperm_number)``.
-
-    ``M0 = 0`` has no left magnet, so its polarity means nothing: its opposite-polarity
-    points are the same-polarity ones (bit for bit, ``tests/test_reproduce.py``), computed
-    once and entered under both polarities.
+    :meth:`Runs.together` submits from several threads, and a process pool forks its
+    workers as tasks arrive; a worker forked while another thread of this process holds a
+    lock (an import, a file) inherits it held and hangs (a ``--quick`` run did, in its
+    figure jobs). So each worker is started here, from this thread alone: one sleeping task
+    per worker, submitted at once, finds no idle worker and forks a new one.
     """
-    import xarray as xr
-
-    plan = runs.plan
-    sp = plan.sp_grid
-    same = runs.sweep(
-        "coarse-same",
-        grid={"polarity": ["same"], "m0_fraction": PAPER_M0, "sperm_number": sp},
-        shapes=plan.explorer,
-    )
-    magnets = [m for m in PAPER_M0 if m != 0.0]
-    opp = runs.sweep(
-        "coarse-opposite",
-        grid={"polarity": ["opposite"], "m0_fraction": magnets, "sperm_number": sp},
-        shapes=plan.explorer,
-    )
-    if 0.0 in PAPER_M0:
-        zero = same.sel(m0_fraction=[0.0]).assign_coords(polarity=np.array(["opposite"], dtype=object))
-        opp = xr.concat([zero, opp], dim="m0_fraction", data_vars="all", coords="different", compat="equals")
-    coarse = xr.concat([same, opp], dim="polarity", data_vars="all", coords="different", compat="equals")
-    coarse.attrs = dict(same.attrs)
-    return coarse
-
-
-def curves(runs: Runs):
-    """Figs. 3(a) and 4(a): the coarse grid of both polarities, then the refinements.
-
-    The coarse grid keeps each point's gait (it is also the explorer's grid); the optimum of
-    every same-polarity curve and the first level of brackets of the opposite polarity run
-    together, then each further level of brackets. Returns ``(same, opposite, coarse)``:
-    two curve tables and the coarse sweep dataset.
-    """
-    plan = runs.plan
-    coarse = _coarse(runs)
-    table = as_table(coarse, "coarse")
-    same, opp = select(table, "same"), select(table, "opposite")
-    extra_same = _optimum_points(same, plan.refine_points)
-    for level in range(1, plan.refine_levels + 1):
-        todo = _bracket_points(opp, plan.refine_points, level <= plan.refine_extrema_levels)
-        todo += extra_same if level == 1 else []
-        if not todo:
-            break
-        refined = as_table(runs.sweep(f"refine{level}", path=todo), f"refine-{level}")
-        if level == 1 and extra_same:
-            optimum = _restage(select(refined, "same"), "refine-optimum")
-            same = concat([same, optimum])
-            zero = optimum.isel(point=np.flatnonzero(optimum["m0_fraction"].values == 0.0))
-            if zero.sizes["point"]:  # M0 = 0 serves both polarities (see _coarse)
-                zero["polarity"] = ("point", np.full(zero.sizes["point"], "opposite"))
-                opp = concat([opp, zero])
-        if (refined["polarity"].values == "opposite").any():
-            opp = concat([opp, select(refined, "opposite")])
-    same.attrs["polarity"], opp.attrs["polarity"] = "same", "opposite"
-    return concat([same]), concat([opp]), coarse
-
-
-def _restage(table, stage: str):
-    table["stage"] = ("point", np.full(table.sizes["point"], stage))
-    return table
+    backend = local_backend(workers, n_tasks=1 << 20)
+    if isinstance(backend, ExecutorBackend):
+        map_ordered(backend, time.sleep, [START_WAIT] * workers)
+    return backend
 
 
 # =========================================================================== other runs
 def shape_tasks(plan: Plan, cases: Sequence[tuple[float, float]], polarity: str) -> list[tuple]:
     """Tasks of :func:`shape_run` for ``cases`` ``(m0, sp)``."""
+    # M0 = 0 has no left magnet: its run is the same under either polarity (see refine._coarse), so
+    # it is one task for Figs. 3 and 5 alike.
     return [
         (
-            dict(sperm_number=sp, m0_fraction=m0, polarity=polarity, n_links=plan.n_links),
+            dict(
+                sperm_number=sp,
+                m0_fraction=m0,
+                polarity="same" if m0 == 0 else polarity,
+                n_links=plan.n_links,
+            ),
             plan.shape_periods,
             plan.shape_samples,
             plan.shape_instants,
@@ -444,16 +391,31 @@ def stiff_table(runs: Runs):
     return stiff
 
 
-def extra_runs(runs: Runs, shape_cases: Sequence[tuple[Sequence[tuple[float, float]], str]]):
+def run_cost(job: tuple) -> float:
+    """A rough cost of a :func:`call` job of the workers above: links × periods simulated."""
+    fn, arg = job
+    if fn is thrust_run:
+        return float(arg[2] * arg[3])
+    if fn in (shape_run, cycle_run):
+        return float(arg[0]["n_links"] * arg[1])
+    return 0.0
+
+
+def extra_runs(
+    runs: Runs,
+    shape_cases: Sequence[tuple[Sequence[tuple[float, float]], str]],
+    first: Sequence[tuple] = (),
+):
     """The shape panels, the thrust and the mirror runs, as one batch on the backend.
 
-    Returns ``(shape tables in the order of shape_cases, thrust table, mirror table)``.
+    ``first`` are more jobs ``(fn, arg)`` for the same batch, submitted before the others
+    (the movies, the longest jobs of all). Returns ``(shape tables in the order of
+    shape_cases, thrust table, mirror table, results of first)``.
     """
     plan = runs.plan
-    jobs: list[tuple] = []
+    jobs: list[tuple] = list(first)
     for cases, polarity in shape_cases:
         jobs += [(shape_run, t) for t in shape_tasks(plan, cases, polarity)]
-    n_shapes = len(jobs)
     thrust = thrust_tasks(plan)
     jobs += [(thrust_run, t) for t in thrust]
     mirror = [
@@ -461,13 +423,15 @@ def extra_runs(runs: Runs, shape_cases: Sequence[tuple[Sequence[tuple[float, flo
         for pol, m0, sp in mirror_cases(plan)
     ]
     jobs += [(cycle_run, t) for t in mirror]
-    res = runs.map(call, jobs)
+    cost = [float("inf")] * len(first) + [run_cost(j) for j in jobs[len(first) :]]
+    res = runs.map(call, jobs, cost=cost, dedupe=True)
+    first_res, res = res[: len(first)], res[len(first) :]
     tables, k = [], 0
     for cases, polarity in shape_cases:
         tables.append(shape_table(plan, cases, polarity, res[k : k + len(cases)]))
         k += len(cases)
-    thrust_ds = thrust_table(plan, res[n_shapes : n_shapes + len(thrust)])
-    return tables, thrust_ds, mirror_table(plan, res[n_shapes + len(thrust) :])
+    thrust_ds = thrust_table(plan, res[k : k + len(thrust)])
+    return tables, thrust_ds, mirror_table(plan, res[k + len(thrust) :]), first_res
 
 
 def call(job: tuple) -> Any:
