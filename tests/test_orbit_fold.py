@@ -1,0 +1,95 @@
+"""Folds of periodic orbits and their two-parameter curves (magfil.orbit.fold).
+
+Truth: the normal form of the degenerate pitchfork, ``x' = mu x + lambda x^3 - x^5``, whose
+asymmetric equilibria fold at ``x^2 = lambda / 2``, ``mu = -lambda^2 / 4`` (closed form:
+``mu + lambda x^2 - x^4 = 0`` and its ``x``-derivative vanish together), a fold curve that
+ends tangentially on the pitchfork line ``mu = 0`` at ``lambda = 0``. It is driven as a
+``2 pi``-periodic system with a forced slaved mode and a neutral drift, so the fixed points
+of the period map are periodic orbits and the shooting sees a translation, as the filament's does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magfil import SolverOptions
+from magfil.errors import ComputationError
+from magfil.orbit import PeriodicSystem
+from magfil.orbit.continuation import Continuation, Family
+from magfil.orbit.fold import degenerate_end, locate_fold, trace_fold
+
+TIGHT = SolverOptions(rtol=1e-11, atol=1e-11)
+
+
+def normal_form(lam: float):
+    """``(z, x, y)``: ``z`` neutral, ``x`` the degenerate pitchfork, ``y`` a forced slaved mode."""
+
+    def system(mu: float) -> PeriodicSystem:
+        def rhs(t, s):
+            _, x, y = s
+            return np.array([x + y, mu * x + lam * x**3 - x**5, -y + x**2 + 0.5 * np.cos(t)])
+
+        def jac(t, s):
+            _, x, _ = s
+            return np.array([[0.0, 1.0, 1.0], [0.0, mu + 3 * lam * x**2 - 5 * x**4, 0.0], [0.0, 2 * x, -1.0]])
+
+        return PeriodicSystem(rhs, jac, 3, n_neutral=1)
+
+    return Continuation(Family(system, "mu"), options=TIGHT, tol=1e-10, method="dense")
+
+
+def exact_fold(lam: float) -> tuple[float, float]:
+    """``(x*, mu*)`` of the fold at ``lam > 0``."""
+    return np.sqrt(lam / 2), -(lam**2) / 4
+
+
+def orbit_y(x: float) -> float:
+    """``y(0)`` on the periodic orbit at constant ``x``: ``y' = -y + x^2 + cos(t) / 2``."""
+    return x**2 + 0.25  # the forced response 0.5 Re(e^{it} / (1 + i)) at t = 0
+
+
+def test_locate_fold_finds_the_closed_form_fold_from_a_poor_guess():
+    lam = 0.4
+    x_star, mu_star = exact_fold(lam)
+    # guess 6% off in x, 10% in mu, hyperplane normal 30 degrees off the true tangent
+    u0 = np.array([0.94 * x_star, orbit_y(x_star)])
+    fold = locate_fold(normal_form(lam), u0, 0.9 * mu_star, np.array([1.0, 0.6]), spacing=0.02)
+    assert abs(fold.parameter - mu_star) <= 1e-8
+    assert abs(fold.u[0] - x_star) <= 2e-3  # a is found to sqrt(2 tol / p''), p to tol
+    assert fold.error <= 1e-7
+    assert fold.curvature > 0  # the branch lies at mu > mu* (mu'' = 4 lambda along x)
+    # the tangent at the fold is the null vector of M - I: along x, with y slaved (dy = 2 x dx
+    # at equilibrium in the mean; the forced part does not move with x)
+    assert abs(fold.tangent[1] / fold.tangent[0] - 2 * x_star) <= 1e-2
+    assert fold.samples <= 10
+
+
+def test_trace_fold_follows_the_closed_form_curve_to_the_degenerate_pitchfork():
+    lams = [0.4, 0.3, 0.2, 0.1, 0.05]
+    x_star, mu_star = exact_fold(lams[0])
+    start = locate_fold(
+        normal_form(lams[0]), np.array([x_star, orbit_y(x_star)]), mu_star, np.array([1.0, 0.9])
+    )
+    curve = trace_fold(normal_form, lams, start)
+    assert curve.q == lams, curve.stop_reason
+    for lam, fold in zip(curve.q, curve.folds, strict=True):
+        x, mu = exact_fold(lam)
+        assert abs(fold.parameter - mu) <= 1e-8
+        assert abs(fold.u[0] - x) <= 3e-3
+    # where the fold curve meets the pitchfork line mu = 0: lambda* = 0 from x*^2 ~ lambda
+    amplitude = [abs(f.u[0]) for f in curve.folds]
+    q_star, spread = degenerate_end(curve.q, amplitude)
+    assert abs(q_star) <= 5e-3 and spread <= 1e-2
+    # ... and it meets it tangentially: mu* = -lambda^2 / 4 -> 0 quadratically
+    ratio = np.array(curve.p) / np.array(curve.q) ** 2
+    np.testing.assert_allclose(ratio, -0.25, atol=1e-5)
+
+
+def test_locate_fold_on_a_branch_without_a_fold_is_a_computation_error():
+    # lambda < 0: supercritical, x^2 = ... has no fold; p(a) = -lam x^2 + x^4 is monotone for x > 0
+    cont = normal_form(-0.2)
+    x = 0.5
+    mu = 0.2 * x**2 + x**4
+    with pytest.raises(ComputationError):
+        locate_fold(cont, np.array([x, orbit_y(x)]), mu, np.array([1.0, 1.0]), spacing=0.02, maxiter=8)
