@@ -5,11 +5,17 @@ Solves, for each case (polarity, M0) at Mn = 1, gamma = 2, N links: the periodic
 (magfil.orbit), from Sp = 1 upwards and from the gait that the straight start falls onto at
 Sp = 3.5 in both directions (if no branch so far passes through it), with their folds, branch points, period doublings and tori.
 
-Run: ``python docs/scripts/bifurcations.py [--links 10] [--cases opposite:0.05,same:0]``
-(about 4 minutes per case at N = 10 on one core; ``--plot-only`` redraws the figure from
-the branch files of an interrupted run). Prints the Markdown table of
-docs/bifurcations.md, writes each branch to ``--data`` (NetCDF) and the figure
-``docs/bifurcations.png``.
+Then the hysteresis test by time-stepping: ``simulate`` swept up and then down in Sp over
+the whole range (``--sweep-step``) and finely (``--fine-step``) across each pair of nearby
+bifurcations (a subcritical pitchfork and its fold), each run ``--periods`` periods from the
+previous run's final state; the sweeps are drawn on the branches (with an inset on the fine
+window) and the Sp where up and down disagree are printed.
+
+Run: ``python docs/scripts/bifurcations.py [--links 20] [--cases opposite:0.05,same:0]``
+(N = 10: ~4 minutes per case on one core; N = 20 with ``--method krylov``, the default:
+~10-20 minutes per case; ``--plot-only`` redraws the figure from the branch files of an
+interrupted run, without the sweeps). Prints the Markdown table of docs/bifurcations.md,
+writes each branch to ``--data`` (NetCDF) and the figure ``docs/bifurcations.png``.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from magfil import FilamentParams  # noqa: E402
+from magfil import FilamentParams, simulate  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
@@ -40,7 +46,7 @@ SWITCH_AMPLITUDE = 1e-2  # distance along the critical eigenvector of a switched
 MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
 
 
-def continue_case(polarity: str, m0: float, n: int, data: Path):
+def continue_case(polarity: str, m0: float, n: int, data: Path, method: str = "krylov"):
     """Branches of one case: from Sp = 1 up, off its branch points and period doublings,
     and from the straight start's gait at Sp = SECOND_START both ways."""
     base = FilamentParams(sperm_number=SP_RANGE[0], m0_fraction=m0, polarity=polarity, n_links=n)
@@ -48,7 +54,15 @@ def continue_case(polarity: str, m0: float, n: int, data: Path):
     runs = []
 
     def continuation() -> Continuation:
-        return Continuation(family, options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05, max_step=0.2)
+        scale = np.sqrt(n / 10)  # arclength in (theta, Sp): |theta| grows as sqrt(N)
+        return Continuation(
+            family,
+            options=ORBIT_OPTIONS,
+            tol=ORBIT_TOL,
+            step=0.05 * scale,
+            max_step=0.2 * scale,
+            method=method,
+        )
 
     def record(label: str, cont: Continuation, first, start: float) -> None:
         t0 = time.perf_counter()
@@ -81,6 +95,46 @@ def continue_case(polarity: str, m0: float, n: int, data: Path):
         from_orbit(SECOND_START, -1)
         from_orbit(SECOND_START, +1)
     return runs
+
+
+def sweep(polarity: str, m0: float, n: int, sps, periods: int):
+    """Time-stepping up then down the grid ``sps``, each run from the previous final state."""
+    base = FilamentParams(sperm_number=float(sps[0]), m0_fraction=m0, polarity=polarity, n_links=n)
+    state, rows = None, []
+    for direction, grid in (("up", sps), ("down", sps[::-1])):
+        for sp in grid:
+            run = simulate(
+                base.replace(sperm_number=float(sp)),
+                periods=periods,
+                samples_per_period=8,
+                initial_state=state,
+            )
+            state = run.states[-1].copy()
+            state[:2] = 0.0
+            rows.append((direction, float(sp), run.displacement_per_cycle()))
+    return rows
+
+
+def sweep_grid(runs, step: float, fine: float):
+    """The whole range at ``step``, plus ``fine`` steps across each close pair of bifurcations."""
+    grid = list(np.arange(SP_RANGE[0], SP_RANGE[1] + 1e-9, step))
+    sites = sorted(
+        b.parameter for _, br, _ in runs for b in br.bifurcations if b.kind in ("fold", "branch_point")
+    )
+    windows = []
+    for a, b in zip(sites, sites[1:], strict=False):
+        if 0 < b - a < 0.05:
+            width = max(2.0 * (b - a), 10 * fine)
+            windows.append((a - width, b + width))
+            grid += list(np.arange(a - width, b + width + 1e-12, fine))
+    return np.unique(np.round(grid, 6)), windows
+
+
+def hysteresis(rows, tol: float = 1e-3):
+    """Sp where the up and the down sweep end on different gaits (|D_up - D_down| > tol)."""
+    up = {sp: D for d, sp, D in rows if d == "up"}
+    down = {sp: D for d, sp, D in rows if d == "down"}
+    return [(sp, up[sp], down[sp]) for sp in sorted(up) if abs(up[sp] - down[sp]) > tol]
 
 
 def report(polarity: str, m0: float, label: str, branch, wall: float) -> None:
@@ -132,9 +186,33 @@ def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
     return False
 
 
-def plot(cases, n: int, path: Path) -> None:
+def plot(cases, n: int, path: Path, sweeps=None) -> None:
+    sweeps = sweeps or {}
     fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
     for ax, ((polarity, m0), runs) in zip(axes[0], cases.items(), strict=True):
+        rows, windows = sweeps.get((polarity, m0), ([], []))
+        targets = [ax]
+        if windows:  # the hysteresis window, too narrow to see on the whole range
+            inset = ax.inset_axes([0.55, 0.08, 0.42, 0.38])
+            lo, hi = windows[0]
+            inset.set_xlim(lo, hi)
+            inset.tick_params(labelsize=6)
+            targets.append(inset)
+        for target in targets:
+            for direction, marker, colour in (("up", "^", "C2"), ("down", "v", "C3")):
+                pts = [(sp, D) for d, sp, D in rows if d == direction]
+                if pts:
+                    target.plot(*zip(*pts, strict=True), marker, color=colour, ms=3.5, mfc="none", ls="none")
+        if windows:
+            for _label, branch, _ in runs:
+                sp, D = branch.parameter, branch.observable
+                keep = (sp >= windows[0][0]) & (sp <= windows[0][1])
+                if keep.any():
+                    inset.plot(sp[keep], D[keep], "-", color="0.3", lw=0.8)
+            inset.set_ylim(*_span([D for _, sp, D in rows if windows[0][0] <= sp <= windows[0][1]]))
+        if rows:
+            ax.plot([], [], "^", color="C2", mfc="none", label="simulate, Sp up")
+            ax.plot([], [], "v", color="C3", mfc="none", label="simulate, Sp down")
         for k, (label, branch, _) in enumerate(runs):
             sp, D, stable = branch.parameter, branch.observable, branch.stable
             colour = f"C{k}"
@@ -158,9 +236,19 @@ def plot(cases, n: int, path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def _span(values):
+    lo, hi = (min(values), max(values)) if values else (-1.0, 1.0)
+    pad = 0.1 * max(hi - lo, 1e-3)
+    return lo - pad, hi + pad
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--links", type=int, default=10)
+    ap.add_argument("--links", type=int, default=20)
+    ap.add_argument("--method", default="krylov", help="dense or krylov (Newton-Picard, difference products)")
+    ap.add_argument("--periods", type=int, default=40, help="simulate periods per sweep point")
+    ap.add_argument("--sweep-step", type=float, default=0.1)
+    ap.add_argument("--fine-step", type=float, default=5e-4)
     ap.add_argument("--cases", default="opposite:0.05,same:0")
     ap.add_argument("--data", default="/tmp/magfil-bifurcations")
     ap.add_argument("--figure", default=str(Path(__file__).resolve().parents[1] / "bifurcations.png"))
@@ -172,15 +260,28 @@ def main() -> None:
         print(f"figure: {args.figure}")
         return
     data.mkdir(parents=True, exist_ok=True)
-    cases = {}
-    print(f"N = {args.links}, rtol = atol = {ORBIT_OPTIONS.rtol:g}, residual <= {ORBIT_TOL:g}\n")
+    cases, sweeps = {}, {}
+    print(
+        f"N = {args.links}, method {args.method}, rtol = atol = {ORBIT_OPTIONS.rtol:g}, residual <= {ORBIT_TOL:g}\n"
+    )
     print("| polarity | M0 | start | kind | Sp | D | critical multiplier |")
     print("|---|---|---|---|---|---|---|")
     for item in args.cases.split(","):
         polarity, m0 = item.split(":")
-        runs = continue_case(polarity, float(m0), args.links, data)
+        t0 = time.perf_counter()
+        runs = continue_case(polarity, float(m0), args.links, data, args.method)
         cases[(polarity, float(m0))] = runs
-    plot(cases, args.links, Path(args.figure))
+        grid, windows = sweep_grid(runs, args.sweep_step, args.fine_step)
+        rows = sweep(polarity, float(m0), args.links, grid, args.periods)
+        sweeps[(polarity, float(m0))] = (rows, windows)
+        loop = hysteresis(rows)
+        where = ", ".join(f"{sp:.4f} (up {u:+.4f}, down {d:+.4f})" for sp, u, d in loop) or "none"
+        print(
+            f"<!-- {polarity} {m0}: sweep of {len(grid)} Sp up and down, {args.periods} periods each; "
+            f"up and down disagree at: {where}; case {time.perf_counter() - t0:.0f} s -->",
+            flush=True,
+        )
+    plot(cases, args.links, Path(args.figure), sweeps)
     print(f"\nfigure: {args.figure}")
 
 

@@ -223,6 +223,7 @@ def trace_fold(
     tol: float = FOLD_TOL,
     max_halvings: int = MAX_HALVINGS,
     on_point: Callable[[FoldCurve], None] | None = None,
+    accept: Callable[[float, FoldPoint], bool] | None = None,
 ) -> FoldCurve:
     """Continue the fold ``start`` (at ``q_values[0]``) along ``q_values``.
 
@@ -232,6 +233,10 @@ def trace_fold(
     hyperplane normal and the previous spacing. A fold that fails is retried at the midpoint
     in ``q``, at most ``max_halvings`` times in a row; then the trace stops
     (``stop_reason``; typically the fold curve's end, e.g. a degenerate pitchfork).
+    ``accept(q, fold)``, if given, vets each located fold; the first one it refuses ends the
+    trace. Past a degenerate pitchfork the extremum of ``p`` that :func:`locate_fold` finds
+    is the pitchfork itself (``p`` is even in the asymmetry there), not a fold: a test of the
+    orbit's asymmetry tells them apart.
     """
     q_values = [float(q) for q in q_values]
     curve = FoldCurve([q_values[0]], [start])
@@ -258,6 +263,9 @@ def trace_fold(
             halvings += 1
             targets.insert(0, 0.5 * (curve.q[-1] + q))
             continue
+        if accept is not None and not accept(q, fold):
+            curve.stop_reason = f"at q = {q:g}: the extremum found (p = {fold.parameter:.7g}) was refused"
+            break
         halvings = 0
         targets.pop(0)
         curve.q.append(q)

@@ -1,0 +1,227 @@
+"""The fold curve of the asymmetric (horseshoe) gait in (Sp, M0), and where it meets the pitchfork.
+
+Opposite polarity, Mn = 1, gamma = 2, N = ``--links`` (default 20). At a subcritical
+pitchfork of the mirror-symmetric gait the asymmetric pair is born unstable, runs back to a
+fold and turns stable there: between fold and pitchfork both gaits are stable (bistable
+wedge). This script
+
+1. locates the pitchfork at ``--m0`` (default 0.05; magfil.orbit.modemap, to 1e-5 in Sp);
+2. switches onto the asymmetric branch along the critical Ritz vector of P and continues it
+   (pseudo-arclength, matrix-free) until its fold is detected;
+3. locates that fold (magfil.orbit.fold.locate_fold: the extremum of Sp along the branch,
+   ``|Sp - Sp*| <= 1e-7`` from the parabola's curvature) and traces it in M0
+   (trace_fold: secant predictor in M0, the fold located again at each M0);
+4. at each M0 of the fold curve locates the pitchfork too (to 1e-5) and measures the fold
+   orbit's asymmetry ``A = max |H(theta) + theta|`` (``H`` the half-period map; 0 on a
+   mirror-symmetric gait);
+5. extrapolates where the fold curve ends on the pitchfork curve: the degenerate pitchfork,
+   where the pitchfork turns from subcritical to supercritical, by ``A^2 ~ (M0* - M0)``
+   (normal form ``x' = mu x + lambda x^3 - x^5``, tests/test_orbit_fold.py);
+6. writes ``docs/scripts/output/fold_curve_n{N}.json`` (read by mode_map.py for the bistable
+   wedge) and the figure ``docs/fold_curve.png``.
+
+Run: ``python docs/scripts/fold_curve.py [--links 20] [--m0 0.05] [--m0-values 0.05,0.075,...]``
+(minutes on one core). Prints Markdown tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from magfil import FilamentParams  # noqa: E402
+from magfil.orbit.continuation import Bifurcation, Continuation  # noqa: E402
+from magfil.orbit.fold import degenerate_end, locate_fold, trace_fold  # noqa: E402
+from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
+from magfil.orbit.modemap import symmetric_test, trace_zero  # noqa: E402
+from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers  # noqa: E402
+from magfil.simulation import PERIOD  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+SWITCH_AMPLITUDE = 0.05  # along the unit Ritz vector (pitchfork_branches.py)
+CRITICALITY_AMPLITUDE = 0.01  # a of the first asymmetric point that tells the pitchfork's kind
+MIN_ASYMMETRY = 0.02  # max |H(theta) + theta| (rad) below which an extremum is the pitchfork
+
+
+def base(n: int, m0: float) -> FilamentParams:
+    return FilamentParams(sperm_number=2.0, m0_fraction=m0, polarity="opposite", n_links=n)
+
+
+def continuation(params: FilamentParams) -> Continuation:
+    scale = np.sqrt(params.n_links / 10)
+    return Continuation(
+        gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
+    )
+
+
+def pitchfork(params: FilamentParams, window):
+    curve = trace_zero(symmetric_test("pitchfork", params), [params.m0_fraction], window, scan_step=0.01)
+    if not curve.p:
+        raise RuntimeError(curve.stop_reason)
+    return curve.p[0], curve.states[0]
+
+
+def switch(params: FilamentParams, sp_star: float, gait, amplitude: float):
+    """The first point on the asymmetric branch at distance ``amplitude`` along the Ritz vector."""
+    p = params.replace(sperm_number=sp_star)
+    pmap = PeriodMap(filament_system(p), ORBIT_OPTIONS)
+    u = gait.theta
+    Pu = pmap(u)
+    mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
+    k = int(np.argmin(np.abs(mu - 1.0)))
+    bif = Bifurcation("branch_point", sp_star, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k]))
+    return continuation(p).switch_branch(bif, amplitude)
+
+
+def first_fold(params: FilamentParams, sp_star: float, gait):
+    """The asymmetric branch off the pitchfork, continued until its fold; the fold located."""
+    other, start = switch(params, sp_star, gait, SWITCH_AMPLITUDE)
+    points = []
+
+    def stop_at_fold(point, found):
+        points.append(point)
+        if any(b.kind == "fold" for b in found):
+            raise StopIteration
+
+    try:
+        other.run(start, (sp_star - 0.2, sp_star + 0.05), max_points=40, on_point=stop_at_fold)
+    except StopIteration:
+        pass
+    else:
+        raise RuntimeError(f"no fold on the asymmetric branch in {len(points)} points")
+    # the two points around the fold: start in the middle, the hyperplane normal their secant
+    a, b = points[-2], points[-1]
+    u0 = 0.5 * (a.u + b.u)
+    direction = b.u - a.u
+    fold = locate_fold(other, u0, max(a.parameter, b.parameter), direction)
+    return fold, len(points)
+
+
+def asymmetry(params: FilamentParams, u) -> float:
+    """``max |H(theta) + theta|``: 0 on a mirror-symmetric gait."""
+    half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
+    return float(np.max(np.abs(half(u) + u)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--links", type=int, default=20)
+    ap.add_argument("--m0", type=float, default=0.05)
+    ap.add_argument(
+        "--m0-values", default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.1"
+    )
+    ap.add_argument("--pitchfork-window", default="2.25:2.5")
+    ap.add_argument("--figure", default=str(HERE.parent / "fold_curve.png"))
+    args = ap.parse_args()
+    n = args.links
+    params = base(n, args.m0)
+    t0 = time.perf_counter()
+    lo, hi = (float(x) for x in args.pitchfork_window.split(":"))
+    sp_star, gait = pitchfork(params, (lo, hi))
+    print(f"N = {n}, opposite polarity, rtol = atol = {ORBIT_OPTIONS.rtol:g}\n")
+    print(f"pitchfork at M0 = {args.m0:g}: Sp = {sp_star:.5f} ({time.perf_counter() - t0:.0f} s)")
+    fold, count = first_fold(params, sp_star, gait)
+    print(
+        f"fold of the asymmetric branch (found after {count} continuation points): "
+        f"Sp = {fold.parameter:.7f} ({fold.samples} corrector solves, |Sp - Sp*| <= {fold.error:.1e}; "
+        f"{time.perf_counter() - t0:.0f} s)\n",
+        flush=True,
+    )
+
+    def show(curve):
+        f = curve.folds[-1]
+        print(f"<!-- M0 = {curve.q[-1]:.5g}: fold Sp = {f.parameter:.7f}, {f.samples} solves -->", flush=True)
+
+    def asymmetric(q, f):
+        # past the degenerate pitchfork locate_fold lands on the pitchfork (A ~ 0): not a fold
+        A = asymmetry(base(n, q).replace(sperm_number=f.parameter), f.u)
+        print(f"<!-- M0 = {q:.5g}: extremum Sp = {f.parameter:.7f}, asymmetry {A:.2e} -->", flush=True)
+        return A >= MIN_ASYMMETRY
+
+    m0s = [float(x) for x in args.m0_values.split(",")]
+    t1 = time.perf_counter()
+    curve = trace_fold(lambda q: continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
+    print(
+        f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
+    )
+    # the pitchfork at every M0 (secant predictor in M0), and its criticality there: the sign
+    # of Sp - Sp* at the first point of the asymmetric branch (a = CRITICALITY_AMPLITUDE),
+    # negative when the branch leaves to lower Sp (subcritical) - independent of the folds
+    t1 = time.perf_counter()
+    pf = trace_zero(symmetric_test("pitchfork", params), m0s, (lo, hi), scan_step=0.01)
+    print(
+        f"<!-- pitchfork curve: {len(pf.q)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason} -->\n"
+    )
+    print("| M0 | pitchfork Sp | Sp - Sp* on the asymmetric branch at a = 0.01 | kind |")
+    print("|---|---|---|---|")
+    kinds = {}
+    for q, sp_q, g in zip(pf.q, pf.p, pf.states, strict=True):
+        _, first = switch(base(n, q), sp_q, g, CRITICALITY_AMPLITUDE)
+        shift = first.parameter - sp_q
+        kinds[q] = "subcritical" if shift < 0 else "supercritical"
+        print(f"| {q:.5g} | {sp_q:.5f} | {shift:+.2e} | {kinds[q]} |", flush=True)
+    print()
+    rows = []
+    print(
+        "| M0 | fold Sp | pitchfork Sp | width (pitchfork - fold) | asymmetry A at the fold | D at the fold | solves |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for q, f in zip(curve.q, curve.folds, strict=True):
+        p_q = base(n, q).replace(sperm_number=f.parameter)
+        A = asymmetry(p_q, f.u)
+        D = gait_family(base(n, q)).observable(f.parameter, f.u, 1)
+        hit = [i for i, x in enumerate(pf.q) if abs(x - q) < 1e-12]
+        sp_pf = pf.p[hit[0]] if hit else float("nan")
+        rows.append(dict(m0=q, fold=f.parameter, pitchfork=sp_pf, asymmetry=A, drift=D, solves=f.samples))
+        print(
+            f"| {q:.5g} | {f.parameter:.6f} | {sp_pf:.5f} | {sp_pf - f.parameter:.5f} | {A:.4f} | {D:+.5f} | {f.samples} |",
+            flush=True,
+        )
+    q_arr = np.array([r["m0"] for r in rows])
+    A_arr = np.array([r["asymmetry"] for r in rows])
+    end, spread = degenerate_end(q_arr, A_arr)
+    print(
+        f"\ndegenerate pitchfork (the fold curve's end, A^2 linear in M0 through the last 3 folds): "
+        f"M0* = {end:.4f} (last-2 fit differs by {spread:.4f})"
+    )
+    out = HERE / "output" / f"fold_curve_n{n}.json"
+    pitchforks = [dict(m0=q, sp=sp_q, kind=kinds[q]) for q, sp_q in zip(pf.q, pf.p, strict=True)]
+    record = dict(links=n, rows=rows, pitchforks=pitchforks, degenerate_m0=end, spread=spread)
+    out.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"table -> {out}")
+    draw(rows, end, n, args.figure)
+
+
+def draw(rows, end, n, path) -> None:
+    q = np.array([r["m0"] for r in rows])
+    fold = np.array([r["fold"] for r in rows])
+    pf = np.array([r["pitchfork"] for r in rows])
+    A = np.array([r["asymmetry"] for r in rows])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    ax.plot(q, pf - fold, "o-", color="tab:purple")
+    ax.axvline(end, color="k", ls=":", lw=1)
+    ax.set_xlabel("M0")
+    ax.set_ylabel("Sp(pitchfork) - Sp(fold)")
+    ax.set_title(f"width of the bistable wedge, N = {n}")
+    bx.plot(q, A**2, "o-", color="tab:green")
+    bx.axvline(end, color="k", ls=":", lw=1, label=f"extrapolated end M0 = {end:.3f}")
+    bx.set_xlabel("M0")
+    bx.set_ylabel("asymmetry$^2$ of the fold orbit")
+    bx.legend(fontsize=8)
+    fig.savefig(path, dpi=120)
+    print(f"figure -> {path}")
+
+
+if __name__ == "__main__":
+    main()
