@@ -54,7 +54,8 @@ def test_locate_fold_finds_the_closed_form_fold_from_a_poor_guess():
     x_star, mu_star = exact_fold(lam)
     # guess 6% off in x, 10% in mu, hyperplane normal 30 degrees off the true tangent
     u0 = np.array([0.94 * x_star, orbit_y(x_star)])
-    fold = locate_fold(normal_form(lam), u0, 0.9 * mu_star, np.array([1.0, 0.6]), spacing=0.02)
+    # samples 0.05 apart: a parabola through them alone misplaces p* by 1.4e-7 (the cubic term)
+    fold = locate_fold(normal_form(lam), u0, 0.9 * mu_star, np.array([1.0, 0.6]), spacing=0.05)
     assert abs(fold.parameter - mu_star) <= 1e-8
     assert abs(fold.u[0] - x_star) <= 2e-3  # a is found to sqrt(2 tol / p''), p to tol
     assert fold.error <= 1e-7

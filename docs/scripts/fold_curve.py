@@ -50,7 +50,8 @@ from magfil.simulation import PERIOD  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SWITCH_AMPLITUDE = 0.05  # along the unit Ritz vector (pitchfork_branches.py)
-CRITICALITY_AMPLITUDE = 0.01  # a of the first asymmetric point that tells the pitchfork's kind
+CRITICALITY_AMPLITUDES = (0.02, 0.04)  # a of the two asymmetric points that give the pitchfork's c2
+PITCHFORK_TOL = 1e-7  # the pitchfork located to this in Sp (the wedge is < 1e-4 wide near its end)
 MIN_ASYMMETRY = 0.02  # max |H(theta) + theta| (rad) below which an extremum is the pitchfork
 
 
@@ -119,7 +120,8 @@ def main() -> None:
     ap.add_argument("--links", type=int, default=20)
     ap.add_argument("--m0", type=float, default=0.05)
     ap.add_argument(
-        "--m0-values", default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.1"
+        "--m0-values",
+        default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.095,0.1,0.1025,0.105,0.11,0.12",
     )
     ap.add_argument("--pitchfork-window", default="2.25:2.5")
     ap.add_argument("--figure", default=str(HERE.parent / "fold_curve.png"))
@@ -155,22 +157,25 @@ def main() -> None:
     print(
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )
-    # the pitchfork at every M0 (secant predictor in M0), and its criticality there: the sign
-    # of Sp - Sp* at the first point of the asymmetric branch (a = CRITICALITY_AMPLITUDE),
-    # negative when the branch leaves to lower Sp (subcritical) - independent of the folds
+    # The pitchfork at every M0 (secant predictor in M0), to PITCHFORK_TOL, and its kind there
+    # independently of the folds: Sp(a) = Sp* + c2 a^2 + O(a^4) on the asymmetric branch, a the
+    # distance along the critical Ritz vector, so c2 < 0 (subcritical) or > 0 from two switched
+    # points at CRITICALITY_AMPLITUDES.
     t1 = time.perf_counter()
-    pf = trace_zero(symmetric_test("pitchfork", params), m0s, (lo, hi), scan_step=0.01)
+    pf = trace_zero(symmetric_test("pitchfork", params), m0s, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
     print(
         f"<!-- pitchfork curve: {len(pf.q)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason} -->\n"
     )
-    print("| M0 | pitchfork Sp | Sp - Sp* on the asymmetric branch at a = 0.01 | kind |")
+    print("| M0 | pitchfork Sp | c2 = d Sp / d(a^2) on the asymmetric branch | kind |")
     print("|---|---|---|---|")
     kinds = {}
+    a1, a2 = CRITICALITY_AMPLITUDES
     for q, sp_q, g in zip(pf.q, pf.p, pf.states, strict=True):
-        _, first = switch(base(n, q), sp_q, g, CRITICALITY_AMPLITUDE)
-        shift = first.parameter - sp_q
-        kinds[q] = "subcritical" if shift < 0 else "supercritical"
-        print(f"| {q:.5g} | {sp_q:.5f} | {shift:+.2e} | {kinds[q]} |", flush=True)
+        s1 = switch(base(n, q), sp_q, g, a1)[1].parameter
+        s2 = switch(base(n, q), sp_q, g, a2)[1].parameter
+        c2 = (s2 - s1) / (a2**2 - a1**2)
+        kinds[q] = (c2, "subcritical" if c2 < 0 else "supercritical")
+        print(f"| {q:.5g} | {sp_q:.6f} | {c2:+.3e} | {kinds[q][1]} |", flush=True)
     print()
     rows = []
     print(
@@ -185,7 +190,7 @@ def main() -> None:
         sp_pf = pf.p[hit[0]] if hit else float("nan")
         rows.append(dict(m0=q, fold=f.parameter, pitchfork=sp_pf, asymmetry=A, drift=D, solves=f.samples))
         print(
-            f"| {q:.5g} | {f.parameter:.6f} | {sp_pf:.5f} | {sp_pf - f.parameter:.5f} | {A:.4f} | {D:+.5f} | {f.samples} |",
+            f"| {q:.5g} | {f.parameter:.7f} | {sp_pf:.7f} | {sp_pf - f.parameter:.2e} | {A:.4f} | {D:+.5f} | {f.samples} |",
             flush=True,
         )
     q_arr = np.array([r["m0"] for r in rows])
@@ -195,9 +200,38 @@ def main() -> None:
         f"\ndegenerate pitchfork (the fold curve's end, A^2 linear in M0 through the last 3 folds): "
         f"M0* = {end:.4f} (last-2 fit differs by {spread:.4f})"
     )
+    # a third, from the pitchfork's own c2 (no folds): where it changes sign, linearly
+    c2s = [(q, kinds[q][0]) for q in pf.q]
+    end_c2 = float("nan")
+    for (qa, ca), (qb, cb) in zip(c2s, c2s[1:], strict=False):
+        if ca < 0 <= cb:
+            end_c2 = qa - ca * (qb - qa) / (cb - ca)
+            break
+    print(
+        f"... from the pitchfork's c2 changing sign (linear between the M0 that bracket it): M0* = {end_c2:.4f}"
+    )
+    # a second estimate from the wedge's width w ~ (M0* - M0)^2 (the folds where w is well
+    # above the pitchfork's tolerance): w^(1/2) linear, i.e. amplitude w^(1/4)
+    wide = [r for r in rows if r["pitchfork"] - r["fold"] > 100 * PITCHFORK_TOL]
+    end_w, spread_w = degenerate_end(
+        [r["m0"] for r in wide], [(r["pitchfork"] - r["fold"]) ** 0.25 for r in wide]
+    )
+    print(
+        f"... from the width, sqrt(w) linear through the last 3 folds with w > {100 * PITCHFORK_TOL:g}: M0* = {end_w:.4f} (last-2 fit differs by {spread_w:.4f})"
+    )
     out = HERE / "output" / f"fold_curve_n{n}.json"
-    pitchforks = [dict(m0=q, sp=sp_q, kind=kinds[q]) for q, sp_q in zip(pf.q, pf.p, strict=True)]
-    record = dict(links=n, rows=rows, pitchforks=pitchforks, degenerate_m0=end, spread=spread)
+    pitchforks = [
+        dict(m0=q, sp=sp_q, c2=kinds[q][0], kind=kinds[q][1]) for q, sp_q in zip(pf.q, pf.p, strict=True)
+    ]
+    record = dict(
+        links=n,
+        rows=rows,
+        pitchforks=pitchforks,
+        degenerate_m0=end,
+        spread=spread,
+        degenerate_m0_width=end_w,
+        degenerate_m0_c2=end_c2,
+    )
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"table -> {out}")
     draw(rows, end, n, args.figure)

@@ -13,7 +13,9 @@ Each curve is continued in M0 by its test function (trace_zero); every point is 
 * ``--links 10,20,40,100`` - both transitions at ``--m0`` (default 0.05) against N, with a
   first-order extrapolation in 1/N from the two largest N;
 * ``--map-links 20`` - both curves over M0 in ``--m0-range`` (default 0.02:0.45) at that N,
-  drawn to ``docs/mode_map.png``.
+  drawn to ``docs/mode_map.png`` with, if ``docs/scripts/fold_curve.py`` has written
+  ``output/fold_curve_n{N}.json``, the fold curve of the asymmetric gait (the bistable wedge
+  between it and the pitchfork) and its end, the degenerate pitchfork.
 
 Run: ``python docs/scripts/mode_map.py [--links 10,20,40,100] [--map-links 20] [--skip-map]``
 (minutes per N on one core). Prints Markdown tables.
@@ -22,6 +24,7 @@ Run: ``python docs/scripts/mode_map.py [--links 10,20,40,100] [--map-links 20] [
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -139,6 +142,33 @@ def draw(curves, n: int) -> None:
         k = q_r.size // 2
         ax.text(p_r[k] + 0.02, q_r[k], "backward\n(symmetric)", fontsize=9, va="top")
     ax.text(3.0, 0.3, "asymmetric pair\n(horseshoe)", fontsize=9)
+    folds = FIGURE.parent / "scripts" / "output" / f"fold_curve_n{n}.json"
+    if folds.exists():  # written by fold_curve.py: the other edge of the bistable wedge
+        record = json.loads(folds.read_text())
+        q_f = np.array([r["m0"] for r in record["rows"]])
+        p_f = np.array([r["fold"] for r in record["rows"]])
+        p_pf = np.interp(q_f, q_p, p_p)
+        ax.fill_betweenx(q_f, p_f, p_pf, color="tab:purple", alpha=0.6, lw=0)
+        ax.plot(
+            p_f, q_f, "-", color="tab:purple", lw=0.8, label="fold of the asymmetric gait (bistable wedge)"
+        )
+        q_star = record["degenerate_m0"]
+        ax.plot(
+            np.interp(q_star, q_p, p_p),
+            q_star,
+            "*",
+            color="k",
+            ms=9,
+            label=f"degenerate pitchfork, M0 = {q_star:.3f}",
+        )
+        width = float(np.max(p_pf - p_f))
+        ax.annotate(
+            f"bistable wedge\n(at most {width:.4f} wide in Sp)",
+            (p_f[0], q_f[0]),
+            xytext=(2.6, 0.1),
+            fontsize=8,
+            arrowprops=dict(arrowstyle="->", lw=0.7),
+        )
     ax.set_title(f"Mode map from orbits, N = {n}")
     ax.legend(loc="upper right", fontsize=8)
     fig.savefig(FIGURE, dpi=130)

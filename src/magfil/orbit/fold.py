@@ -151,7 +151,9 @@ def locate_fold(
                 pred = values[0] + (a - nodes[0]) * slope
             else:
                 pred = _interpolate(nodes, values, a)
-        pred = pred + (a - row @ (pred - X0)) * row  # exactly on the hyperplane
+        # exactly on the hyperplane (interpolation already is, since a is linear in X;
+        # a guess_slope need not be)
+        pred = pred + (a - row @ (pred - X0)) * row
         out = cont.correct(pred, row)
         if out is None:
             raise ComputationError(
@@ -164,7 +166,7 @@ def locate_fold(
 
     for a in (0.0, spacing, -spacing):
         sample(a)
-    coarse, shrinks = spacing, 0
+    coarse, shrinks, placed = spacing, 0, False
     best_a, curvature, error = 0.0, 0.0, float("inf")
     for _ in range(maxiter - 3):
         a_arr = np.array(a_done)
@@ -175,9 +177,11 @@ def locate_fold(
             raise ComputationError(f"p(a) shows no extremum near {cont.family.name} = {p_arr[near[0]]:.6g}.")
         step = float(np.clip(vertex, -2.0 * spacing, 2.0 * spacing))
         error = 0.5 * abs(curvature) * step**2
-        if error <= tol:
-            if shrinks == REFINE:  # the best sample is within tol of the fold in p
-                break
+        # done once the refined parabola puts the fold within tol of the best sample and
+        # that sample was placed by a refined parabola (or is already much closer)
+        if error <= tol and shrinks == REFINE and (placed or error <= 0.01 * tol):
+            break
+        if error <= tol and shrinks < REFINE:
             # The parabola through samples `spacing` apart misplaces the vertex by
             # O(spacing^2) (the cubic term), hence p by O(spacing^4): resample closer.
             shrinks += 1
@@ -187,6 +191,7 @@ def locate_fold(
             continue
         sample(best_a + step)
         best_a = a_done[-1]
+        placed = shrinks == REFINE
     else:
         raise ComputationError(
             f"the fold near {cont.family.name} = {X_done[-1][-1]:.6g} was not located to {tol:g} "
