@@ -94,3 +94,41 @@ def test_locate_fold_on_a_branch_without_a_fold_is_a_computation_error():
     mu = 0.2 * x**2 + x**4
     with pytest.raises(ComputationError):
         locate_fold(cont, np.array([x, orbit_y(x)]), mu, np.array([1.0, 1.0]), spacing=0.02, maxiter=8)
+
+
+@pytest.mark.slow
+def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one():
+    """N = 10, opposite polarity, M0 = 0.05: the asymmetric gait's fold by two routes.
+
+    Route 1: pseudo-arclength continuation off the pitchfork, the fold located by Illinois
+    on the tangent's Sp component (Continuation.locate). Route 2: locate_fold, the extremum
+    of Sp along a hyperplane coordinate. They share the corrector only. At the fold the
+    period map has a multiplier +1 (Arnoldi on difference products, as in find_orbit).
+    """
+    from magfil import FilamentParams
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+    from magfil.orbit.modemap import asymmetric_start, symmetric_test, trace_zero
+    from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers
+
+    params = FilamentParams(sperm_number=2.4, m0_fraction=0.05, polarity="opposite", n_links=10)
+    pitch = trace_zero(symmetric_test("pitchfork", params), [0.05], (2.38, 2.44), scan_step=0.02)
+    sp_star, gait = pitch.p[0], pitch.states[0]
+    other, first = asymmetric_start(params.replace(sperm_number=sp_star), gait, 0.05)
+    found, tangents = [], []
+
+    def stop(point, bifs):
+        tangents.append(point.tangent[:-1])  # the branch's direction: the hyperplane normal
+        found.extend(b for b in bifs if b.kind == "fold")
+        if found:
+            raise StopIteration
+
+    with pytest.raises(StopIteration):
+        other.run(first, (sp_star - 0.2, sp_star + 0.05), max_points=40, on_point=stop)
+    by_continuation = found[0]
+    fold = locate_fold(other, by_continuation.u, by_continuation.parameter, tangents[-1])
+    assert fold.parameter < sp_star  # subcritical: the fold lies below the pitchfork
+    assert abs(fold.parameter - by_continuation.parameter) <= 2e-5  # Illinois stops at 1e-5
+    pmap = PeriodMap(filament_system(params.replace(sperm_number=fold.parameter)), ORBIT_OPTIONS)
+    Pu = pmap(fold.u)
+    mu, _ = arnoldi_multipliers(lambda v: pmap.jvp_fd(fold.u, v, Pu), fold.u.size, 3)
+    assert np.min(np.abs(mu - 1.0)) <= 2e-3

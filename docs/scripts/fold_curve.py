@@ -11,12 +11,14 @@ wedge). This script
 3. locates that fold (magfil.orbit.fold.locate_fold: the extremum of Sp along the branch,
    ``|Sp - Sp*| <= 1e-7`` from the parabola's curvature) and traces it in M0
    (trace_fold: secant predictor in M0, the fold located again at each M0);
-4. at each M0 of the fold curve locates the pitchfork too (to 1e-5) and measures the fold
+4. at each M0 of the fold curve locates the pitchfork too and measures the fold
    orbit's asymmetry ``A = max |H(theta) + theta|`` (``H`` the half-period map; 0 on a
    mirror-symmetric gait);
 5. extrapolates where the fold curve ends on the pitchfork curve: the degenerate pitchfork,
    where the pitchfork turns from subcritical to supercritical, by ``A^2 ~ (M0* - M0)``
-   (normal form ``x' = mu x + lambda x^3 - x^5``, tests/test_orbit_fold.py);
+   (normal form ``x' = mu x + lambda x^3 - x^5``, tests/test_orbit_fold.py) and by the
+   width ``w ~ (M0* - M0)^2``; the trace itself stops at the first M0 where the only
+   extremum of Sp left is the pitchfork (asymmetry below ``MIN_ASYMMETRY``);
 6. writes ``docs/scripts/output/fold_curve_n{N}.json`` (read by mode_map.py for the bistable
    wedge) and the figure ``docs/fold_curve.png``.
 
@@ -41,17 +43,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
-from magfil.orbit.continuation import Bifurcation, Continuation  # noqa: E402
+from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.fold import degenerate_end, locate_fold, trace_fold  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
-from magfil.orbit.modemap import symmetric_test, trace_zero  # noqa: E402
-from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers  # noqa: E402
+from magfil.orbit.modemap import asymmetric_start, symmetric_test, trace_zero  # noqa: E402
+from magfil.orbit.shooting import PeriodMap  # noqa: E402
 from magfil.simulation import PERIOD  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SWITCH_AMPLITUDE = 0.05  # along the unit Ritz vector (pitchfork_branches.py)
-CRITICALITY_AMPLITUDES = (0.02, 0.04)  # a of the two asymmetric points that give the pitchfork's c2
-PITCHFORK_TOL = 1e-7  # the pitchfork located to this in Sp (the wedge is < 1e-4 wide near its end)
+PITCHFORK_TOL = 1e-7  # the pitchfork's zero located to this in Sp (the wedge is < 1e-4 wide near its end)
 MIN_ASYMMETRY = 0.02  # max |H(theta) + theta| (rad) below which an extremum is the pitchfork
 
 
@@ -73,21 +74,9 @@ def pitchfork(params: FilamentParams, window):
     return curve.p[0], curve.states[0]
 
 
-def switch(params: FilamentParams, sp_star: float, gait, amplitude: float):
-    """The first point on the asymmetric branch at distance ``amplitude`` along the Ritz vector."""
-    p = params.replace(sperm_number=sp_star)
-    pmap = PeriodMap(filament_system(p), ORBIT_OPTIONS)
-    u = gait.theta
-    Pu = pmap(u)
-    mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
-    k = int(np.argmin(np.abs(mu - 1.0)))
-    bif = Bifurcation("branch_point", sp_star, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k]))
-    return continuation(p).switch_branch(bif, amplitude)
-
-
 def first_fold(params: FilamentParams, sp_star: float, gait):
     """The asymmetric branch off the pitchfork, continued until its fold; the fold located."""
-    other, start = switch(params, sp_star, gait, SWITCH_AMPLITUDE)
+    other, start = asymmetric_start(params.replace(sperm_number=sp_star), gait, SWITCH_AMPLITUDE)
     points = []
 
     def stop_at_fold(point, found):
@@ -121,7 +110,7 @@ def main() -> None:
     ap.add_argument("--m0", type=float, default=0.05)
     ap.add_argument(
         "--m0-values",
-        default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.095,0.1,0.1025,0.105,0.11,0.12",
+        default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.095,0.1,0.1025,0.105,0.1075,0.11",
     )
     ap.add_argument("--pitchfork-window", default="2.25:2.5")
     ap.add_argument("--figure", default=str(HERE.parent / "fold_curve.png"))
@@ -157,25 +146,13 @@ def main() -> None:
     print(
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )
-    # The pitchfork at every M0 (secant predictor in M0), to PITCHFORK_TOL, and its kind there
-    # independently of the folds: Sp(a) = Sp* + c2 a^2 + O(a^4) on the asymmetric branch, a the
-    # distance along the critical Ritz vector, so c2 < 0 (subcritical) or > 0 from two switched
-    # points at CRITICALITY_AMPLITUDES.
+    # The pitchfork at every M0 of the fold curve (secant predictor in M0), to PITCHFORK_TOL in
+    # its test function; its accuracy is that of the multiplier from difference products (~1e-6).
     t1 = time.perf_counter()
-    pf = trace_zero(symmetric_test("pitchfork", params), m0s, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
+    pf = trace_zero(symmetric_test("pitchfork", params), curve.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
     print(
-        f"<!-- pitchfork curve: {len(pf.q)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason} -->\n"
+        f"<!-- pitchfork curve: {len(pf.q)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason} -->"
     )
-    print("| M0 | pitchfork Sp | c2 = d Sp / d(a^2) on the asymmetric branch | kind |")
-    print("|---|---|---|---|")
-    kinds = {}
-    a1, a2 = CRITICALITY_AMPLITUDES
-    for q, sp_q, g in zip(pf.q, pf.p, pf.states, strict=True):
-        s1 = switch(base(n, q), sp_q, g, a1)[1].parameter
-        s2 = switch(base(n, q), sp_q, g, a2)[1].parameter
-        c2 = (s2 - s1) / (a2**2 - a1**2)
-        kinds[q] = (c2, "subcritical" if c2 < 0 else "supercritical")
-        print(f"| {q:.5g} | {sp_q:.6f} | {c2:+.3e} | {kinds[q][1]} |", flush=True)
     print()
     rows = []
     print(
@@ -200,16 +177,7 @@ def main() -> None:
         f"\ndegenerate pitchfork (the fold curve's end, A^2 linear in M0 through the last 3 folds): "
         f"M0* = {end:.4f} (last-2 fit differs by {spread:.4f})"
     )
-    # a third, from the pitchfork's own c2 (no folds): where it changes sign, linearly
-    c2s = [(q, kinds[q][0]) for q in pf.q]
-    end_c2 = float("nan")
-    for (qa, ca), (qb, cb) in zip(c2s, c2s[1:], strict=False):
-        if ca < 0 <= cb:
-            end_c2 = qa - ca * (qb - qa) / (cb - ca)
-            break
-    print(
-        f"... from the pitchfork's c2 changing sign (linear between the M0 that bracket it): M0* = {end_c2:.4f}"
-    )
+    print(f"the fold curve's own end: the last fold at M0 = {curve.q[-1]:g}; {curve.stop_reason}")
     # a second estimate from the wedge's width w ~ (M0* - M0)^2 (the folds where w is well
     # above the pitchfork's tolerance): w^(1/2) linear, i.e. amplitude w^(1/4)
     wide = [r for r in rows if r["pitchfork"] - r["fold"] > 100 * PITCHFORK_TOL]
@@ -220,17 +188,13 @@ def main() -> None:
         f"... from the width, sqrt(w) linear through the last 3 folds with w > {100 * PITCHFORK_TOL:g}: M0* = {end_w:.4f} (last-2 fit differs by {spread_w:.4f})"
     )
     out = HERE / "output" / f"fold_curve_n{n}.json"
-    pitchforks = [
-        dict(m0=q, sp=sp_q, c2=kinds[q][0], kind=kinds[q][1]) for q, sp_q in zip(pf.q, pf.p, strict=True)
-    ]
     record = dict(
         links=n,
         rows=rows,
-        pitchforks=pitchforks,
         degenerate_m0=end,
         spread=spread,
         degenerate_m0_width=end_w,
-        degenerate_m0_c2=end_c2,
+        stop_reason=curve.stop_reason,
     )
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"table -> {out}")

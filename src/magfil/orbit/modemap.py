@@ -294,3 +294,33 @@ def symmetric_test(
         return (gait.drift if kind == "reversal" else gait.flip), gait
 
     return evaluate
+
+
+def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: float, continuation=None):
+    """The first point of the asymmetric branch off the pitchfork at ``gait`` (``params``' Sp).
+
+    The period map's critical Ritz vector at the symmetric gait (the multiplier nearest +1)
+    is the direction in which the mirror pair leaves; the point is corrected at distance
+    ``amplitude`` along it (:meth:`~magfil.orbit.continuation.Continuation.switch_branch`;
+    the sign picks the twin). ``continuation`` is the
+    :class:`~magfil.orbit.continuation.Continuation` to use (default: Newton-Picard in Sp with
+    steps scaled by ``sqrt(N / 10)``). Returns ``(continuation of the new branch, its point)``.
+    """
+    from .continuation import Bifurcation, Continuation
+    from .gait import gait_family
+    from .shooting import arnoldi_multipliers
+
+    if continuation is None:
+        scale = np.sqrt(params.n_links / 10)  # |theta| grows as sqrt(N)
+        continuation = Continuation(
+            gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
+        )
+    pmap = PeriodMap(filament_system(params), ORBIT_OPTIONS)
+    u = gait.theta
+    Pu = pmap(u)
+    mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
+    k = int(np.argmin(np.abs(mu - 1.0)))
+    bif = Bifurcation(
+        "branch_point", params.sperm_number, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k])
+    )
+    return continuation.switch_branch(bif, amplitude)
