@@ -92,11 +92,18 @@ def _derivative(a_nodes, X_nodes, a):
 
 
 def _vertex(a, p):
-    """Vertex abscissa and curvature ``p''`` of the least-squares parabola through ``(a, p)``."""
-    c2, c1, _ = np.polyfit(np.asarray(a, float), np.asarray(p, float), 2)
-    if c2 == 0.0 or not np.isfinite(c2):
+    """Vertex abscissa and curvature ``p''`` of the parabola through three points ``(a, p)``.
+
+    Newton's divided differences: well conditioned for close abscissae, where a Vandermonde
+    fit (``np.polyfit``) is not.
+    """
+    (a0, a1, a2), (p0, p1, p2) = np.asarray(a, float), np.asarray(p, float)
+    d01, d12 = (p1 - p0) / (a1 - a0), (p2 - p1) / (a2 - a1)
+    half_curvature = (d12 - d01) / (a2 - a0)
+    if half_curvature == 0.0 or not np.isfinite(half_curvature):
         return float("nan"), 0.0
-    return float(-c1 / (2.0 * c2)), float(2.0 * c2)
+    # p(a) = p0 + d01 (a - a0) + half_curvature (a - a0) (a - a1): p'(a) = 0 at
+    return float(0.5 * (a0 + a1) - d01 / (2.0 * half_curvature)), float(2.0 * half_curvature)
 
 
 def locate_fold(
