@@ -21,6 +21,7 @@ writes each branch to ``--data`` (NetCDF) and the figure ``docs/bifurcations.png
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -188,7 +189,7 @@ def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
 
 def plot(cases, n: int, path: Path, sweeps=None) -> None:
     sweeps = sweeps or {}
-    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 5.2), squeeze=False)
     for ax, ((polarity, m0), runs) in zip(axes[0], cases.items(), strict=True):
         rows, windows = sweeps.get((polarity, m0), ([], []))
         targets = [ax]
@@ -209,6 +210,8 @@ def plot(cases, n: int, path: Path, sweeps=None) -> None:
                 keep = (sp >= windows[0][0]) & (sp <= windows[0][1])
                 if keep.any():
                     inset.plot(sp[keep], D[keep], "-", color="0.3", lw=0.8)
+                for b in branch.bifurcations:
+                    inset.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc="none", ms=5)
             inset.set_ylim(*_span([D for _, sp, D in rows if windows[0][0] <= sp <= windows[0][1]]))
         if rows:
             ax.plot([], [], "^", color="C2", mfc="none", label="simulate, Sp up")
@@ -231,9 +234,13 @@ def plot(cases, n: int, path: Path, sweeps=None) -> None:
         ax.set_xlabel("Sp")
         ax.set_ylabel("D per field period")
         ax.set_title(f"{polarity} polarity, M0 = {m0:g}, N = {n}")
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+def _sweep_path(data: Path, polarity: str, m0: float, n: int) -> Path:
+    return data / f"{polarity}_M0-{m0:g}_N{n}_sweep.json"
 
 
 def _span(values):
@@ -256,7 +263,13 @@ def main() -> None:
     args = ap.parse_args()
     data = Path(args.data)
     if args.plot_only:
-        plot(_load_cases(data, args.cases, args.links), args.links, Path(args.figure))
+        sweeps = {}
+        for key in (cases := _load_cases(data, args.cases, args.links)):
+            path = _sweep_path(data, *key, args.links)
+            if path.exists():
+                record = json.loads(path.read_text())
+                sweeps[key] = ([tuple(r) for r in record["rows"]], [tuple(w) for w in record["windows"]])
+        plot(cases, args.links, Path(args.figure), sweeps)
         print(f"figure: {args.figure}")
         return
     data.mkdir(parents=True, exist_ok=True)
@@ -274,6 +287,9 @@ def main() -> None:
         grid, windows = sweep_grid(runs, args.sweep_step, args.fine_step)
         rows = sweep(polarity, float(m0), args.links, grid, args.periods)
         sweeps[(polarity, float(m0))] = (rows, windows)
+        _sweep_path(data, polarity, float(m0), args.links).write_text(
+            json.dumps({"rows": rows, "windows": [list(map(float, w)) for w in windows]})
+        )
         loop = hysteresis(rows)
         where = ", ".join(f"{sp:.4f} (up {u:+.4f}, down {d:+.4f})" for sp, u, d in loop) or "none"
         print(

@@ -172,7 +172,9 @@ def main() -> None:
         )
     q_arr = np.array([r["m0"] for r in rows])
     A_arr = np.array([r["asymmetry"] for r in rows])
-    end, spread = degenerate_end(q_arr, A_arr)
+    end = spread = float("nan")
+    if len(rows) >= 2:  # an end needs a curve
+        end, spread = degenerate_end(q_arr, A_arr)
     print(
         f"\ndegenerate pitchfork (the fold curve's end, A^2 linear in M0 through the last 3 folds): "
         f"M0* = {end:.4f} (last-2 fit differs by {spread:.4f})"
@@ -181,8 +183,10 @@ def main() -> None:
     # a second estimate from the wedge's width w ~ (M0* - M0)^2 (the folds where w is well
     # above the pitchfork's tolerance): w^(1/2) linear, i.e. amplitude w^(1/4)
     wide = [r for r in rows if r["pitchfork"] - r["fold"] > 100 * PITCHFORK_TOL]
-    end_w, spread_w = degenerate_end(
-        [r["m0"] for r in wide], [(r["pitchfork"] - r["fold"]) ** 0.25 for r in wide]
+    end_w, spread_w = (
+        degenerate_end([r["m0"] for r in wide], [(r["pitchfork"] - r["fold"]) ** 0.25 for r in wide])
+        if len(wide) >= 2
+        else (float("nan"), float("nan"))
     )
     print(
         f"... from the width, sqrt(w) linear through the last 3 folds with w > {100 * PITCHFORK_TOL:g}: M0* = {end_w:.4f} (last-2 fit differs by {spread_w:.4f})"
