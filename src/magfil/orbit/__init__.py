@@ -5,21 +5,26 @@
 * :mod:`~magfil.orbit.gait` - the filament's gaits: :func:`find_orbit`;
 * :mod:`~magfil.orbit.continuation` - pseudo-arclength continuation and bifurcations;
 * :mod:`~magfil.orbit.modemap` - symmetric gaits by half-period shooting and two-parameter
-  curves of their transitions (reversal, pitchfork).
+  curves of their transitions (reversal, pitchfork);
+* :mod:`~magfil.orbit.fold` - folds of a branch and their curves in a second parameter.
 """
 
+from .fold import FoldPoint, locate_fold, trace_fold
 from .gait import OrbitResult, filament_system, find_orbit, mirror_multipliers
 from .modemap import SymmetricGait, symmetric_gait, trace_zero
 from .shooting import PeriodicSystem, PeriodMap
 
 __all__ = [
+    "FoldPoint",
     "OrbitResult",
     "PeriodMap",
     "PeriodicSystem",
     "SymmetricGait",
     "filament_system",
     "find_orbit",
+    "locate_fold",
     "mirror_multipliers",
     "symmetric_gait",
+    "trace_fold",
     "trace_zero",
 ]
