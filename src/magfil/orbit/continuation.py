@@ -28,12 +28,13 @@ step, on its test function (``tau_p``, ``mu - 1``, ``mu + 1`` or ``|mu| - 1``).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import ComputationError
 from ..params import SolverOptions
+from .bifurcations import BifurcationLocator
 from .newton import choose_method
 from .shooting import PeriodicSystem, PeriodMap, Work, arnoldi_multipliers, sort_multipliers
 
@@ -41,8 +42,6 @@ CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
 EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
 STEP_GROW = 1.5
 PARAM_FD = 1e-5  # relative step of the central difference F_p
-LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
-LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
 DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
 NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
 MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
@@ -53,6 +52,7 @@ MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
 MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
+REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
@@ -204,7 +204,7 @@ class _Linear:
 
 
 @dataclass
-class Continuation:
+class Continuation(BifurcationLocator):
     """How to continue: tolerances, step bounds, period multiple, linear algebra."""
 
     family: Family
@@ -321,7 +321,16 @@ class Continuation:
     def advance(self, point: BranchPoint, h: float):
         """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""
         X = np.concatenate([point.u, [point.parameter]])
+        first, refreshed = h, False
         while abs(h) >= self.min_step:
+            if not refreshed and abs(h) <= REFRESH_FRACTION * abs(first) and self._secant(point):
+                # A secant tangent is the tangent at the middle of the last step, not at its
+                # end: where the branch bends sharply, it is off by half the bend however
+                # short the next step, and every step fails the turn test. Take the true
+                # tangent at the point once and start again from half the first step.
+                lin = self.linearise(point.u, point.parameter)
+                point = replace(point, tangent=self.tangent(lin, point.tangent))
+                refreshed, h = True, 0.5 * first
             out = self.correct(X + h * point.tangent, point.tangent)
             if out is not None:
                 Xn, lin, it = out
@@ -352,80 +361,16 @@ class Continuation:
             f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
         )
 
+    def _secant(self, point: BranchPoint) -> bool:
+        """Whether ``point``'s tangent is a secant (matrix-free difference products)."""
+        return point.step != 0.0 and choose_method(self.method, point.u.size) == "krylov" and self.jvp == "fd"
+
     def next_step(self, point: BranchPoint, h: float) -> float:
         if point.iterations <= EASY_ITERATIONS:
             h *= STEP_GROW
         elif point.iterations >= CORRECTOR_MAXITER - 2:
             h *= 0.5
         return float(np.clip(h, self.min_step, self.max_step))
-
-    # ------------------------------------------------------------- bifurcations
-    def detect(self, a: BranchPoint, b: BranchPoint) -> list[str]:
-        """Kinds of bifurcation between consecutive points ``a`` and ``b``."""
-        kinds = []
-        fold = np.sign(a.tangent[-1]) != np.sign(b.tangent[-1])
-        if fold:
-            kinds.append("fold")
-        ca, cb = _crossings(a.multipliers), _crossings(b.multipliers)
-        if ca["plus"] != cb["plus"] and not fold:
-            kinds.append("branch_point")
-        if ca["minus"] != cb["minus"]:
-            kinds.append("period_doubling")
-        if ca["complex"] != cb["complex"]:
-            kinds.append("torus")
-        return kinds
-
-    def test_function(self, kind: str, point: BranchPoint) -> float:
-        if kind == "fold":
-            return float(point.tangent[-1])
-        mu = point.multipliers
-        if kind == "torus":
-            cplx = mu[np.abs(mu.imag) > 1e-9 * np.maximum(1, np.abs(mu))]
-            return float(np.max(np.abs(cplx)) - 1.0) if cplx.size else -1.0
-        real = mu[np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))].real
-        target = 1.0 if kind == "branch_point" else -1.0
-        if real.size == 0:
-            return float("nan")
-        nearest = real[np.argmin(np.abs(real - target))]
-        return float(nearest - target) if target > 0 else float(-(nearest - target))
-
-    def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
-        """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
-
-        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
-        """
-        Xa = np.concatenate([a.u, [a.parameter]])
-        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
-        f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
-        best, lin_best = b, None
-        side = 0
-        for _ in range(LOCATE_MAXITER):
-            if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
-                break
-            s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-            out = self.correct(Xa + s * a.tangent, a.tangent)
-            if out is None:
-                break
-            X, lin, it = out
-            tau = self.tangent(lin, a.tangent)
-            point = self._point(X, lin, tau, it, s)
-            best, lin_best = point, lin
-            f = self.test_function(kind, point)
-            if np.sign(f) == np.sign(f_lo):
-                lo, f_lo = s, f
-                if side == -1:
-                    f_hi *= 0.5
-                side = -1
-            else:
-                hi, f_hi = s, f
-                if side == 1:
-                    f_lo *= 0.5
-                side = 1
-            width = abs(hi - lo) * max(abs(a.tangent[-1]), 1e-3)
-            if abs(f) < 1e-9 or width < LOCATE_TOL:
-                break
-        multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
-        return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
 
     def run(
         self,
@@ -514,25 +459,3 @@ class Continuation:
     def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
         """The first point of :meth:`switch_branch` at a period doubling."""
         return self.switch_branch(bif, amplitude)[1]
-
-
-def _crossings(mu) -> dict[str, int]:
-    """Counts of multipliers outside the unit circle: real > 1, real < -1, complex."""
-    mu = np.asarray(mu)
-    real = np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))
-    out = np.abs(mu) > 1.0
-    return {
-        "plus": int(np.sum(out & real & (mu.real > 0))),
-        "minus": int(np.sum(out & real & (mu.real < 0))),
-        "complex": int(np.sum(out & ~real)),
-    }
-
-
-def _critical(kind, point: BranchPoint, lin, count):
-    """The critical multiplier at a located point and (dense) its eigenvector."""
-    mu, vecs = lin.multipliers(count) if lin is not None else (point.multipliers, None)
-    if kind == "torus":
-        k = int(np.argmin(np.abs(np.abs(mu) - 1.0) + 10.0 * (np.abs(mu.imag) < 1e-12)))
-    else:
-        k = int(np.argmin(np.abs(mu - (-1.0 if kind == "period_doubling" else 1.0))))
-    return complex(mu[k]), None if vecs is None else vecs[:, k]

@@ -1,0 +1,116 @@
+"""Detection and location of bifurcations between points of a continued branch.
+
+Split from :mod:`~magfil.orbit.continuation` (whose docstring gives the test functions):
+:class:`BifurcationLocator` is the part of
+:class:`~magfil.orbit.continuation.Continuation` that compares consecutive points
+(``detect``), evaluates a test function (``test_function``) and locates its zero on the
+secant's arclength (``locate``, Illinois). It uses the continuation's ``correct``,
+``tangent``, ``_point`` and ``n_multipliers``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .continuation import Bifurcation, BranchPoint  # noqa: F401 (annotations)
+
+LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
+LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
+
+
+class BifurcationLocator:
+    """Mixin of :class:`~magfil.orbit.continuation.Continuation`: bifurcations on a branch."""
+
+    def detect(self, a: BranchPoint, b: BranchPoint) -> list[str]:
+        """Kinds of bifurcation between consecutive points ``a`` and ``b``."""
+        kinds = []
+        fold = np.sign(a.tangent[-1]) != np.sign(b.tangent[-1])
+        if fold:
+            kinds.append("fold")
+        ca, cb = _crossings(a.multipliers), _crossings(b.multipliers)
+        if ca["plus"] != cb["plus"] and not fold:
+            kinds.append("branch_point")
+        if ca["minus"] != cb["minus"]:
+            kinds.append("period_doubling")
+        if ca["complex"] != cb["complex"]:
+            kinds.append("torus")
+        return kinds
+
+    def test_function(self, kind: str, point: BranchPoint) -> float:
+        if kind == "fold":
+            return float(point.tangent[-1])
+        mu = point.multipliers
+        if kind == "torus":
+            cplx = mu[np.abs(mu.imag) > 1e-9 * np.maximum(1, np.abs(mu))]
+            return float(np.max(np.abs(cplx)) - 1.0) if cplx.size else -1.0
+        real = mu[np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))].real
+        target = 1.0 if kind == "branch_point" else -1.0
+        if real.size == 0:
+            return float("nan")
+        nearest = real[np.argmin(np.abs(real - target))]
+        return float(nearest - target) if target > 0 else float(-(nearest - target))
+
+    def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
+        """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
+
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
+        """
+        from .continuation import Bifurcation  # the module that imports this one
+
+        Xa = np.concatenate([a.u, [a.parameter]])
+        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
+        f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
+        best, lin_best = b, None
+        side = 0
+        for _ in range(LOCATE_MAXITER):
+            if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
+                break
+            s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            out = self.correct(Xa + s * a.tangent, a.tangent)
+            if out is None:
+                break
+            X, lin, it = out
+            tau = self.tangent(lin, a.tangent)
+            point = self._point(X, lin, tau, it, s)
+            best, lin_best = point, lin
+            f = self.test_function(kind, point)
+            if np.sign(f) == np.sign(f_lo):
+                lo, f_lo = s, f
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
+            else:
+                hi, f_hi = s, f
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+            width = abs(hi - lo) * max(abs(a.tangent[-1]), 1e-3)
+            if abs(f) < 1e-9 or width < LOCATE_TOL:
+                break
+        multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
+        return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
+
+
+def _crossings(mu) -> dict[str, int]:
+    """Counts of multipliers outside the unit circle: real > 1, real < -1, complex."""
+    mu = np.asarray(mu)
+    real = np.abs(mu.imag) <= 1e-9 * np.maximum(1, np.abs(mu))
+    out = np.abs(mu) > 1.0
+    return {
+        "plus": int(np.sum(out & real & (mu.real > 0))),
+        "minus": int(np.sum(out & real & (mu.real < 0))),
+        "complex": int(np.sum(out & ~real)),
+    }
+
+
+def _critical(kind, point: BranchPoint, lin, count):
+    """The critical multiplier at a located point and (dense) its eigenvector."""
+    mu, vecs = lin.multipliers(count) if lin is not None else (point.multipliers, None)
+    if kind == "torus":
+        k = int(np.argmin(np.abs(np.abs(mu) - 1.0) + 10.0 * (np.abs(mu.imag) < 1e-12)))
+    else:
+        k = int(np.argmin(np.abs(mu - (-1.0 if kind == "period_doubling" else 1.0))))
+    return complex(mu[k]), None if vecs is None else vecs[:, k]
