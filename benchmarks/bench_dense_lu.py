@@ -76,7 +76,7 @@ def runs() -> None:
     print("|---|---|---|---|---|")
     saved = native.LU_FROM_SIZE
     try:
-        for n in (20, 40, 60, 80, 100, 150):
+        for n in (20, 40, 50, 60, 80, 100, 150):
             params = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=n)
             times, results = [], []
             for threshold in (10**9, 0):

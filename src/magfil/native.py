@@ -261,7 +261,7 @@ if _CALLS is not None and not _layout_holds(_CALLS):  # another SUNDIALS build: 
     _CALLS = None
 
 
-LU_FROM_SIZE = 64  # below it SUNDIALS' own loops are as fast (benchmarks/bench_dense_lu.py)
+LU_FROM_SIZE = 44  # below it SUNDIALS' own loops are as fast (benchmarks/bench_dense_lu.py)
 
 
 @functools.cache
