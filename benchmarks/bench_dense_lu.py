@@ -4,7 +4,7 @@ the batched balance solves (magfil.model.batched) against one solve at a time.
 Run: ``python benchmarks/bench_dense_lu.py`` (~1 minute). Prints, for each size, the time
 of one factorisation of a Newton-like matrix by SUNDIALS' ``denseGETRF`` and by
 :func:`magfil.dense_lu.lu_factor` (best of several repeats, one core), and the time of a
-whole 25-period seed run with SUNDIALS' solver and with ours in its slots, as a ratio
+whole 25-period seed run with SUNDIALS' solver and with ours in its slots (best of 7, interleaved), as a ratio
 measured in this process; the runs must be the same step for step (identical states).
 This is what sets ``magfil.native.LU_FROM_SIZE``. Then the Jacobian's columns and the
 midpoint velocities of D's quadrature, eight problems at a time, against a compiled loop
@@ -78,17 +78,18 @@ def runs() -> None:
     try:
         for n in (20, 40, 50, 60, 80, 100, 150):
             params = FilamentParams(sperm_number=2.5, m0_fraction=0.0, n_links=n)
-            times, results = [], []
-            for threshold in (10**9, 0):
+            times, results = [np.inf, np.inf], [None, None]
+            for threshold in (10**9, 0):  # warm both
                 native.LU_FROM_SIZE = threshold
                 simulate(params, periods=2)
-                best, run = np.inf, None
-                for _ in range(5):
+            for _ in range(7):  # interleaved, so that a change of the machine's speed hits both
+                for which, threshold in enumerate((10**9, 0)):
+                    native.LU_FROM_SIZE = threshold
                     t0 = time.perf_counter()
                     run = simulate(params)
-                    best = min(best, time.perf_counter() - t0)
-                times.append(best)
-                results.append(run)
+                    wall = time.perf_counter() - t0
+                    if wall < times[which]:
+                        times[which], results[which] = wall, run
             same = np.array_equal(results[0].states, results[1].states)
             print(f"| {n} | {times[0]:.3f} | {times[1]:.3f} | {times[1] / times[0]:.2f} | {same} |")
     finally:
