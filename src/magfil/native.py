@@ -158,7 +158,7 @@ def _jac_c(t, y, fy, jac, user, tmp1, tmp2, tmp3):
 
 _LS_SETUP_SIG = types.intc(types.voidptr, types.voidptr)
 _LS_SOLVE_SIG = types.intc(types.voidptr, types.voidptr, types.voidptr, types.voidptr, types.double)
-_LUFACT_FAIL = 808  # SUNLS_LUFACT_FAIL of SUNDIALS 7 (a singular matrix; the probe checks it)
+_LUFACT_FAIL = 808  # SUNLS_LUFACT_FAIL of SUNDIALS 7.5-7.9 (a singular matrix; the probe checks it)
 
 
 @njit(cache=True)
@@ -269,7 +269,7 @@ def _solver_slots() -> tuple[int, int, int] | None:
     """Where SUNDIALS' dense solver keeps its setup and solve, or ``None`` if unsure.
 
     ``SUNLinearSolver`` is ``struct {void *content; [void *python;] SUNLinearSolver_Ops ops;
-    SUNContext sunctx}``: returns the ops pointer's place in it and the places of setup
+    SUNContext sunctx}`` (the ``python`` slot in 7.9, not in 7.5): returns the ops pointer's place in it and the places of setup
     and solve in the ops table, found by matching the dense solver's own functions. On a
     3 x 3 probe that needs pivoting, our setup then feeds SUNDIALS' solve and SUNDIALS'
     setup ours, and a singular probe compares the failure codes and last flags: any
@@ -294,12 +294,13 @@ def _solver_slots() -> tuple[int, int, int] | None:
     x, b, m = c["nv_new"](3, ctx), c["nv_new"](3, ctx), c["mat_new"](3, 3, ctx)
     ls = c["ls_new"](x, m, ctx)
     try:
-        # the ops pointer: the one word of the header that is neither the content, a null
-        # (SUNDIALS >= 7.2 has a ``python`` slot) nor the context
+        # the ops pointer: the word just before the context (SUNDIALS 7.9 has a ``python``
+        # slot between the content and the ops, 7.5 has not); read no further than the context
         head = ctypes.cast(ls, ctypes.POINTER(_VP))
-        words = [i for i in range(1, 4) if head[i] and head[i] != ctx.value]
-        if len(words) != 1:
+        at = next((i for i in range(2, 4) if head[i] == ctx.value), None)
+        if at is None or not head[at - 1]:
             return None
+        words = [at - 1]
         ops = ctypes.cast(head[words[0]], ctypes.POINTER(_VP))
         table = [ops[i] for i in range(15)]  # SUNLinearSolver_Ops has at least 15 members
         if table.count(own[0]) != 1 or table.count(own[1]) != 1:
