@@ -57,3 +57,21 @@ def test_native_failure_is_a_solver_error_with_the_point():
     params = FilamentParams(sperm_number=2.0, n_links=10)
     with pytest.raises(SolverError, match=r"CVODE stopped at t = .*too much work.*parameters"):
         simulate(params, periods=2, options=SolverOptions(max_steps=1))
+
+
+def test_the_filament_period_map_runs_compiled_and_equals_the_python_callbacks(monkeypatch):
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+    from magfil.orbit.shooting import PeriodMap
+
+    calls = []
+    compiled = native.integrate_model
+    monkeypatch.setattr(native, "integrate_model", lambda *a: calls.append(1) or compiled(*a))
+
+    params = FilamentParams(sperm_number=3.0, m0_fraction=0.05, polarity="opposite", n_links=12)
+    system = filament_system(params)
+    y0 = geometry.pack(np.zeros(2), 0.3 * np.sin(np.linspace(0.0, 3.0, params.n_links)))
+    fast = PeriodMap(system, ORBIT_OPTIONS)
+    plain = PeriodMap(dataclasses.replace(system, integrator=None), ORBIT_OPTIONS)
+    np.testing.assert_array_equal(fast.flow(y0), plain.flow(y0))
+    assert (fast.work.nfev, fast.work.njev) == (plain.work.nfev, plain.work.njev) and fast.work.nfev > 0
+    assert len(calls) == 1  # the fast map went through the compiled callbacks, the plain one not

@@ -24,6 +24,7 @@ Symmetries (docs/bifurcations.md):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import os
 import time
@@ -34,6 +35,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import InputError
+from ..integrate import integrate
 from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
@@ -63,7 +65,20 @@ def filament_system(params: FilamentParams) -> PeriodicSystem:
         size=geometry.state_size(params.n_links),
         period=PERIOD,
         n_neutral=2,
+        integrator=functools.partial(_filament_flow, model),
     )
+
+
+def _filament_flow(model: FilamentModel, y0, times, options):
+    """The period map's integration: CVODE with compiled callbacks where the model's pieces
+    allow it (:mod:`magfil.native`: the same run as scikit-sundae's, step for step), else
+    :func:`magfil.integrate.integrate` with the model's Python callbacks."""
+    from .. import native  # its kernels load on first use, not with magfil.orbit
+
+    y0 = np.asarray(y0, dtype=float)
+    if native.supported(model, options, y0.size):
+        return native.integrate_model(model, y0, times, options)
+    return integrate(model.rhs, y0, times, options, jac=model.jacobian)
 
 
 @dataclass(frozen=True)

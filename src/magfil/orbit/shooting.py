@@ -48,6 +48,16 @@ class PeriodicSystem:
     size: int
     period: float = 2.0 * np.pi
     n_neutral: int = 0
+    # Optional faster route to the same integration, ``integrator(y0, times, options)`` ->
+    # :class:`~magfil.integrate.IntegrationResult` (the filament: CVODE with compiled
+    # callbacks, step for step the run of ``integrate(rhs, ...)``); None: ``integrate``.
+    integrator: Callable | None = None
+
+    def integrate(self, y0, times, options):
+        """The solution at ``times`` from ``y0`` (``integrator`` if given)."""
+        if self.integrator is not None:
+            return self.integrator(y0, times, options)
+        return integrate(self.rhs, y0, times, options, jac=self.jacobian)
 
     @property
     def n_shape(self) -> int:
@@ -134,7 +144,7 @@ class PeriodMap:
         if observe and self.observer is not None:
             extra = self.t0 + np.asarray(self.observe_times, dtype=float)
             times, where = np.unique(np.concatenate([times, extra]), return_inverse=True)
-        out = integrate(self.system.rhs, y0, times, self.options, jac=self.system.jacobian)
+        out = self.system.integrate(y0, times, self.options)
         self.work.periods += self._periods
         self.work.nfev += out.nfev
         self.work.njev += out.njev
