@@ -32,7 +32,7 @@ from numba import njit
 
 from .drag import rft_moments, rft_translational
 from .kernels import moment_torque_derivative, moment_torques
-from .mobility import _add_spring_torques, _base_solve, _solve_loads
+from .mobility import _add_spring_torques, _base_solve, _rft_own_partials, _solve_loads
 
 KL, KU = 6, 7  # sub- and super-diagonals of the interleaved matrix (derived in _assemble)
 WIDTH = 5  # unknowns (and rows) per link: v (2), omega, Lambda (2)
@@ -58,20 +58,14 @@ def _setup(y, k, xi_perp, xi_par, links, strengths, bx, by, prescribed, v0, part
     )
     diag = np.empty(n)
     moment_torque_derivative(theta, links, strengths, bx, by, diag)
-    h2, _ = rft_moments(ell, xi_perp)
-    dxi = xi_par - xi_perp
-    for j in range(n):
-        # d/dtheta_j at fixed velocities and joint forces (dn/dtheta = -t), as in _fast_jacobian
-        tx, ty = ct[j], st[j]
-        nx, ny = -ty, tx
-        vx, vy = vel[j, 0], vel[j, 1]
-        tv = tx * vx + ty * vy
-        nv = nx * vx + ny * vy
-        part[j, 0] = -ell * dxi * (nx * tv + tx * nv) + h2 * omega[j] * tx
-        part[j, 1] = -ell * dxi * (ny * tv + ty * nv) + h2 * omega[j] * ty
-        part[j, 2] = h2 * tv + ell * (tx * lam[j + 1, 0] + ty * lam[j + 1, 1]) + diag[j]
-        part[j, 3] = -ell * omega[j] * tx
-        part[j, 4] = -ell * omega[j] * ty
+    own_force, own_torque, own_kappa = np.empty((n, 2)), np.empty(n), np.empty((n, 2))
+    _rft_own_partials(ct, st, ell, xi_perp, xi_par, vel, omega, lam, own_force, own_torque, own_kappa)
+    for j in range(n):  # the loads _fast_jacobian builds for column theta_j
+        part[j, 0] = own_force[j, 0]
+        part[j, 1] = own_force[j, 1]
+        part[j, 2] = own_torque[j] + diag[j]
+        part[j, 3] = own_kappa[j, 0]
+        part[j, 4] = own_kappa[j, 1]
     return ct, st, K, g, d
 
 

@@ -302,24 +302,15 @@ def jacobian_columns_one_by_one(
 
 
 @njit(cache=True)
-def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
-    """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``.
-
-    ``f (N, 2)`` external forces, ``dtau (N, N+2)`` and ``df (N, 2, N+2)`` the derivatives
-    of the applied torques and forces with respect to the state.
-    """
-    n = theta.shape[0]
-    ell = 1.0 / n
-    ct, st, K, g, d, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, f, prescribed, v0)
+def _rft_own_partials(ct, st, ell, xi_perp, xi_par, vel, omega, lam, own_force, own_torque, own_kappa):
+    """Partial derivatives of each link's RFT residuals in its own angle at fixed velocities
+    and joint forces: ``dR/dtheta = (xi_par - xi_perp)(n t + t n)``, ``dn/dtheta = -t`` (the
+    derivatives of ``drag.rft_link_blocks``, written out): force ``own_force (N, 2)``,
+    torque ``own_torque (N,)`` (without the applied torques' own derivative), chain
+    ``own_kappa (N, 2)``."""
     h2, _ = rft_moments(ell, xi_perp)
     dxi = xi_par - xi_perp
-    own_force = np.empty((n, 2))
-    own_torque = np.empty(n)
-    own_kappa = np.empty((n, 2))
-    for j in range(n):
-        # Partial derivatives of link j's residuals with respect to theta_j at fixed
-        # velocities and joint forces: dR/dtheta = (xi_par - xi_perp)(n t + t n),
-        # dn/dtheta = -t (the derivatives of drag.rft_link_blocks, written out here).
+    for j in range(ct.shape[0]):
         tx, ty = ct[j], st[j]
         nx, ny = -ty, tx
         vx, vy = vel[j, 0], vel[j, 1]
@@ -330,6 +321,22 @@ def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
         own_torque[j] = h2 * tv + ell * (tx * lam[j + 1, 0] + ty * lam[j + 1, 1])
         own_kappa[j, 0] = -ell * omega[j] * tx
         own_kappa[j, 1] = -ell * omega[j] * ty
+
+
+@njit(cache=True)
+def _fast_jacobian(theta, xi_perp, xi_par, tau, f, dtau, df, prescribed, v0, J):
+    """Exact ``d(v1, omega)/d(state)`` into ``J (N+2, N+2)``.
+
+    ``f (N, 2)`` external forces, ``dtau (N, N+2)`` and ``df (N, 2, N+2)`` the derivatives
+    of the applied torques and forces with respect to the state.
+    """
+    n = theta.shape[0]
+    ell = 1.0 / n
+    ct, st, K, g, d, vel, omega, lam, _, _ = _base_solve(theta, xi_perp, xi_par, tau, f, prescribed, v0)
+    own_force = np.empty((n, 2))
+    own_torque = np.empty(n)
+    own_kappa = np.empty((n, 2))
+    _rft_own_partials(ct, st, ell, xi_perp, xi_par, vel, omega, lam, own_force, own_torque, own_kappa)
     _jacobian_columns(ct, st, ell, K, g, d, own_force, own_torque, own_kappa, dtau, df, prescribed, J)
 
 
