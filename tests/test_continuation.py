@@ -51,3 +51,46 @@ def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
     assert err <= 1e-8
     # it went through the bend, not around it: points on both sides close to p = 0
     assert np.min(np.abs(branch.parameter)) <= 0.02
+
+
+# ---------------------------------------------------------------- the Newton-Picard corrector
+def test_newton_picard_bordered_solve_is_exact_when_the_monodromy_lives_on_the_subspace():
+    """``picard_solve`` assumes ``M q = 0`` for ``q`` orthogonal to ``V``; for ``M = A V^T``
+    that holds exactly, so it must equal a dense solve of the whole bordered system."""
+    from magfil.orbit.continuation import _Linear
+
+    rng = np.random.default_rng(3)
+    n = 9
+    for k in (0, 1, 3, n):
+        V, _ = np.linalg.qr(rng.standard_normal((n, n)))
+        V = V[:, :k]
+        M = rng.standard_normal((n, k)) @ V.T
+        lin = _Linear(np.zeros(n), 0.0, np.zeros(n), rng.standard_normal(n), None, None)
+        row, r, s = rng.standard_normal(n + 1), rng.standard_normal(n), rng.standard_normal()
+        A = np.zeros((n + 1, n + 1))
+        A[:n, :n] = M - np.eye(n)
+        A[:n, n] = lin.Fp
+        A[n] = row
+        exact = np.linalg.solve(A, np.concatenate([r, [s]]))
+        got = lin.picard_solve(V, M @ V, row, r, s)
+        assert np.max(np.abs(got - exact)) <= 1e-10 * np.max(np.abs(exact)), k
+
+
+def test_matrix_free_continuation_corrects_by_newton_picard_chords_on_a_damped_branch():
+    """The bend's branch has multipliers e^(-2 pi): the chords (M ~ 0) converge and GMRES is
+    not needed after the first point; the points are as exact as Newton's."""
+    cont = Continuation(
+        Family(system, "p"),
+        options=SolverOptions(rtol=1e-10, atol=1e-10),
+        tol=1e-9,
+        method="krylov",
+        step=0.05,
+        max_step=0.2,
+    )
+    p0 = -0.5
+    g0 = np.sqrt(p0**2 + EPS**2)
+    branch = cont.run(cont.start(np.array([g0, g0]), p0, +1), (p0, 0.5), max_points=100)
+    chords = [pt.corrector == "newton-picard" for pt in branch.points[1:]]
+    assert np.mean(chords) >= 0.8, np.mean(chords)
+    err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)
+    assert err <= 1e-8

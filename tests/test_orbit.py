@@ -240,6 +240,25 @@ def test_duffing_folds_match_harmonic_balance():
     assert not stable[between & ~np.isnan(p)].all()
 
 
+def test_duffing_folds_matrix_free_with_newton_picard_chords_match_the_dense_ones():
+    """Difference products, Newton-Picard chords on the subspace of the previous point's
+    Ritz vectors (here the complex pair of the damped oscillator): the same folds as dense
+    Newton on the exact monodromy, to well within their location tolerance."""
+    family = Family(duffing, "W", observable=lambda W, u, m: float(np.hypot(*u)))
+    W0 = 0.95
+    u0 = np.array([FORCE / (1 - W0**2), 0.0])
+    folds = {}
+    for method in ("dense", "krylov"):
+        cont = Continuation(family, step=0.01, max_step=0.02, method=method)
+        branch = cont.run(cont.start(u0, W0, +1), (W0, 1.1), max_points=120)
+        folds[method] = sorted(b.parameter for b in branch.bifurcations if b.kind == "fold")
+        if method == "krylov":
+            chords = sum(pt.corrector == "newton-picard" for pt in branch.points)
+            assert chords >= len(branch.points) // 4, chords
+    assert len(folds["krylov"]) == 2
+    assert np.max(np.abs(np.subtract(folds["krylov"], folds["dense"]))) <= 1e-6
+
+
 def pitchfork(p: float) -> PeriodicSystem:
     """x' = p x - x^3 beside a forced y' = -y + cos t: the period map of x has the fixed
     points 0 and +-sqrt(p) (equilibria), with multiplier exp(2 pi p) at 0."""

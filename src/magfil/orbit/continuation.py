@@ -40,6 +40,9 @@ from .shooting import PeriodicSystem, PeriodMap, Work, arnoldi_multipliers, sort
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
 EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
+# the same for Newton-Picard chords, which converge linearly: a step's residual shrinks
+# ~10-30x, so 4 steps take a predictor error of 1e-3 below the tolerance 1e-8
+EASY_PICARD_ITERATIONS = 4
 STEP_GROW = 1.5
 PARAM_FD = 1e-5  # relative step of the central difference F_p
 DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
@@ -52,6 +55,11 @@ MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
 MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
+# Newton-Picard corrector (matrix-free, difference products): multipliers of at least this
+# modulus at the previous point span the subspace that is solved exactly; on the rest
+# M ~ 0, which a strongly damped filament's monodromy nearly is
+PICARD_SUBSPACE = 0.05
+PICARD_CONTRACTION = 0.3  # a Newton-Picard step must shrink the residual at least this much
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
@@ -96,6 +104,11 @@ class BranchPoint:
     step: float  # arclength step that reached it
     residual: float = float("nan")  # max |P(u) - u| at the last evaluation of the corrector
     invariant: bool | None = None  # Family.invariant at this point, when known
+    # Ritz vectors (n, k) of the multipliers (matrix-free continuation): the next step's
+    # Newton-Picard subspace. Not stored on disk; a resumed branch starts without them.
+    vectors: np.ndarray | None = field(default=None, repr=False, compare=False)
+    # "newton" (bordered Newton, dense or GMRES) or "newton-picard" (chords, linear rate)
+    corrector: str = "newton"
 
     @property
     def stable(self) -> bool:
@@ -192,6 +205,30 @@ class _Linear:
             raise ContinuationError(f"GMRES failed on the bordered system (info = {info}).")
         return x
 
+    def picard_solve(self, V, MV, row, rhs_top, rhs_last) -> np.ndarray:
+        """:meth:`bordered_solve` with ``M ~ M V V^T``: exact on ``span V``, ``0`` off it.
+
+        ``V (n, k)`` is orthonormal and ``MV = M V`` (``k`` products, possibly from a nearby
+        point). Writing ``x_u = V a + q`` with ``q`` orthogonal to ``V``, the bordered
+        system becomes ``k + 1`` equations in ``(a, x_p)`` and ``q`` follows from them
+        (Lust, Roose, Spence & Champneys 1998); ``k = 0`` is the Picard step ``M = 0``.
+        """
+        n, k = V.shape
+        r_perp = rhs_top - V @ (V.T @ rhs_top)
+        MV_perp = MV - V @ (V.T @ MV)
+        Fp_perp = self.Fp - V @ (V.T @ self.Fp)
+        row_u, row_p = row[:n], row[n]
+        A = np.zeros((k + 1, k + 1))
+        A[:k, :k] = V.T @ MV - np.eye(k)
+        A[:k, k] = V.T @ self.Fp
+        A[k, :k] = row_u @ V + row_u @ MV_perp
+        A[k, k] = row_u @ Fp_perp + row_p
+        b = np.concatenate([V.T @ rhs_top, [rhs_last + row_u @ r_perp]])
+        y = np.linalg.solve(A, b)
+        a, dp = y[:k], y[k]
+        q = MV_perp @ a + Fp_perp * dp - r_perp
+        return np.concatenate([V @ a + q, [dp]])
+
     def multipliers(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Leading multipliers and (dense) their eigenvectors ``(n, k)``."""
         if self.M is not None:
@@ -285,6 +322,61 @@ class Continuation(BifurcationLocator):
                 return X, lin, it + 1
         return None
 
+    def correct_picard(self, X_pred, row, V):
+        """:meth:`correct` by Newton-Picard chords: ``None`` where it contracts too slowly.
+
+        The products ``M V`` and ``F_p`` are formed once, at the predicted point (``k + 1``
+        periods for ``V (n, k)``); every step after that costs one period, ``P`` at the new
+        point. The error then shrinks per step by about the largest multiplier off
+        ``span V`` (below ``PICARD_SUBSPACE`` at the previous point) plus the change of
+        ``M`` between the predicted and the corrected point. Steps that shrink the residual
+        less than ``PICARD_CONTRACTION`` give up, and the caller takes GMRES-Newton.
+        """
+        X = np.array(X_pred, dtype=float)
+        n = X.size - 1
+        target = row @ X_pred
+        try:
+            lin = self.linearise(X[:n], X[n])
+            MV = np.column_stack([lin.product(v) for v in V.T]) if V.shape[1] else np.zeros((n, 0))
+        except (ComputationError, ValueError):
+            return None
+        previous = np.inf
+        for it in range(CORRECTOR_MAXITER + 1):
+            g = row @ X - target
+            size = max(float(np.max(np.abs(lin.F))), abs(g))
+            if size <= self.tol:
+                return X, lin, it
+            slow = size > PICARD_CONTRACTION * previous and size > NOISE_FACTOR * self.tol
+            if it == CORRECTOR_MAXITER or not np.isfinite(size) or slow:
+                return None
+            previous = size
+            self.work.newton_iterations += 1
+            step = lin.picard_solve(V, MV, row, -lin.F, -g)
+            X = X + step
+            try:
+                pmap = self._pmap(X[n], observe=True)
+                F = pmap(X[:n]) - X[:n]
+            except (ComputationError, ValueError):
+                return None
+            lin = replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap)
+            if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
+                return X, lin, it + 1
+        return None
+
+    def _picard_subspace(self, point: BranchPoint) -> np.ndarray | None:
+        """Orthonormal ``(n, k)`` basis of ``point``'s Ritz vectors with ``|mu| >= PICARD_SUBSPACE``
+        (complex pairs by their real and imaginary parts); ``None`` without Ritz vectors."""
+        if point.vectors is None or choose_method(self.method, point.u.size) != "krylov" or self.jvp != "fd":
+            return None
+        keep = np.abs(point.multipliers[: point.vectors.shape[1]]) >= PICARD_SUBSPACE
+        W = point.vectors[:, keep]
+        W = np.column_stack([W.real, W.imag]) if np.iscomplexobj(W) else W
+        if W.shape[1] == 0:
+            return W.real
+        Q, R = np.linalg.qr(W)
+        rank = np.abs(np.diag(R)) > 1e-8 * max(1.0, float(np.abs(R).max()))
+        return Q[:, rank]
+
     def start(self, u0, p0, direction: float = 1.0) -> BranchPoint:
         """Correct ``u0`` at fixed ``p0`` and take the tangent pointing to ``direction * p``."""
         X0 = np.concatenate([u0, [p0]])
@@ -300,7 +392,7 @@ class Continuation(BifurcationLocator):
         return self._point(X, lin, tau, it, 0.0)
 
     def _point(self, X, lin, tau, iterations, step) -> BranchPoint:
-        mu, _ = lin.multipliers(self.n_multipliers)
+        mu, vectors = lin.multipliers(self.n_multipliers)
         p, u = float(X[-1]), X[:-1].copy()
         seen = lin.pmap.observation(u) if np.array_equal(u, lin.u) else None
         if seen is not None:
@@ -311,7 +403,8 @@ class Continuation(BifurcationLocator):
             )
             inv = self.family.invariant(p, u, self.period_multiple) if self.family.invariant else None
         residual = float(np.max(np.abs(lin.F)))
-        return BranchPoint(p, u, tau, sort_multipliers(mu), float(obs), iterations, step, residual, inv)
+        vectors = vectors if lin.M is None else None  # dense: no subspace needed
+        return BranchPoint(p, u, tau, mu, float(obs), iterations, step, residual, inv, vectors)
 
     def _invariant(self, point: BranchPoint):
         if point.invariant is not None or self.family.invariant is None:
@@ -331,7 +424,12 @@ class Continuation(BifurcationLocator):
                 lin = self.linearise(point.u, point.parameter)
                 point = replace(point, tangent=self.tangent(lin, point.tangent))
                 refreshed, h = True, 0.5 * first
-            out = self.correct(X + h * point.tangent, point.tangent)
+            out, corrector = None, "newton-picard"
+            V = self._picard_subspace(point)
+            if V is not None:
+                out = self.correct_picard(X + h * point.tangent, point.tangent, V)
+            if out is None:
+                out, corrector = self.correct(X + h * point.tangent, point.tangent), "newton"
             if out is not None:
                 Xn, lin, it = out
                 if lin.jvp == "fd":
@@ -347,7 +445,7 @@ class Continuation(BifurcationLocator):
                 turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
-                    new = self._point(Xn, lin, tau, it, h)
+                    new = replace(self._point(Xn, lin, tau, it, h), corrector=corrector)
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
                     # both tests above; the leading multipliers still tell them apart.
                     lead = min(LEADING, new.multipliers.size, point.multipliers.size)
@@ -366,9 +464,12 @@ class Continuation(BifurcationLocator):
         return point.step != 0.0 and choose_method(self.method, point.u.size) == "krylov" and self.jvp == "fd"
 
     def next_step(self, point: BranchPoint, h: float) -> float:
-        if point.iterations <= EASY_ITERATIONS:
+        chords = point.corrector == "newton-picard"
+        easy = EASY_PICARD_ITERATIONS if chords else EASY_ITERATIONS
+        hard = CORRECTOR_MAXITER - (1 if chords else 2)
+        if point.iterations <= easy:
             h *= STEP_GROW
-        elif point.iterations >= CORRECTOR_MAXITER - 2:
+        elif point.iterations >= hard:
             h *= 0.5
         return float(np.clip(h, self.min_step, self.max_step))
 
