@@ -13,6 +13,7 @@ Sp = 1.052 this way).
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from magfil import SolverOptions
 from magfil.orbit import PeriodicSystem
@@ -76,11 +77,28 @@ def test_newton_picard_bordered_solve_is_exact_when_the_monodromy_lives_on_the_s
         assert np.max(np.abs(got - exact)) <= 1e-10 * np.max(np.abs(exact)), k
 
 
-def test_matrix_free_continuation_corrects_by_newton_picard_chords_on_a_damped_branch():
-    """The bend's branch has multipliers e^(-2 pi): the chords (M ~ 0) converge and GMRES is
-    not needed after the first point; the points are as exact as Newton's."""
+def slow_system(p: float) -> PeriodicSystem:
+    """The bend's system with a third, slowly relaxing mode ``s2' = -RATE (s2 - s0)``: its
+    multiplier ``e^(-2 pi RATE) = 0.73`` is the one the chords must solve for exactly."""
+    g = np.sqrt(p**2 + EPS**2)
+    rate = 0.05
+
+    def rhs(t, s):
+        return np.array([-(s[0] - g), -(s[1] - s[0]) + 0.1 * np.cos(t), -rate * (s[2] - s[0])])
+
+    def jac(t, s):
+        return np.array([[-1.0, 0.0, 0.0], [1.0, -1.0, 0.0], [rate, 0.0, -rate]])
+
+    return PeriodicSystem(rhs, jac, 3)
+
+
+@pytest.mark.parametrize("family, size", [(system, 2), (slow_system, 3)])
+def test_matrix_free_continuation_corrects_by_newton_picard_chords(family, size):
+    """Multipliers e^(-2 pi) (and 0.73 for ``slow_system``): the chords, exact on the span of
+    the multipliers >= PICARD_SUBSPACE and M ~ 0 off it, converge at nearly every point and
+    GMRES-Newton is not needed; the points are as exact as Newton's."""
     cont = Continuation(
-        Family(system, "p"),
+        Family(family, "p"),
         options=SolverOptions(rtol=1e-10, atol=1e-10),
         tol=1e-9,
         method="krylov",
@@ -89,7 +107,7 @@ def test_matrix_free_continuation_corrects_by_newton_picard_chords_on_a_damped_b
     )
     p0 = -0.5
     g0 = np.sqrt(p0**2 + EPS**2)
-    branch = cont.run(cont.start(np.array([g0, g0]), p0, +1), (p0, 0.5), max_points=100)
+    branch = cont.run(cont.start(np.full(size, g0), p0, +1), (p0, 0.5), max_points=100)
     chords = [pt.corrector == "newton-picard" for pt in branch.points[1:]]
     assert np.mean(chords) >= 0.8, np.mean(chords)
     err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)
