@@ -40,7 +40,7 @@ def test_orbit_drift_equals_long_time_stepping(kw):
     """Where the gait is stable and unique, D on the orbit is D of the seed's 25-period run."""
     params = small(**kw)
     orbit = find_orbit(params, guess=np.zeros(params.n_links))  # straight: the solver must work
-    assert orbit.work.newton_iterations >= 1
+    assert orbit.work.newton_iterations + orbit.work.anderson_iterations >= 1
     assert orbit.stable and orbit.spectral_radius < 0.1  # transient gone after 24 periods
     run = simulate(params, periods=25, samples_per_period=128, options=TIGHT)
     assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
@@ -62,32 +62,50 @@ def test_orbit_state_reproduces_itself_after_one_period_from_a_poor_guess():
     assert abs(run.midpoint[4, 0] - run.midpoint[0, 0] - orbit.drift) <= 1e-7
 
 
+@pytest.mark.parametrize("accelerated", [True, False], ids=["anderson", "newton-gmres"])
 @pytest.mark.parametrize("jvp, mu_tol", [("variational", 1e-6), ("fd", 2e-5)])
-def test_newton_krylov_and_dense_agree(jvp, mu_tol):
-    """Newton-Picard-GMRES with Arnoldi against dense Newton and the dense eigenvalues.
+def test_newton_krylov_and_dense_agree(jvp, mu_tol, accelerated, monkeypatch):
+    """Anderson-accelerated periods (or, without them, Newton-Picard-GMRES) with Arnoldi
+    against dense Newton and the dense eigenvalues.
 
     Difference products are good to ~3e-6 per unit direction (shooting.FD_STEP), hence the
     looser bound on their multipliers.
     """
+    from magfil.orbit import newton
+
+    if not accelerated:
+        monkeypatch.setattr(newton, "ANDERSON_DEPTH", 0)
     params = small(sperm_number=5.0)  # spectral radius ~0.6: Picard alone is too slow
     dense = find_orbit(params, method="dense")
     krylov = find_orbit(params, method="krylov", jvp=jvp)
     assert np.max(np.abs(dense.theta - krylov.theta)) <= 1e-7
     assert abs(dense.drift - krylov.drift) <= 1e-9
     assert np.max(np.abs(dense.multipliers[:3] - krylov.multipliers[:3])) <= mu_tol
-    assert krylov.work.newton_iterations >= 1  # Picard alone would not do
-    assert krylov.work.gmres_iterations <= 10 * krylov.work.newton_iterations
+    work = krylov.work
+    if accelerated:  # the secants of the periods stand in for products: no GMRES
+        assert work.anderson_iterations >= 2 and work.newton_iterations == work.gmres_iterations == 0
+        assert work.periods <= 4 + 8 + (0 if jvp == "variational" else 6)  # guess, periods, Arnoldi
+    else:
+        assert work.anderson_iterations == 0 and work.newton_iterations >= 1  # Picard alone would not do
+        assert work.gmres_iterations <= 10 * work.newton_iterations
     if jvp == "fd":
-        assert krylov.work.variational_periods == 0  # plain periods only
-        assert krylov.work.periods <= 25  # counted in periods, all in: the guess, Newton, Arnoldi, D
+        assert work.variational_periods == 0  # plain periods only
+        assert work.periods <= 25  # counted in periods, all in: the guess, Newton, Arnoldi, D
 
 
-def test_picard_alone_converges_a_strongly_attracting_gait():
+@pytest.mark.parametrize("accelerated", [True, False], ids=["anderson", "picard"])
+def test_plain_periods_alone_converge_a_strongly_attracting_gait(accelerated, monkeypatch):
     """Spectral radius ~1e-5: the plain period is the Newton step; no GMRES is needed."""
+    from magfil.orbit import newton
+
+    if not accelerated:
+        monkeypatch.setattr(newton, "ANDERSON_DEPTH", 0)
     params = small(sperm_number=3.0)
     dense = find_orbit(params, method="dense")
     krylov = find_orbit(params, method="krylov")
-    assert krylov.work.newton_iterations == 0 and krylov.work.picard_iterations >= 1
+    assert krylov.work.newton_iterations == 0
+    steps = krylov.work.anderson_iterations if accelerated else krylov.work.picard_iterations
+    assert 1 <= steps <= 4
     assert krylov.residual <= 1e-8 and abs(dense.drift - krylov.drift) <= 1e-9
     assert abs(krylov.multipliers[0] - dense.multipliers[0]) <= 2e-5
 

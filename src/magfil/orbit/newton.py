@@ -13,6 +13,14 @@ Two ways to solve the Newton system ``(M - I) du = -(P(u) - u)``, ``M = dP/du``:
   variational integration (``jvp="variational"``), whose right-hand side evaluates the
   Jacobian at every call (~35 right-hand sides each at N = 100).
 
+  First, Anderson acceleration of the plain iteration ``u <- P(u)``
+  (:func:`scipy.optimize.anderson`, Walker & Ni, SIAM J. Numer. Anal. 49, 1715 (2011)):
+  each period is one step, and the differences of the last ``ANDERSON_DEPTH`` steps act as
+  secant products of ``M``, so a gait with one slow multiplier (0.7 at Sp = 5, same
+  polarity) converges in ~5 periods with no product at all. Only if that has not reached
+  the tolerance in ``ANDERSON_MAXITER`` periods does Newton-Picard take over from the
+  best point it saw.
+
   Newton-Picard (Lust, Roose, Spence & Champneys, SIAM J. Sci. Comput. 19, 1188 (1998)),
   in its simplest form: while the plain iteration ``u <- P(u)`` contracts the residual by at
   least ``PICARD_RATE`` per period - all multipliers small, the filament's usual case - it
@@ -27,6 +35,7 @@ poor guess.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +54,8 @@ GMRES_RESTART = 60  # Krylov dimension before GMRES restarts
 DENSE_MAX = 40  # "auto" uses the dense monodromy up to this many shape unknowns
 PICARD_RATE = 0.05  # a plain period that shrinks |F| at least this much is kept as the step
 JVP_KINDS = ("fd", "variational")
+ANDERSON_DEPTH = 5  # secant pairs kept by Anderson acceleration ("krylov"; 0: none)
+ANDERSON_MAXITER = 12  # its periods before Newton-Picard-GMRES takes over
 
 
 class NewtonError(ComputationError):
@@ -120,10 +131,13 @@ def solve_fixed_point(
     n_multipliers: int = 6,
     maxiter: int = NEWTON_MAXITER,
     jvp: str = "fd",
+    anderson: int | None = None,
 ) -> FixedPoint:
     """Newton on ``F(u) = P(u) - u`` from ``u0`` until ``max |F| <= tol``.
 
-    ``jvp`` (``"fd"`` or ``"variational"``) is how ``"krylov"`` forms ``M v``.
+    ``jvp`` (``"fd"`` or ``"variational"``) is how ``"krylov"`` forms ``M v``; ``anderson``
+    the depth of its Anderson acceleration (default ``ANDERSON_DEPTH``; 0: Newton-Picard
+    from the start).
 
     Raises
     ------
@@ -135,7 +149,8 @@ def solve_fixed_point(
     method = choose_method(method, n)
     require_choice("jvp", jvp, JVP_KINDS)
     if method == "krylov":
-        return _solve_krylov(pmap, u, tol, n_multipliers, maxiter, jvp)
+        depth = ANDERSON_DEPTH if anderson is None else int(anderson)
+        return _solve_krylov(pmap, u, tol, n_multipliers, maxiter, jvp, depth)
     F = M = None
     for step in range(maxiter + 1):
         # the monodromy at every accepted u; the last one gives the multipliers
@@ -174,10 +189,42 @@ def _line_search(pmap: PeriodMap, u, du, F):
     )
 
 
-def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp) -> FixedPoint:
-    """Picard periods while they contract by ``PICARD_RATE``, then Newton-GMRES; Arnoldi."""
+def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
+    """Anderson acceleration of ``u <- P(u)``: ``(u, F)`` of the smallest ``max |F|`` it met.
+
+    ``alpha = 1`` makes the first step the plain one (``F' = M - I ~ -I``); no line search,
+    so every step is exactly one period. A failed integration (a wild step) ends it.
+    """
+    from scipy.optimize import NoConvergence, anderson
+
+    best: list = [None, None, np.inf]
+
+    def residual(v):
+        F = pmap(v) - v
+        size = float(np.max(np.abs(F)))
+        if best[0] is not None:
+            pmap.work.anderson_iterations += 1
+        if size < best[2] or best[0] is None:
+            best[:] = [np.array(v, dtype=float), F, size]
+        return F
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # ill-conditioned secant least squares near the end
+        try:
+            anderson(residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=ANDERSON_MAXITER, line_search=None)
+        except (NoConvergence, ComputationError, ValueError, np.linalg.LinAlgError):
+            pass
+    return best[0], best[1]
+
+
+def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: int = 0) -> FixedPoint:
+    """Anderson-accelerated periods; if they fall short, Picard periods while they contract
+    by ``PICARD_RATE``, then Newton-GMRES; the multipliers by Arnoldi."""
     n = u.size
-    F = pmap(u) - u
+    if depth > 0:
+        u, F = _anderson(pmap, u, tol, depth)
+    else:
+        F = pmap(u) - u
     picard = True
     for step in range(maxiter + 1):
         if np.max(np.abs(F)) <= tol:

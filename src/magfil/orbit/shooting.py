@@ -86,6 +86,7 @@ class Work:
     newton_iterations: int = 0
     gmres_iterations: int = 0
     picard_iterations: int = 0
+    anderson_iterations: int = 0
 
     def frozen(self) -> WorkRecord:
         return WorkRecord(**self.__dict__)
@@ -102,6 +103,7 @@ class WorkRecord:
     newton_iterations: int
     gmres_iterations: int
     picard_iterations: int = 0
+    anderson_iterations: int = 0
 
 
 @dataclass
