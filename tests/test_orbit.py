@@ -105,7 +105,7 @@ def test_plain_periods_alone_converge_a_strongly_attracting_gait(accelerated, mo
     krylov = find_orbit(params, method="krylov")
     assert krylov.work.newton_iterations == 0
     steps = krylov.work.anderson_iterations if accelerated else krylov.work.picard_iterations
-    assert 1 <= steps <= 4
+    assert 1 <= steps <= 2  # rho ~ 1e-5 per period: two plain periods take 1e-2 below 1e-8
     assert krylov.residual <= 1e-8 and abs(dense.drift - krylov.drift) <= 1e-9
     assert abs(krylov.multipliers[0] - dense.multipliers[0]) <= 2e-5
 
