@@ -85,20 +85,25 @@ def branch_points(params, orbit, count: int):
     before = cont.work.frozen()
     start = time.perf_counter()
     h = cont.step
+    chords = 0
     for _ in range(count):
         point, used = cont.advance(point, h)
+        chords += point.corrector == "newton-picard"
         h = cont.next_step(point, used)
     wall = (time.perf_counter() - start) / count
     w = cont.work.frozen()
     periods = (w.periods - before.periods) / count
-    return wall, f"{periods:.1f} (Sp {params.sperm_number:g} -> {point.parameter:.4f})", point.observable
+    where = (
+        f"Sp {params.sperm_number:g} -> {point.parameter:.4f}, {chords} of {count} by Newton-Picard chords"
+    )
+    return wall, f"{periods:.1f} ({where})", point.observable
 
 
 def _periods(orbit) -> str:
     w = orbit.work
     return (
-        f"{w.periods:g} + {w.variational_periods:g} var. "
-        f"({w.picard_iterations} Picard, {w.newton_iterations} Newton)"
+        f"{w.periods:g} + {w.variational_periods:g} var. ({w.anderson_iterations} Anderson, "
+        f"{w.picard_iterations} Picard, {w.newton_iterations} Newton)"
     )
 
 

@@ -177,12 +177,23 @@ def _load_cases(data: Path, cases: str, n: int) -> dict:
 
 
 def _passes(branch, sp: float, D: float, tol: float = 1e-4) -> bool:
-    """Whether the branch crosses ``sp`` with ``D`` there (linear interpolation)."""
+    """Whether the branch crosses ``sp`` with ``D`` there.
+
+    D is interpolated quadratically through the crossing segment and its neighbour (the
+    branch's steps reach 0.6 in Sp at N = 100, where a linear interpolation is off by more
+    than ``tol``: it once missed the mirror twin of a continued branch, which was then
+    continued again). A mirror twin has the same D, so it counts as the same branch.
+    """
     p, d = branch.parameter, branch.observable
     for i in range(len(p) - 1):
         if (p[i] - sp) * (p[i + 1] - sp) <= 0 and p[i] != p[i + 1]:
-            w = (sp - p[i]) / (p[i + 1] - p[i])
-            if abs(d[i] + w * (d[i + 1] - d[i]) - D) < tol:
+            nodes = [i - 1, i, i + 1] if i > 0 else [i, i + 1, i + 2]
+            nodes = [j for j in nodes if j < len(p)]
+            x, y = p[nodes], d[nodes]
+            if len(set(x)) < len(x):  # a turning point in the triple: linear on the segment
+                x, y = p[i : i + 2], d[i : i + 2]
+            value = np.polyval(np.polyfit(x, y, len(x) - 1), sp)
+            if abs(value - D) < tol:
                 return True
     return False
 

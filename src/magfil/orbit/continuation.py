@@ -36,7 +36,7 @@ from ..errors import ComputationError
 from ..params import SolverOptions
 from .bifurcations import BifurcationLocator
 from .newton import choose_method
-from .shooting import PeriodicSystem, PeriodMap, Work, arnoldi_multipliers, sort_multipliers
+from .shooting import PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
 EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow

@@ -42,6 +42,7 @@ import numpy as np
 
 from ..errors import ComputationError
 from .continuation import Continuation
+from .marching import march
 
 FOLD_TOL = 1e-7  # |p - p*| the located fold is good to (from the parabola's curvature)
 FOLD_MAXITER = 14  # corrector solves per fold
@@ -254,36 +255,26 @@ def trace_fold(
     curve = FoldCurve([q_values[0]], [start])
     if on_point:
         on_point(curve)
-    targets = q_values[1:]
-    halvings = 0
-    while targets:
-        q = targets[0]
+
+    def attempt(q: float) -> str | None:
         last = curve.folds[-1]
         if len(curve.folds) == 1:
             pred = last.state
         else:
             q1, q0 = curve.q[-1], curve.q[-2]
             pred = last.state + (q - q1) / (q1 - q0) * (last.state - curve.folds[-2].state)
-        try:
-            fold = locate_fold(
-                continuation_at(q), pred[:-1], pred[-1], last.tangent, spacing=last.spacing, tol=tol
-            )
-        except ComputationError as exc:
-            if halvings >= max_halvings:
-                curve.stop_reason = f"at q = {q:g}: {exc}"
-                break
-            halvings += 1
-            targets.insert(0, 0.5 * (curve.q[-1] + q))
-            continue
+        fold = locate_fold(
+            continuation_at(q), pred[:-1], pred[-1], last.tangent, spacing=last.spacing, tol=tol
+        )
         if accept is not None and not accept(q, fold):
-            curve.stop_reason = f"at q = {q:g}: the extremum found (p = {fold.parameter:.7g}) was refused"
-            break
-        halvings = 0
-        targets.pop(0)
+            return f"the extremum found (p = {fold.parameter:.7g}) was refused"
         curve.q.append(q)
         curve.folds.append(fold)
         if on_point:
             on_point(curve)
+        return None
+
+    curve.stop_reason = march(q_values[1:], lambda: curve.q[-1], attempt, max_halvings)
     return curve
 
 

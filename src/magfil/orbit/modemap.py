@@ -33,6 +33,7 @@ from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import D_QUADRATURE_NODES, PERIOD, midpoint_velocities
 from .gait import GUESS_OPTIONS, GUESS_PERIODS, ORBIT_OPTIONS, ORBIT_TOL, filament_system
+from .marching import march
 from .newton import solve_fixed_point
 from .shooting import PeriodMap, sort_multipliers
 
@@ -190,30 +191,20 @@ def trace_zero(
         curve.stop_reason = f"at q = {q_values[0]:g}: {exc}"
         return curve
     _append(curve, q_values[0], p, state, n + n_eval, on_point)
-    targets = list(q_values[1:])
-    halvings = 0
-    while targets:
-        q = targets[0]
+
+    def attempt(q: float) -> None:
         if len(curve.q) == 1:
             a = curve.p[-1]
         else:
             slope = (curve.p[-1] - curve.p[-2]) / (curve.q[-1] - curve.q[-2])
             a = curve.p[-1] + slope * (q - curve.q[-1])
         b = a + max(10 * tol, 1e-3 * max(1.0, abs(a)))
-        try:
-            fa, sa = evaluate(a, q, curve.states[-1])
-            fb, sb = evaluate(b, q, sa)
-            p, state, n_eval = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), tol)
-        except (ComputationError, ValueError) as exc:
-            if halvings >= max_halvings:
-                curve.stop_reason = f"at q = {q:g}: {exc}"
-                break
-            halvings += 1
-            targets.insert(0, 0.5 * (curve.q[-1] + q))
-            continue
-        halvings = 0
-        targets.pop(0)
+        fa, sa = evaluate(a, q, curve.states[-1])
+        fb, sb = evaluate(b, q, sa)
+        p, state, n_eval = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), tol)
         _append(curve, q, p, state, n_eval + 2, on_point)
+
+    curve.stop_reason = march(q_values[1:], lambda: curve.q[-1], attempt, max_halvings)
     return curve
 
 
