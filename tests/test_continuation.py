@@ -112,3 +112,33 @@ def test_matrix_free_continuation_corrects_by_newton_picard_chords(family, size)
     assert np.mean(chords) >= 0.8, np.mean(chords)
     err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)
     assert err <= 1e-8
+
+
+def test_central_parameter_derivative_where_the_branch_is_nearly_vertical(monkeypatch):
+    """``F_p`` of the bend's map at ``p = 0``, where ``g'' = 1 / EPS``: exactly
+    ``g'(p) (1 - e^(-2 pi))`` for the first unknown. The forward difference is off by
+    ``dp g'' / 2 ~ 5e-4``, the central one by ``O(dp^2)``; Newton-Picard chords keep their
+    ``F_p`` for every step, so they take the central one where ``|tau_p| < VERTICAL``."""
+    from magfil.orbit import continuation
+
+    cont = Continuation(Family(system, "p"), options=SolverOptions(rtol=1e-12, atol=1e-12), method="krylov")
+    u = np.array([EPS, EPS])  # on the branch at p = 0 (g = EPS)
+    exact = 0.0  # g'(0) (1 - e^(-2 pi)), g'(0) = 0
+    forward = cont.linearise(u, 0.0).Fp[0]
+    central = cont.linearise(u, 0.0, central=True).Fp[0]
+    assert abs(forward - exact) > 1e-4 and abs(central - exact) <= 1e-6
+
+    asked = []
+    original = Continuation.linearise
+
+    def spy(self, u, p, central=False):
+        asked.append(central)
+        return original(self, u, p, central)
+
+    monkeypatch.setattr(Continuation, "linearise", spy)
+    V = np.zeros((2, 0))
+    for tau_p, expected in ((0.5, False), (0.5 * continuation.VERTICAL, True)):
+        row = np.array([np.sqrt(1 - tau_p**2), 0.0, tau_p])
+        asked.clear()
+        cont.correct_picard(np.array([EPS, EPS, 0.0]), row, V)
+        assert bool(asked[0]) == expected

@@ -122,12 +122,17 @@ def sweep_grid(runs, step: float, fine: float):
     sites = sorted(
         b.parameter for _, br, _ in runs for b in br.bifurcations if b.kind in ("fold", "branch_point")
     )
-    windows = []
+    windows, paired = [], set()
     for a, b in zip(sites, sites[1:], strict=False):
         if 0 < b - a < 0.05:
             width = max(2.0 * (b - a), 10 * fine)
             windows.append((a - width, b + width))
             grid += list(np.arange(a - width, b + width + 1e-12, fine))
+            paired |= {a, b}
+    for s in sites:  # a lone transition (a supercritical pitchfork): its steep side, finely
+        if s not in paired:
+            windows.append((s - 20 * fine, s + 20 * fine))
+            grid += list(np.arange(s - 20 * fine, s + 20 * fine + 1e-12, fine))
     return np.unique(np.round(grid, 6)), windows
 
 

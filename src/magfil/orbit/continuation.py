@@ -60,6 +60,7 @@ LEADING = 2  # multipliers compared by that test
 # M ~ 0, which a strongly damped filament's monodromy nearly is
 PICARD_SUBSPACE = 0.05
 PICARD_CONTRACTION = 0.3  # a Newton-Picard step must shrink the residual at least this much
+VERTICAL = 0.1  # |tau_p| below which the chords take F_p by a central difference
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
@@ -268,7 +269,9 @@ class Continuation(BifurcationLocator):
             self.family.system(p), self.options, multiple=self.period_multiple, work=self.work, **extra
         )
 
-    def linearise(self, u, p) -> _Linear:
+    def linearise(self, u, p, central: bool = False) -> _Linear:
+        """The linearisation at ``(u, p)``; ``F_p`` by a central difference if ``central``
+        (always without difference products)."""
         pmap = self._pmap(p, observe=True)
         method = choose_method(self.method, u.size)
         fd = method == "krylov" and self.jvp == "fd"
@@ -277,7 +280,7 @@ class Continuation(BifurcationLocator):
         else:
             Pu, M = pmap(u), None
         dp = PARAM_FD * max(1.0, abs(p))
-        if fd:  # forward: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two
+        if fd and not central:  # forward: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two
             Fp = (self._pmap(p + dp)(u) - Pu) / dp
         else:
             Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
@@ -326,8 +329,11 @@ class Continuation(BifurcationLocator):
         """:meth:`correct` by Newton-Picard chords: ``None`` where it contracts too slowly.
 
         The products ``M V`` and ``F_p`` are formed once, at the predicted point (``k + 1``
-        periods for ``V (n, k)``); every step after that costs one period, ``P`` at the new
-        point. The error then shrinks per step by about the largest multiplier off
+        periods for ``V (n, k)``, one more where ``F_p`` is a central difference: where the
+        branch is nearly vertical in ``p``, ``|tau_p| < VERTICAL``, i.e.
+        ``|(M - I)^-1 F_p| > 10``, as near a pitchfork, a chord keeps the forward
+        difference's error in every step and they crawled); every step after that costs one
+        period, ``P`` at the new point. The error then shrinks per step by about the largest multiplier off
         ``span V`` (below ``PICARD_SUBSPACE`` at the previous point) plus the change of
         ``M`` between the predicted and the corrected point. Steps that shrink the residual
         less than ``PICARD_CONTRACTION`` give up, and the caller takes GMRES-Newton.
@@ -336,7 +342,7 @@ class Continuation(BifurcationLocator):
         n = X.size - 1
         target = row @ X_pred
         try:
-            lin = self.linearise(X[:n], X[n])
+            lin = self.linearise(X[:n], X[n], central=abs(row[-1]) < VERTICAL)
             MV = np.column_stack([lin.product(v) for v in V.T]) if V.shape[1] else np.zeros((n, 0))
         except (ComputationError, ValueError):
             return None
@@ -359,6 +365,10 @@ class Continuation(BifurcationLocator):
             except (ComputationError, ValueError):
                 return None
             lin = replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap)
+            # As in correct(): an update this small near the noise ends it. Where the branch
+            # is nearly vertical in p, F_p is large (~8e3 at M0 = 0.3, N = 20, Sp = 1.2797)
+            # and a residual of 5e-7 is a point off by 6e-11 in p; the period map's own
+            # noise there is ~1e-8 (perturbations of 1e-9 in theta move it that much).
             if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
                 return X, lin, it + 1
         return None
