@@ -110,6 +110,23 @@ def test_plain_periods_alone_converge_a_strongly_attracting_gait(accelerated, mo
     assert abs(krylov.multipliers[0] - dense.multipliers[0]) <= 2e-5
 
 
+def test_a_mirror_symmetric_neighbour_is_shot_on_the_half_period_map():
+    """From a symmetric neighbour's orbit, find_orbit shoots on G = S o H (half a period per
+    evaluation and product): the same gait, D and multipliers (the squares of G's) as dense
+    Newton on P, at a fraction of the periods that the same shooting on P takes."""
+    params = small(sperm_number=5.0)
+    neighbour = find_orbit(params.replace(sperm_number=4.95), method="krylov")
+    assert neighbour.mirror_symmetric
+    dense = find_orbit(params, method="dense")
+    half = find_orbit(params, guess=neighbour, method="krylov")
+    full = find_orbit(params, guess=neighbour.theta, method="krylov")  # an array: shot on P
+    assert half.method == "krylov-half-period" and full.method == "krylov"
+    assert np.max(np.abs(half.theta - dense.theta)) <= 1e-7 and abs(half.drift - dense.drift) <= 1e-9
+    assert np.max(np.abs(half.multipliers[:3] - dense.multipliers[:3])) <= 2e-5
+    assert half.residual <= 1e-8 and half.mirror_symmetric  # the residual of P = G o G
+    assert half.work.periods <= 0.7 * full.work.periods
+
+
 def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():
     params = small(sperm_number=5.0)
     one = find_orbit(params)

@@ -303,8 +303,13 @@ def find_orbit(
     n_multipliers = require_int("n_multipliers", n_multipliers, 1)
     method = choose_method(method, params.n_links)
     jvp = require_choice("jvp", jvp, JVP_KINDS)
-    pmap = observed_period_map(params, options, period_multiple)
     u0 = _initial_shape(params, guess, options)
+    symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
+    if symmetric_guess and method == "krylov" and period_multiple == 1:
+        orbit = _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start)
+        if orbit is not None:
+            return orbit
+    pmap = observed_period_map(params, options, period_multiple)
     if guess is None:
         pmap.work.periods += GUESS_PERIODS
     fixed = solve_fixed_point(pmap, u0, tol=tol, method=method, n_multipliers=n_multipliers, jvp=jvp)
@@ -325,6 +330,44 @@ def find_orbit(
         mirror_symmetric=symmetric,
         method=fixed.method,
         work=pmap.work.frozen(),
+        wall_seconds=time.perf_counter() - start,
+    )
+
+
+def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start) -> OrbitResult | None:
+    """The mirror-symmetric gait near ``u0`` as a fixed point of the half-period map
+    ``G = S o H`` (``modemap.MirroredMap``), or ``None`` if shooting on ``G`` fails.
+
+    Every evaluation and product costs half a period. ``P = G o G``, so the multipliers of
+    ``P`` are the squares of ``G``'s, ``P(theta) = G(G(theta))`` gives the residual
+    reported (one more half period), and D is twice the half period's (the mirror keeps x).
+    """
+    from .modemap import MirroredMap, half_period_drift
+    from .newton import NewtonError
+
+    times, observe = half_period_drift(params)
+    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times)
+    try:
+        fixed = solve_fixed_point(gmap, u0, tol=tol, method="krylov", n_multipliers=n_multipliers, jvp=jvp)
+    except NewtonError:
+        return None
+    drift = gmap.observation(fixed.u)
+    if drift is None:
+        gmap(fixed.u)
+        drift = gmap.observation(fixed.u)
+    image = fixed.image if fixed.image is not None else gmap(fixed.u)
+    residual = float(np.max(np.abs(gmap(image) - fixed.u)))  # P(theta) - theta
+    return OrbitResult(
+        params=params,
+        options=options,
+        period_multiple=1,
+        state=geometry.pack((0.0, 0.0), fixed.u),
+        drift=float(drift),
+        residual=residual,
+        multipliers=sort_multipliers(np.asarray(fixed.multipliers) ** 2),
+        mirror_symmetric=True,
+        method="krylov-half-period",
+        work=gmap.work.frozen(),
         wall_seconds=time.perf_counter() - start,
     )
 
