@@ -495,3 +495,51 @@ def test_pitchfork_test_function_zero_is_where_the_orbit_loses_stability():
     assert below.mirror_symmetric and above.mirror_symmetric
     assert below.spectral_radius < 1.0 < above.spectral_radius
     assert 0.5 < below.multipliers[0].real < 1.0 < above.multipliers[0].real  # real, through +1
+
+
+# ---------------------------------------------------------------- continuation on G
+def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_periods():
+    """A mirror-symmetric branch continued on G = S o H: every point is an orbit of P
+    (its residual under the full period map, D and multipliers against dense Newton on P),
+    for at most 0.6 of the periods that the same continuation on P takes."""
+    from magfil.orbit.gait import gait_family
+
+    params = small(sperm_number=2.5)
+    start = find_orbit(params, method="krylov")
+    assert start.mirror_symmetric
+    branches = {}
+    for half in (False, True):
+        cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method="krylov", half_period=half)
+        branches[half] = cont.run(cont.start(start.theta, 2.5, +1), (2.5, 3.5), max_points=30)
+    half, full = branches[True], branches[False]
+    assert half.parameter.max() > 3.5 and half.work.periods <= 0.6 * full.work.periods
+    for point in half.points[::3]:
+        p = params.replace(sperm_number=point.parameter)
+        dense = find_orbit(p, guess=point.u, method="dense")
+        pmap = PeriodMap(filament_system(p), TIGHT)
+        assert np.max(np.abs(pmap(point.u) - point.u)) <= 1e-8
+        assert abs(point.observable - dense.drift) <= 1e-9
+        assert np.max(np.abs(point.multipliers[:2] - dense.multipliers[:2])) <= 2e-5
+
+
+def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one():
+    """On G the symmetry-breaking pitchfork is regular (G - I is invertible, G has -1); the
+    branch point reported (a multiplier of P through +1) is where the symmetric gait's
+    smallest real multiplier of G passes -1."""
+    from magfil.orbit.gait import gait_family
+    from magfil.orbit.modemap import symmetric_gait
+
+    params = small(sperm_number=2.36, m0_fraction=0.05, polarity="opposite")
+    start = find_orbit(params, method="krylov")
+    cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method="krylov", half_period=True)
+    branch = cont.run(cont.start(start.theta, 2.36, +1), (2.36, 2.42), max_points=60)
+    (bp,) = branch.bifurcations
+    assert bp.kind == "branch_point"
+    flips = [
+        symmetric_gait(params.replace(sperm_number=bp.parameter + d), guess=bp.u).flip for d in (-2e-3, 2e-3)
+    ]
+    assert flips[0] > 0 > flips[1]
+    assert abs(symmetric_gait(params.replace(sperm_number=bp.parameter), guess=bp.u).flip) <= 1e-3
+    # the branch switched to, the asymmetric pair, is continued on P
+    other, first = cont.switch_branch(bp, 1e-2)
+    assert not other.half_period and first.invariant is False

@@ -36,7 +36,7 @@ from ..errors import ComputationError
 from ..params import SolverOptions
 from .bifurcations import BifurcationLocator
 from .newton import choose_method
-from .shooting import PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
+from .shooting import MirroredMap, PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
 EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
@@ -90,6 +90,10 @@ class Family:
     # at a corrected point, so they cost no extra period (the callables above are the
     # fallback, e.g. for a point loaded from disk).
     observe: Callable[[float, int], tuple[np.ndarray, Callable]] | None = None
+    # ``mirror_observe(p) -> (times, observer)``: the observable from half a period, for
+    # continuation on the half-period map ``G`` (``Continuation.half_period``); given only
+    # for systems with the mirror symmetry of :class:`~magfil.orbit.shooting.MirroredMap`.
+    mirror_observe: Callable[[float], tuple[np.ndarray, Callable]] | None = None
 
 
 @dataclass(frozen=True)
@@ -164,6 +168,7 @@ class _Linear:
     pmap: PeriodMap
     M: np.ndarray | None  # (n, n) dense monodromy, or None (matrix-free)
     jvp: str = "variational"  # matrix-free products: "fd" (one period) or "variational"
+    squared: bool = False  # pmap is G (half_period): the multipliers of P are the squares
 
     def product(self, v) -> np.ndarray:
         """``M v``."""
@@ -231,14 +236,16 @@ class _Linear:
         return np.concatenate([V @ a + q, [dp]])
 
     def multipliers(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
-        """Leading multipliers and (dense) their eigenvectors ``(n, k)``."""
+        """Leading multipliers of ``P`` and their eigenvectors ``(n, k)`` (dense or Ritz)."""
         if self.M is not None:
             mu, vec = np.linalg.eig(self.M)
-            order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]
-            return mu[order], vec[:, order]
-        n = self.u.size
-        mu, _, vec = arnoldi_multipliers(self.product, n, min(count, n), vectors=True)
-        return mu, vec
+        else:
+            n = self.u.size
+            mu, _, vec = arnoldi_multipliers(self.product, n, min(count, n), vectors=True)
+        if self.squared:  # G's eigenvectors are P's, for the squares of G's multipliers
+            mu = mu**2
+        order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]
+        return mu[order], vec[:, order]
 
 
 @dataclass
@@ -259,9 +266,23 @@ class Continuation(BifurcationLocator):
     # "krylov" only: "fd" products (one period each; F_p by a forward difference that reuses
     # P(u)) or "variational" (exact products, central F_p)
     jvp: str = "fd"
+    # Continue mirror-symmetric orbits as fixed points of the half-period map G
+    # (shooting.MirroredMap; needs Family.mirror_observe and period_multiple 1): half a
+    # period per evaluation and product, and G - I stays regular where P has a
+    # symmetry-breaking branch point (G has -1 there). Branches switched to are on P.
+    half_period: bool = False
+
+    def __post_init__(self) -> None:
+        if self.half_period and (self.family.mirror_observe is None or self.period_multiple != 1):
+            raise ValueError("half_period needs Family.mirror_observe and period_multiple = 1.")
 
     def _pmap(self, p: float, observe: bool = False) -> PeriodMap:
         extra = {}
+        if self.half_period:
+            if observe:
+                times, observer = self.family.mirror_observe(p)
+                extra = {"observer": lambda t, y: (observer(t, y), True), "observe_times": times}
+            return MirroredMap(self.family.system(p), self.options, work=self.work, **extra)
         if observe and self.family.observe is not None:
             times, observer = self.family.observe(p, self.period_multiple)
             extra = {"observer": observer, "observe_times": times}
@@ -284,7 +305,7 @@ class Continuation(BifurcationLocator):
             Fp = (self._pmap(p + dp)(u) - Pu) / dp
         else:
             Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
-        return _Linear(u, p, Pu - u, Fp, pmap, M, jvp="fd" if fd else "variational")
+        return _Linear(u, p, Pu - u, Fp, pmap, M, jvp="fd" if fd else "variational", squared=self.half_period)
 
     def tangent(self, lin: _Linear, previous) -> np.ndarray:
         """Unit null vector of ``[F_u F_p]``, oriented along ``previous (n + 1,)``."""
@@ -378,7 +399,10 @@ class Continuation(BifurcationLocator):
         (complex pairs by their real and imaginary parts); ``None`` without Ritz vectors."""
         if point.vectors is None or choose_method(self.method, point.u.size) != "krylov" or self.jvp != "fd":
             return None
-        keep = np.abs(point.multipliers[: point.vectors.shape[1]]) >= PICARD_SUBSPACE
+        modulus = np.abs(point.multipliers[: point.vectors.shape[1]])
+        if self.half_period:  # the chords work on G, whose multipliers these are the squares of
+            modulus = np.sqrt(modulus)
+        keep = modulus >= PICARD_SUBSPACE
         W = point.vectors[:, keep]
         W = np.column_stack([W.real, W.imag]) if np.iscomplexobj(W) else W
         if W.shape[1] == 0:
@@ -553,7 +577,9 @@ class Continuation(BifurcationLocator):
                 "branch switching needs a branch point or a period doubling with its eigenvector."
             )
         multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
-        other = Continuation(**{**self.__dict__, "period_multiple": multiple, "work": self.work})
+        other = Continuation(
+            **{**self.__dict__, "period_multiple": multiple, "work": self.work, "half_period": False}
+        )
         v = np.real(bif.eigenvector)
         v = v / np.linalg.norm(v)
         row = np.concatenate([v, [0.0]])

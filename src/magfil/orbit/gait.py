@@ -41,7 +41,7 @@ from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
 from ..validation import MIN_SAMPLES_PER_PERIOD, require_choice, require_int, require_positive
 from .newton import JVP_KINDS, choose_method, solve_fixed_point
-from .shooting import PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
+from .shooting import MirroredMap, PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
 
 ORBIT_OPTIONS = SolverOptions(rtol=1e-11, atol=1e-11)  # P to ~1e-9 (Sp <= 6, N = 10), below ORBIT_TOL
 ORBIT_TOL = 1e-8  # max |P(theta) - theta| at which Newton stops
@@ -336,13 +336,13 @@ def find_orbit(
 
 def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start) -> OrbitResult | None:
     """The mirror-symmetric gait near ``u0`` as a fixed point of the half-period map
-    ``G = S o H`` (``modemap.MirroredMap``), or ``None`` if shooting on ``G`` fails.
+    ``G = S o H`` (:class:`~magfil.orbit.shooting.MirroredMap`), or ``None`` if shooting on ``G`` fails.
 
     Every evaluation and product costs half a period. ``P = G o G``, so the multipliers of
     ``P`` are the squares of ``G``'s, ``P(theta) = G(G(theta))`` gives the residual
     reported (one more half period), and D is twice the half period's (the mirror keeps x).
     """
-    from .modemap import MirroredMap, half_period_drift
+    from .modemap import half_period_drift
     from .newton import NewtonError
 
     times, observe = half_period_drift(params)
@@ -424,4 +424,9 @@ def gait_family(
     def observe(p: float, period_multiple: int):
         return drift_observer(params.replace(**{parameter: float(p)}), period_multiple)
 
-    return Family(system, parameter, drift, mirror_symmetric, observe=observe)
+    def mirror_observe(p: float):
+        from .modemap import half_period_drift
+
+        return half_period_drift(params.replace(**{parameter: float(p)}))
+
+    return Family(system, parameter, drift, mirror_symmetric, observe=observe, mirror_observe=mirror_observe)

@@ -35,37 +35,11 @@ from ..simulation import D_QUADRATURE_NODES, PERIOD, midpoint_velocities
 from .gait import GUESS_OPTIONS, GUESS_PERIODS, ORBIT_OPTIONS, ORBIT_TOL, filament_system
 from .marching import march
 from .newton import solve_fixed_point
-from .shooting import PeriodMap, sort_multipliers
+from .shooting import MirroredMap, PeriodMap, sort_multipliers  # noqa: F401 (MirroredMap: re-exported)
 
 TRACE_TOL = 1e-5  # |p - p*| at which a point of a traced curve is accepted
 TRACE_MAXITER = 12  # corrector evaluations per point
 MAX_SECANT = 0.25  # longest unbracketed secant step, relative to max(1, |p|)
-
-
-@dataclass
-class MirroredMap(PeriodMap):
-    """``G(u) = -H(u)``: the half-period map followed by the mirror ``S theta = -theta``.
-
-    A mirror-symmetric gait is a fixed point of ``G``; the multipliers of ``G`` square to
-    those of ``P`` (docs/bifurcations.md).
-    """
-
-    def __post_init__(self) -> None:
-        self.duration = self.system.period / 2
-        super().__post_init__()
-
-    def __call__(self, u) -> np.ndarray:
-        return -super().__call__(u)
-
-    def jvp_fd(self, u, v, Pu) -> np.ndarray:
-        return -super().jvp_fd(u, v, -np.asarray(Pu))
-
-    def jvp(self, u, v) -> np.ndarray:
-        return -super().jvp(u, v)
-
-    def monodromy(self, u):
-        Hu, dH = super().monodromy(u)
-        return -Hu, -dH
 
 
 @dataclass(frozen=True)

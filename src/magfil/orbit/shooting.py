@@ -239,6 +239,34 @@ class PeriodMap:
         return y[k:], V[k:]
 
 
+@dataclass
+class MirroredMap(PeriodMap):
+    """``G(u) = -H(u)``: the half-period map followed by the mirror ``S u = -u``.
+
+    For a system with ``f(t + T/2, S y) = S f(t, y)`` on the shape (the filament:
+    ``B(t + pi)`` is the mirror image of ``B(t)``), ``P = G o G``: an orbit with
+    ``u(t + T/2) = S u(t)`` is a fixed point of ``G``, and the multipliers of ``G`` square
+    to those of ``P`` (docs/bifurcations.md). Every evaluation costs half a period.
+    """
+
+    def __post_init__(self) -> None:
+        self.duration = self.system.period / 2
+        super().__post_init__()
+
+    def __call__(self, u) -> np.ndarray:
+        return -super().__call__(u)
+
+    def jvp_fd(self, u, v, Pu) -> np.ndarray:
+        return -super().jvp_fd(u, v, -np.asarray(Pu))
+
+    def jvp(self, u, v) -> np.ndarray:
+        return -super().jvp(u, v)
+
+    def monodromy(self, u):
+        Hu, dH = super().monodromy(u)
+        return -Hu, -dH
+
+
 ARNOLDI_TOL = 1e-5  # leading Ritz values this stable between Krylov dimensions are converged
 ARNOLDI_MIN = 3  # smallest Krylov dimension compared
 
