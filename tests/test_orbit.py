@@ -445,6 +445,14 @@ def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
         assert np.all(np.diff(ds["parameter"].values) > 0) and ds["stable"].values.all()
     other = cli(*common[:2], "3:3.4", *common[3:], "--max-points", "4")
     assert other.returncode == 2 and "different continuation" in other.stderr
+    # matrix-free: the symmetric gait is continued on the half-period map, and resumed so
+    krylov = tmp_path / "krylov.nc"
+    args = (*common[:6], str(krylov), *common[7:], "--method", "krylov")
+    assert cli(*args, "--max-points", "2").returncode == 0
+    out = cli(*args, "--max-points", "3")
+    assert out.returncode == 0 and "(2 resumed)" in out.stdout, out.stderr
+    with xr.open_dataset(krylov, engine="h5netcdf") as ds:
+        assert json.loads(ds.attrs["half_period"]) is True and ds.sizes["point"] == 3
 
 
 def test_state_layout_helpers_are_used():

@@ -169,6 +169,7 @@ def _cmd_continue(args) -> int:
 
     from ..orbit.continuation import Continuation
     from ..orbit.gait import find_orbit, gait_family
+    from ..orbit.newton import choose_method
     from ..orbit.storage import load_branch, save_branch
     from ..validation import require_int, require_positive
 
@@ -214,8 +215,16 @@ def _cmd_continue(args) -> int:
     )
     out = Path(args.out)
     points, bifurcations = [], []
+    orbit = None
     if out.exists():
+        # how the run continued (on P or on the half-period map) is the file's
+        meta["half_period"] = bool(load_branch(out)[2].get("half_period", False))
         points, bifurcations, _ = load_branch(out, meta)
+    else:
+        orbit = find_orbit(base, options=options, tol=tol, method=method)
+        # a mirror-symmetric gait is continued on G = S o H: half a period per evaluation
+        meta["half_period"] = orbit.mirror_symmetric and choose_method(method, base.n_links) == "krylov"
+    cont.half_period = meta["half_period"]
     resumed = len(points)
 
     from tqdm import tqdm
@@ -236,7 +245,6 @@ def _cmd_continue(args) -> int:
         first = points[-1]
         h = first.step if first.step else step
     else:
-        orbit = find_orbit(base, options=options, tol=tol, method=method)
         first = cont.start(orbit.theta, start, stop - start)
         h = None
     try:
