@@ -7,7 +7,8 @@ What it measures (run: ``python benchmarks/bench_orbit.py [--links 20]``, ~1 min
 * ``find_orbit(params)`` from the straight start (its default guess: 4 periods of simulate);
 * ``find_orbit(params, guess=neighbour)`` from the gait at ``Sp - 0.05``;
 * one point of a continued branch (predictor, corrector, multipliers, D; the mean over
-  ``--points`` points after the start), the cost a branch pays per point.
+  ``--points`` points after the start), the cost a branch pays per point; a mirror-symmetric
+  gait is continued on the half-period map, as ``magfil continue`` does.
 
 Prints wall times (best of ``--repeats``), ratios to the baseline, the periods integrated and
 D of each. numba compilation is excluded (one warm-up first).
@@ -80,7 +81,10 @@ def main() -> None:
 def branch_points(params, orbit, count: int):
     """Mean wall time and periods per point of a branch continued in Sp from ``orbit``."""
     scale = (params.n_links / 10) ** 0.5  # as docs/scripts: steps of similar size in Sp
-    cont = Continuation(gait_family(params), step=0.05 * scale, max_step=0.2 * scale)
+    # as `magfil continue` does: a mirror-symmetric gait on the half-period map
+    cont = Continuation(
+        gait_family(params), step=0.05 * scale, max_step=0.2 * scale, half_period=orbit.mirror_symmetric
+    )
     point = cont.start(orbit.theta, params.sperm_number, +1)
     before = cont.work.frozen()
     start = time.perf_counter()
@@ -96,6 +100,7 @@ def branch_points(params, orbit, count: int):
     where = (
         f"Sp {params.sperm_number:g} -> {point.parameter:.4f}, {chords} of {count} by Newton-Picard chords"
     )
+    where += ", on G" if cont.half_period else ""
     return wall, f"{periods:.1f} ({where})", point.observable
 
 
