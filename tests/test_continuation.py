@@ -34,9 +34,10 @@ def system(p: float) -> PeriodicSystem:
     return PeriodicSystem(rhs, jac, 2)
 
 
-def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
+def bend_branch(family=system, size: int = 2):
+    """The matrix-free continuation of ``family``'s branch from ``p = -0.5`` to ``0.5``."""
     cont = Continuation(
-        Family(system, "p"),
+        Family(family, "p"),
         options=SolverOptions(rtol=1e-10, atol=1e-10),
         tol=1e-9,
         method="krylov",
@@ -45,7 +46,11 @@ def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
     )
     p0 = -0.5
     g0 = np.sqrt(p0**2 + EPS**2)
-    branch = cont.run(cont.start(np.array([g0, g0]), p0, +1), (p0, 0.5), max_points=100)
+    return cont.run(cont.start(np.full(size, g0), p0, +1), (p0, 0.5), max_points=100)
+
+
+def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
+    branch = bend_branch()
     assert branch.stop_reason == "left the parameter bounds", branch.stop_reason
     assert branch.parameter.max() > 0.5 and len(branch.points) <= 60
     err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)
@@ -97,17 +102,7 @@ def test_matrix_free_continuation_corrects_by_newton_picard_chords(family, size)
     """Multipliers e^(-2 pi) (and 0.73 for ``slow_system``): the chords, exact on the span of
     the multipliers >= PICARD_SUBSPACE and M ~ 0 off it, converge at nearly every point and
     GMRES-Newton is not needed; the points are as exact as Newton's."""
-    cont = Continuation(
-        Family(family, "p"),
-        options=SolverOptions(rtol=1e-10, atol=1e-10),
-        tol=1e-9,
-        method="krylov",
-        step=0.05,
-        max_step=0.2,
-    )
-    p0 = -0.5
-    g0 = np.sqrt(p0**2 + EPS**2)
-    branch = cont.run(cont.start(np.full(size, g0), p0, +1), (p0, 0.5), max_points=100)
+    branch = bend_branch(family, size)
     chords = [pt.corrector == "newton-picard" for pt in branch.points[1:]]
     assert np.mean(chords) >= 0.8, np.mean(chords)
     err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)

@@ -332,9 +332,7 @@ class Continuation(BifurcationLocator):
             if size <= self.tol:
                 return X, lin, it
             # Diverging (or stuck at the integration noise): give up, the caller halves h.
-            # Only above the noise of the integration: below it the residual may stall.
-            diverging = size > DIVERGENCE * previous and size > NOISE_FACTOR * self.tol
-            if it == CORRECTOR_MAXITER or not np.isfinite(size) or diverging:
+            if self._gives_up(it, size, previous, DIVERGENCE):
                 return None
             previous = size
             self.work.newton_iterations += 1
@@ -345,6 +343,13 @@ class Continuation(BifurcationLocator):
             if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
                 return X, lin, it + 1
         return None
+
+    def _gives_up(self, it: int, size: float, previous: float, rate: float) -> bool:
+        """A corrector stops at its last step, on a non-finite residual, or when a step
+        shrank the residual by less than ``rate`` - only above the integration's noise,
+        below which the residual may stall."""
+        slow = size > rate * previous and size > NOISE_FACTOR * self.tol
+        return it == CORRECTOR_MAXITER or not np.isfinite(size) or slow
 
     def correct_picard(self, X_pred, row, V):
         """:meth:`correct` by Newton-Picard chords: ``None`` where it contracts too slowly.
@@ -373,8 +378,7 @@ class Continuation(BifurcationLocator):
             size = max(float(np.max(np.abs(lin.F))), abs(g))
             if size <= self.tol:
                 return X, lin, it
-            slow = size > PICARD_CONTRACTION * previous and size > NOISE_FACTOR * self.tol
-            if it == CORRECTOR_MAXITER or not np.isfinite(size) or slow:
+            if self._gives_up(it, size, previous, PICARD_CONTRACTION):
                 return None
             previous = size
             self.work.newton_iterations += 1
