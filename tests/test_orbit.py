@@ -551,3 +551,24 @@ def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one():
     # the branch switched to, the asymmetric pair, is continued on P
     other, first = cont.switch_branch(bp, 1e-2)
     assert not other.half_period and first.invariant is False
+
+
+# ---------------------------------------------------------------- the slow-sweep protocol
+def test_sweep_up_down_chains_the_runs_and_agrees_where_the_gait_is_unique():
+    from magfil.orbit.hysteresis import disagreements, sweep_up_down
+
+    params = small(n_links=6)
+    steps = sweep_up_down(params, [2.0, 3.0], periods=4)
+    assert [(s.direction, s.value) for s in steps] == [("up", 2.0), ("up", 3.0), ("down", 3.0), ("down", 2.0)]
+    # each run starts where the previous ended: the third is the second run's continuation
+    first = simulate(params.replace(sperm_number=2.0), periods=4, samples_per_period=8)
+    state = first.states[-1].copy()
+    state[:2] = 0.0
+    second = simulate(params.replace(sperm_number=3.0), periods=4, samples_per_period=8, initial_state=state)
+    assert steps[1].drift == second.displacement_per_cycle()
+    assert steps[2].drift != steps[1].drift  # four more periods from there: a later point of the transient
+    # one stable symmetric gait at each Sp (same polarity): both ways agree once converged
+    long = sweep_up_down(params, [2.0, 3.0], periods=30)
+    assert disagreements(long, tol=1e-5) == [] and max(s.asymmetry for s in long) < 1e-4  # rtol 1e-7: D to ~1e-6
+    asym = sweep_up_down(small(sperm_number=3.5, m0_fraction=0.05, polarity="opposite"), [3.5], periods=30)
+    assert asym[0].asymmetry > 1e-2  # the horseshoe is asymmetric

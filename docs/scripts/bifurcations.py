@@ -34,10 +34,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from magfil import FilamentParams, simulate  # noqa: E402
+from magfil import FilamentParams  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
+from magfil.orbit.hysteresis import SweepStep, disagreements, sweep_up_down  # noqa: E402
 from magfil.orbit.storage import save_branch  # noqa: E402
 
 SP_RANGE = (1.0, 6.0)
@@ -101,19 +102,7 @@ def continue_case(polarity: str, m0: float, n: int, data: Path, method: str = "k
 def sweep(polarity: str, m0: float, n: int, sps, periods: int):
     """Time-stepping up then down the grid ``sps``, each run from the previous final state."""
     base = FilamentParams(sperm_number=float(sps[0]), m0_fraction=m0, polarity=polarity, n_links=n)
-    state, rows = None, []
-    for direction, grid in (("up", sps), ("down", sps[::-1])):
-        for sp in grid:
-            run = simulate(
-                base.replace(sperm_number=float(sp)),
-                periods=periods,
-                samples_per_period=8,
-                initial_state=state,
-            )
-            state = run.states[-1].copy()
-            state[:2] = 0.0
-            rows.append((direction, float(sp), run.displacement_per_cycle()))
-    return rows
+    return [(s.direction, s.value, s.drift) for s in sweep_up_down(base, sps, periods=periods)]
 
 
 def sweep_grid(runs, step: float, fine: float):
@@ -138,9 +127,7 @@ def sweep_grid(runs, step: float, fine: float):
 
 def hysteresis(rows, tol: float = 1e-3):
     """Sp where the up and the down sweep end on different gaits (|D_up - D_down| > tol)."""
-    up = {sp: D for d, sp, D in rows if d == "up"}
-    down = {sp: D for d, sp, D in rows if d == "down"}
-    return [(sp, up[sp], down[sp]) for sp in sorted(up) if abs(up[sp] - down[sp]) > tol]
+    return disagreements([SweepStep(d, sp, D, float("nan")) for d, sp, D in rows], tol)
 
 
 def report(polarity: str, m0: float, label: str, branch, wall: float) -> None:

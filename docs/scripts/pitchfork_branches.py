@@ -35,10 +35,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from magfil import FilamentParams, simulate  # noqa: E402
+from magfil import FilamentParams  # noqa: E402
 from magfil.errors import ComputationError  # noqa: E402
 from magfil.orbit.continuation import Bifurcation, Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
+from magfil.orbit.hysteresis import sweep_up_down  # noqa: E402
 from magfil.orbit.modemap import symmetric_gait, symmetric_test, trace_zero  # noqa: E402
 from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers  # noqa: E402
 
@@ -98,22 +99,7 @@ def asymmetric_branch(params, sp_star, gait):
 
 def sweep(params, sps, periods: int):
     """Time-stepping up then down, each run from the previous final state."""
-    state = None
-    rows = []
-    for direction, grid in (("up", sps), ("down", sps[::-1])):
-        for sp in grid:
-            run = simulate(
-                params.replace(sperm_number=float(sp)),
-                periods=periods,
-                samples_per_period=8,
-                initial_state=state,
-            )
-            state = run.states[-1].copy()
-            state[:2] = 0.0
-            theta = run.angles  # 8 samples per period: [-5] is half a period before [-1]
-            asymmetry = float(np.max(np.abs(np.angle(np.exp(1j * (theta[-1] + theta[-5]))))))
-            rows.append((direction, float(sp), run.displacement_per_cycle(), asymmetry))
-    return rows
+    return [(s.direction, s.value, s.drift, s.asymmetry) for s in sweep_up_down(params, sps, periods=periods)]
 
 
 def main() -> None:
