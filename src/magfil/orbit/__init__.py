@@ -6,11 +6,14 @@
 * :mod:`~magfil.orbit.continuation` - pseudo-arclength continuation and bifurcations;
 * :mod:`~magfil.orbit.modemap` - symmetric gaits by half-period shooting and two-parameter
   curves of their transitions (reversal, pitchfork);
-* :mod:`~magfil.orbit.fold` - folds of a branch and their curves in a second parameter.
+* :mod:`~magfil.orbit.fold` - folds of a branch and their curves in a second parameter;
+* :mod:`~magfil.orbit.hysteresis` - the slow up/down sweep by time-stepping that shows
+  which of coexisting gaits a filament is on.
 """
 
 from .fold import FoldPoint, locate_fold, trace_fold
 from .gait import OrbitResult, filament_system, find_orbit, mirror_multipliers
+from .hysteresis import sweep_up_down
 from .modemap import SymmetricGait, symmetric_gait, trace_zero
 from .shooting import PeriodicSystem, PeriodMap
 
@@ -24,6 +27,7 @@ __all__ = [
     "find_orbit",
     "locate_fold",
     "mirror_multipliers",
+    "sweep_up_down",
     "symmetric_gait",
     "trace_fold",
     "trace_zero",
