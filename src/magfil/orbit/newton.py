@@ -195,6 +195,7 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     ``alpha = 1`` makes the first step the plain one (``F' = M - I ~ -I``); no line search,
     so every step is exactly one period. A failed integration (a wild step) ends it.
     """
+    from scipy.linalg import LinAlgWarning
     from scipy.optimize import NoConvergence, anderson
 
     best: list = [None, None, np.inf]
@@ -209,11 +210,13 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
         return F
 
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # ill-conditioned secant least squares near the end
+        # ill-conditioned secant least squares near convergence: expected, and harmless
+        warnings.simplefilter("ignore", LinAlgWarning)
         try:
             anderson(residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=ANDERSON_MAXITER, line_search=None)
         except (NoConvergence, ComputationError, ValueError, np.linalg.LinAlgError):
-            pass
+            if best[0] is None:  # the guess itself did not integrate: the caller's error
+                raise
     return best[0], best[1]
 
 
