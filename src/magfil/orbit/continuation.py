@@ -291,8 +291,8 @@ class Continuation(BifurcationLocator):
         )
 
     def linearise(self, u, p, central: bool = False) -> _Linear:
-        """The linearisation at ``(u, p)``; ``F_p`` by a central difference if ``central``
-        (always without difference products)."""
+        """The linearisation at ``(u, p)``. ``F_p``: a forward difference with difference
+        products (one period), a central one otherwise or if ``central``."""
         pmap = self._pmap(p, observe=True)
         method = choose_method(self.method, u.size)
         fd = method == "krylov" and self.jvp == "fd"
@@ -359,9 +359,9 @@ class Continuation(BifurcationLocator):
         branch is nearly vertical in ``p``, ``|tau_p| < VERTICAL``, i.e.
         ``|(M - I)^-1 F_p| > 10``, as near a pitchfork, a chord keeps the forward
         difference's error in every step and they crawled); every step after that costs one
-        period, ``P`` at the new point. The error then shrinks per step by about the largest multiplier off
-        ``span V`` (below ``PICARD_SUBSPACE`` at the previous point) plus the change of
-        ``M`` between the predicted and the corrected point. Steps that shrink the residual
+        period, ``P`` at the new point. The error then shrinks per step by about the largest
+        multiplier off ``span V`` (below ``PICARD_SUBSPACE`` at the previous point) plus the
+        change of ``M`` between the predicted and the corrected point. Steps that shrink the residual
         less than ``PICARD_CONTRACTION`` give up, and the caller takes GMRES-Newton.
         """
         X = np.array(X_pred, dtype=float)
@@ -404,7 +404,7 @@ class Continuation(BifurcationLocator):
         if point.vectors is None or choose_method(self.method, point.u.size) != "krylov" or self.jvp != "fd":
             return None
         modulus = np.abs(point.multipliers[: point.vectors.shape[1]])
-        if self.half_period:  # the chords work on G, whose multipliers these are the squares of
+        if self.half_period:  # these are P's, the squares of those of G, which the chords solve
             modulus = np.sqrt(modulus)
         keep = modulus >= PICARD_SUBSPACE
         W = point.vectors[:, keep]
