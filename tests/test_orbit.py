@@ -569,6 +569,19 @@ def test_sweep_up_down_chains_the_runs_and_agrees_where_the_gait_is_unique():
     assert steps[2].drift != steps[1].drift  # four more periods from there: a later point of the transient
     # one stable symmetric gait at each Sp (same polarity): both ways agree once converged
     long = sweep_up_down(params, [2.0, 3.0], periods=30)
-    assert disagreements(long, tol=1e-5) == [] and max(s.asymmetry for s in long) < 1e-4  # rtol 1e-7: D to ~1e-6
+    assert (
+        disagreements(long, tol=1e-5) == [] and max(s.asymmetry for s in long) < 1e-4
+    )  # rtol 1e-7: D to ~1e-6
     asym = sweep_up_down(small(sperm_number=3.5, m0_fraction=0.05, polarity="opposite"), [3.5], periods=30)
     assert asym[0].asymmetry > 1e-2  # the horseshoe is asymmetric
+
+
+def test_anderson_that_runs_out_of_periods_hands_over_to_newton_from_its_best_point(monkeypatch):
+    from magfil.orbit import newton
+
+    monkeypatch.setattr(newton, "ANDERSON_MAXITER", 1)  # two periods, then Newton-Picard-GMRES
+    params = small(sperm_number=5.0)  # spectral radius ~0.6: two periods do not converge
+    dense = find_orbit(params, method="dense")
+    krylov = find_orbit(params, method="krylov")
+    assert krylov.work.anderson_iterations == 1 and krylov.work.newton_iterations >= 1
+    assert np.max(np.abs(dense.theta - krylov.theta)) <= 1e-7 and krylov.residual <= 1e-8

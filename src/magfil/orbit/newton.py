@@ -189,6 +189,10 @@ def _line_search(pmap: PeriodMap, u, du, F):
     )
 
 
+class _Exhausted(Exception):
+    """Anderson acceleration used its ``ANDERSON_MAXITER`` periods."""
+
+
 def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     """Anderson acceleration of ``u <- P(u)``: ``(u, F)`` of the smallest ``max |F|`` it met.
 
@@ -196,11 +200,16 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     so every step is exactly one period. A failed integration (a wild step) ends it.
     """
     from scipy.linalg import LinAlgWarning
-    from scipy.optimize import NoConvergence, anderson
+    from scipy.optimize import anderson
 
     best: list = [None, None, np.inf]
+    evaluations = [0]
 
     def residual(v):
+        # the cap is ours: scipy's NoConvergence is public only from scipy 1.13
+        if evaluations[0] > ANDERSON_MAXITER:
+            raise _Exhausted
+        evaluations[0] += 1
         F = pmap(v) - v
         size = float(np.max(np.abs(F)))
         if best[0] is not None:
@@ -213,8 +222,10 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
         # ill-conditioned secant least squares near convergence: expected, and harmless
         warnings.simplefilter("ignore", LinAlgWarning)
         try:
-            anderson(residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=ANDERSON_MAXITER, line_search=None)
-        except (NoConvergence, ComputationError, ValueError, np.linalg.LinAlgError):
+            anderson(
+                residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=2 * ANDERSON_MAXITER, line_search=None
+            )
+        except (_Exhausted, ComputationError, ValueError, np.linalg.LinAlgError):
             if best[0] is None:  # the guess itself did not integrate: the caller's error
                 raise
     return best[0], best[1]
