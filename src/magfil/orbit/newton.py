@@ -221,6 +221,8 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     with warnings.catch_warnings():
         # ill-conditioned secant least squares near convergence: expected, and harmless
         warnings.simplefilter("ignore", LinAlgWarning)
+        # its step-size test on a step that left the integrable range (the step then fails)
+        warnings.filterwarnings("ignore", "invalid value", RuntimeWarning, "scipy.optimize._nonlin")
         try:
             anderson(
                 residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=2 * ANDERSON_MAXITER, line_search=None
