@@ -38,7 +38,7 @@ from magfil import FilamentParams  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
-from magfil.orbit.hysteresis import SweepStep, disagreements, sweep_up_down  # noqa: E402
+from magfil.orbit.hysteresis import disagreements, sweep_up_down  # noqa: E402
 from magfil.orbit.storage import save_branch  # noqa: E402
 
 SP_RANGE = (1.0, 6.0)
@@ -102,7 +102,7 @@ def continue_case(polarity: str, m0: float, n: int, data: Path, method: str = "k
 def sweep(polarity: str, m0: float, n: int, sps, periods: int):
     """Time-stepping up then down the grid ``sps``, each run from the previous final state."""
     base = FilamentParams(sperm_number=float(sps[0]), m0_fraction=m0, polarity=polarity, n_links=n)
-    return [(s.direction, s.value, s.drift) for s in sweep_up_down(base, sps, periods=periods)]
+    return sweep_up_down(base, sps, periods=periods)
 
 
 def sweep_grid(runs, step: float, fine: float):
@@ -123,11 +123,6 @@ def sweep_grid(runs, step: float, fine: float):
             windows.append((s - 20 * fine, s + 20 * fine))
             grid += list(np.arange(s - 20 * fine, s + 20 * fine + 1e-12, fine))
     return np.unique(np.round(grid, 6)), windows
-
-
-def hysteresis(rows, tol: float = 1e-3):
-    """Sp where the up and the down sweep end on different gaits (|D_up - D_down| > tol)."""
-    return disagreements([SweepStep(d, sp, D, float("nan")) for d, sp, D in rows], tol)
 
 
 def report(polarity: str, m0: float, label: str, branch, wall: float) -> None:
@@ -288,12 +283,13 @@ def main() -> None:
         runs = continue_case(polarity, float(m0), args.links, data, args.method)
         cases[(polarity, float(m0))] = runs
         grid, windows = sweep_grid(runs, args.sweep_step, args.fine_step)
-        rows = sweep(polarity, float(m0), args.links, grid, args.periods)
+        steps = sweep(polarity, float(m0), args.links, grid, args.periods)
+        rows = [(s.direction, s.value, s.drift) for s in steps]
         sweeps[(polarity, float(m0))] = (rows, windows)
         _sweep_path(data, polarity, float(m0), args.links).write_text(
             json.dumps({"rows": rows, "windows": [list(map(float, w)) for w in windows]})
         )
-        loop = hysteresis(rows)
+        loop = disagreements(steps)  # Sp where up and down end on different gaits
         where = ", ".join(f"{sp:.4f} (up {u:+.4f}, down {d:+.4f})" for sp, u, d in loop) or "none"
         print(
             f"<!-- {polarity} {m0}: sweep of {len(grid)} Sp up and down, {args.periods} periods each; "

@@ -170,7 +170,7 @@ def _cmd_continue(args) -> int:
     from ..orbit.continuation import Continuation
     from ..orbit.gait import find_orbit, gait_family
     from ..orbit.newton import choose_method
-    from ..orbit.storage import load_branch, save_branch
+    from ..orbit.storage import load_branch, require_same_run, save_branch
     from ..validation import require_int, require_positive
 
     if args.sp is None:
@@ -204,6 +204,18 @@ def _cmd_continue(args) -> int:
         "n_multipliers": n_multipliers,
         "method": method,
     }
+    out = Path(args.out)
+    points, bifurcations = [], []
+    orbit = None
+    if out.exists():
+        points, bifurcations, stored = load_branch(out)
+        # how the run continued (on P or on the half-period map) is the file's
+        meta["half_period"] = bool(stored.get("half_period", False))
+        require_same_run(out, stored, meta)
+    else:
+        orbit = find_orbit(base, options=options, tol=tol, method=method)
+        # a mirror-symmetric gait is continued on G = S o H: half a period per evaluation
+        meta["half_period"] = orbit.mirror_symmetric and choose_method(method, base.n_links) == "krylov"
     cont = Continuation(
         gait_family(base, name, options),
         options=options,
@@ -212,19 +224,8 @@ def _cmd_continue(args) -> int:
         n_multipliers=n_multipliers,
         step=step,
         max_step=max(max_step, step),
+        half_period=meta["half_period"],
     )
-    out = Path(args.out)
-    points, bifurcations = [], []
-    orbit = None
-    if out.exists():
-        # how the run continued (on P or on the half-period map) is the file's
-        meta["half_period"] = bool(load_branch(out)[2].get("half_period", False))
-        points, bifurcations, _ = load_branch(out, meta)
-    else:
-        orbit = find_orbit(base, options=options, tol=tol, method=method)
-        # a mirror-symmetric gait is continued on G = S o H: half a period per evaluation
-        meta["half_period"] = orbit.mirror_symmetric and choose_method(method, base.n_links) == "krylov"
-    cont.half_period = meta["half_period"]
     resumed = len(points)
 
     from tqdm import tqdm

@@ -168,7 +168,11 @@ class _Linear:
     pmap: PeriodMap
     M: np.ndarray | None  # (n, n) dense monodromy, or None (matrix-free)
     jvp: str = "variational"  # matrix-free products: "fd" (one period) or "variational"
-    squared: bool = False  # pmap is G (half_period): the multipliers of P are the squares
+
+    @property
+    def squared(self) -> bool:
+        """``pmap`` is ``G`` (half_period): the multipliers of ``P`` are the squares of its."""
+        return isinstance(self.pmap, MirroredMap)
 
     def product(self, v) -> np.ndarray:
         """``M v``."""
@@ -305,7 +309,7 @@ class Continuation(BifurcationLocator):
             Fp = (self._pmap(p + dp)(u) - Pu) / dp
         else:
             Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
-        return _Linear(u, p, Pu - u, Fp, pmap, M, jvp="fd" if fd else "variational", squared=self.half_period)
+        return _Linear(u, p, Pu - u, Fp, pmap, M, jvp="fd" if fd else "variational")
 
     def tangent(self, lin: _Linear, previous) -> np.ndarray:
         """Unit null vector of ``[F_u F_p]``, oriented along ``previous (n + 1,)``."""
@@ -453,6 +457,7 @@ class Continuation(BifurcationLocator):
         """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""
         X = np.concatenate([point.u, [point.parameter]])
         first, refreshed = h, False
+        V = self._picard_subspace(point)  # the chords' subspace: the point's, for every retry
         while abs(h) >= self.min_step:
             if not refreshed and abs(h) <= REFRESH_FRACTION * abs(first) and self._secant(point):
                 # A secant tangent is the tangent at the middle of the last step, not at its
@@ -463,7 +468,6 @@ class Continuation(BifurcationLocator):
                 point = replace(point, tangent=self.tangent(lin, point.tangent))
                 refreshed, h = True, 0.5 * first
             out, corrector = None, "newton-picard"
-            V = self._picard_subspace(point)
             if V is not None:
                 out = self.correct_picard(X + h * point.tangent, point.tangent, V)
             if out is None:

@@ -41,7 +41,7 @@ from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
 from ..validation import MIN_SAMPLES_PER_PERIOD, require_choice, require_int, require_positive
 from .newton import JVP_KINDS, choose_method, solve_fixed_point
-from .shooting import MirroredMap, PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
+from .shooting import PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
 
 ORBIT_OPTIONS = SolverOptions(rtol=1e-11, atol=1e-11)  # P to ~1e-9 (Sp <= 6, N = 10), below ORBIT_TOL
 ORBIT_TOL = 1e-8  # max |P(theta) - theta| at which Newton stops
@@ -253,9 +253,7 @@ def observed_period_map(
 def orbit_drift(params: FilamentParams, state, period_multiple: int, options: SolverOptions):
     """``(D per field period, mirror-symmetric?)`` from one orbit period starting at ``state``."""
     pmap = observed_period_map(params, options, period_multiple)
-    theta = geometry.unpack(np.asarray(state, dtype=float))[1]
-    pmap(theta)
-    return pmap.observation(theta)
+    return pmap.observed_at(geometry.unpack(np.asarray(state, dtype=float))[1])
 
 
 def find_orbit(
@@ -314,11 +312,7 @@ def find_orbit(
         pmap.work.periods += GUESS_PERIODS
     fixed = solve_fixed_point(pmap, u0, tol=tol, method=method, n_multipliers=n_multipliers, jvp=jvp)
     state = geometry.pack((0.0, 0.0), fixed.u)
-    seen = pmap.observation(fixed.u)
-    if seen is None:  # the last evaluation was variational (dense): one more period
-        pmap(fixed.u)
-        seen = pmap.observation(fixed.u)
-    drift, symmetric = seen
+    drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
     return OrbitResult(
         params=params,
         options=options,
@@ -342,27 +336,22 @@ def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start)
     ``P`` are the squares of ``G``'s, ``P(theta) = G(G(theta))`` gives the residual
     reported (one more half period), and D is twice the half period's (the mirror keeps x).
     """
-    from .modemap import half_period_drift
+    from .modemap import solve_on_half_period_map
     from .newton import NewtonError
 
-    times, observe = half_period_drift(params)
-    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times)
     try:
-        fixed = solve_fixed_point(gmap, u0, tol=tol, method="krylov", n_multipliers=n_multipliers, jvp=jvp)
+        gmap, fixed, drift = solve_on_half_period_map(
+            params, u0, options, tol, method="krylov", n_multipliers=n_multipliers, jvp=jvp
+        )
     except NewtonError:
         return None
-    drift = gmap.observation(fixed.u)
-    if drift is None:
-        gmap(fixed.u)
-        drift = gmap.observation(fixed.u)
-    image = fixed.image if fixed.image is not None else gmap(fixed.u)
-    residual = float(np.max(np.abs(gmap(image) - fixed.u)))  # P(theta) - theta
+    residual = float(np.max(np.abs(gmap(fixed.image) - fixed.u)))  # P(theta) - theta, image = G(theta)
     return OrbitResult(
         params=params,
         options=options,
         period_multiple=1,
         state=geometry.pack((0.0, 0.0), fixed.u),
-        drift=float(drift),
+        drift=drift,
         residual=residual,
         multipliers=sort_multipliers(np.asarray(fixed.multipliers) ** 2),
         mirror_symmetric=True,

@@ -85,6 +85,18 @@ def half_period_drift(params: FilamentParams):
     return times, observe
 
 
+def solve_on_half_period_map(params: FilamentParams, guess, options, tol, **newton):
+    """``(G, its fixed point near guess, D per field period there)``: Newton on ``G = S o H``.
+
+    ``newton`` goes to :func:`~magfil.orbit.newton.solve_fixed_point` (method,
+    n_multipliers, jvp). Raises :class:`~magfil.orbit.newton.NewtonError` if it fails.
+    """
+    times, observe = half_period_drift(params)
+    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times)
+    fixed = solve_fixed_point(gmap, np.asarray(guess, float), tol=tol, **newton)
+    return gmap, fixed, float(gmap.observed_at(fixed.u))
+
+
 def symmetric_gait(
     params: FilamentParams,
     guess=None,
@@ -102,19 +114,15 @@ def symmetric_gait(
     """
     from ..simulation import simulate
 
-    times, observe = half_period_drift(params)
-    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times)
+    guess_periods = 0
     if guess is None:
         run = simulate(params, periods=GUESS_PERIODS, samples_per_period=4, options=GUESS_OPTIONS)
         guess = geometry.unpack(run.states[-1])[1]
-        gmap.work.periods += GUESS_PERIODS
-    fixed = solve_fixed_point(
-        gmap, np.asarray(guess, float), tol=tol, method=method, n_multipliers=n_multipliers
+        guess_periods = GUESS_PERIODS
+    gmap, fixed, drift = solve_on_half_period_map(
+        params, guess, options, tol, method=method, n_multipliers=n_multipliers
     )
-    drift = gmap.observation(fixed.u)
-    if drift is None:
-        gmap(fixed.u)
-        drift = gmap.observation(fixed.u)
+    gmap.work.periods += guess_periods
     return SymmetricGait(
         params,
         fixed.u,

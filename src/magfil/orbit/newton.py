@@ -202,20 +202,22 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     from scipy.linalg import LinAlgWarning
     from scipy.optimize import anderson
 
-    best: list = [None, None, np.inf]
-    evaluations = [0]
+    best_u = best_F = None
+    best_size = np.inf
+    evaluations = 0
 
     def residual(v):
+        nonlocal best_u, best_F, best_size, evaluations
         # the cap is ours: scipy's NoConvergence is public only from scipy 1.13
-        if evaluations[0] > ANDERSON_MAXITER:
+        if evaluations > ANDERSON_MAXITER:
             raise _Exhausted
-        evaluations[0] += 1
+        if evaluations:
+            pmap.work.anderson_iterations += 1
+        evaluations += 1
         F = pmap(v) - v
         size = float(np.max(np.abs(F)))
-        if best[0] is not None:
-            pmap.work.anderson_iterations += 1
-        if size < best[2] or best[0] is None:
-            best[:] = [np.array(v, dtype=float), F, size]
+        if size < best_size or best_u is None:
+            best_u, best_F, best_size = np.array(v, dtype=float), F, size
         return F
 
     with warnings.catch_warnings():
@@ -228,9 +230,9 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
                 residual, u, alpha=1.0, M=depth, f_tol=tol, maxiter=2 * ANDERSON_MAXITER, line_search=None
             )
         except (_Exhausted, ComputationError, ValueError, np.linalg.LinAlgError):
-            if best[0] is None:  # the guess itself did not integrate: the caller's error
+            if best_u is None:  # the guess itself did not integrate: the caller's error
                 raise
-    return best[0], best[1]
+    return best_u, best_F
 
 
 def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: int = 0) -> FixedPoint:

@@ -166,6 +166,15 @@ class PeriodMap:
         y0, seen = self.observed
         return seen if np.array_equal(y0, self.system.full_state(u)) else None
 
+    def observed_at(self, u):
+        """What the observer sees on ``P(u)``: the latest evaluation's, or one more if that
+        was not at ``u`` (e.g. the last step was a variational one)."""
+        seen = self.observation(u)
+        if seen is None:
+            self(u)
+            seen = self.observation(u)
+        return seen
+
     def jvp_fd(self, u, v, Pu) -> np.ndarray:
         """``dP/du (u) . v`` by a forward difference: one plain integration.
 

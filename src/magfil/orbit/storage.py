@@ -78,6 +78,17 @@ def save_branch(path, points, bifurcations, meta: dict, n_multipliers: int) -> P
     return path
 
 
+def require_same_run(path, stored: dict, meta: dict) -> None:
+    """InputError unless the branch file ``path`` (its attributes ``stored``) was written for ``meta``."""
+    want = json.loads(json.dumps(meta))
+    differ = sorted(key for key in set(want) | set(stored) if want.get(key) != stored.get(key))
+    if differ:
+        raise InputError(
+            f"{path} holds a different continuation (differs in {', '.join(differ)}); "
+            "remove it or choose another --out."
+        )
+
+
 def load_branch(path, meta: dict | None = None):
     """``(points, bifurcations, meta)`` from a file of :func:`save_branch`.
 
@@ -89,13 +100,7 @@ def load_branch(path, meta: dict | None = None):
         ds = ds.load()
     stored = {key: json.loads(ds.attrs[key]) for key in ds.attrs if key != "magfil_version"}
     if meta is not None:
-        want = json.loads(json.dumps(meta))
-        differ = sorted(key for key in set(want) | set(stored) if want.get(key) != stored.get(key))
-        if differ:
-            raise InputError(
-                f"{path} holds a different continuation (differs in {', '.join(differ)}); "
-                "remove it or choose another --out."
-            )
+        require_same_run(path, stored, meta)
     mu = ds["multiplier_real"].values + 1j * ds["multiplier_imag"].values
     points = [
         BranchPoint(
