@@ -43,10 +43,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
-from magfil.orbit.continuation import Continuation  # noqa: E402
-from magfil.orbit.fold import degenerate_end, locate_fold, trace_fold  # noqa: E402
+from magfil.orbit.fold import degenerate_end, trace_fold  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
-from magfil.orbit.modemap import asymmetric_start, symmetric_test, trace_zero  # noqa: E402
+from magfil.orbit.modemap import fold_off_pitchfork, sp_continuation, symmetric_test, trace_zero  # noqa: E402
 from magfil.orbit.shooting import PeriodMap  # noqa: E402
 from magfil.simulation import PERIOD  # noqa: E402
 
@@ -60,42 +59,11 @@ def base(n: int, m0: float) -> FilamentParams:
     return FilamentParams(sperm_number=2.0, m0_fraction=m0, polarity="opposite", n_links=n)
 
 
-def continuation(params: FilamentParams) -> Continuation:
-    scale = np.sqrt(params.n_links / 10)
-    return Continuation(
-        gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
-    )
-
-
 def pitchfork(params: FilamentParams, window):
     curve = trace_zero(symmetric_test("pitchfork", params), [params.m0_fraction], window, scan_step=0.01)
     if not curve.p:
         raise RuntimeError(curve.stop_reason)
     return curve.p[0], curve.states[0]
-
-
-def first_fold(params: FilamentParams, sp_star: float, gait):
-    """The asymmetric branch off the pitchfork, continued until its fold; the fold located."""
-    other, start = asymmetric_start(params.replace(sperm_number=sp_star), gait, SWITCH_AMPLITUDE)
-    points = []
-
-    def stop_at_fold(point, found):
-        points.append(point)
-        if any(b.kind == "fold" for b in found):
-            raise StopIteration
-
-    try:
-        other.run(start, (sp_star - 0.2, sp_star + 0.05), max_points=40, on_point=stop_at_fold)
-    except StopIteration:
-        pass
-    else:
-        raise RuntimeError(f"no fold on the asymmetric branch in {len(points)} points")
-    # the two points around the fold: start in the middle, the hyperplane normal their secant
-    a, b = points[-2], points[-1]
-    u0 = 0.5 * (a.u + b.u)
-    direction = b.u - a.u
-    fold = locate_fold(other, u0, max(a.parameter, b.parameter), direction)
-    return fold, len(points)
 
 
 def asymmetry(params: FilamentParams, u) -> float:
@@ -122,7 +90,7 @@ def main() -> None:
     sp_star, gait = pitchfork(params, (lo, hi))
     print(f"N = {n}, opposite polarity, rtol = atol = {ORBIT_OPTIONS.rtol:g}\n")
     print(f"pitchfork at M0 = {args.m0:g}: Sp = {sp_star:.5f} ({time.perf_counter() - t0:.0f} s)")
-    fold, count = first_fold(params, sp_star, gait)
+    fold, count = fold_off_pitchfork(params.replace(sperm_number=sp_star), gait, SWITCH_AMPLITUDE)
     print(
         f"fold of the asymmetric branch (found after {count} continuation points): "
         f"Sp = {fold.parameter:.7f} ({fold.samples} corrector solves, |Sp - Sp*| <= {fold.error:.1e}; "
@@ -142,7 +110,7 @@ def main() -> None:
 
     m0s = [float(x) for x in args.m0_values.split(",")]
     t1 = time.perf_counter()
-    curve = trace_fold(lambda q: continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
+    curve = trace_fold(lambda q: sp_continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
     print(
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )

@@ -269,6 +269,18 @@ def symmetric_test(
     return evaluate
 
 
+def sp_continuation(params: FilamentParams):
+    """Newton-Picard continuation in Sp of ``params``' gaits, steps scaled by ``sqrt(N / 10)``
+    (``|theta|`` grows as ``sqrt(N)``): the one the asymmetric branches and folds use."""
+    from .continuation import Continuation
+    from .gait import gait_family
+
+    scale = np.sqrt(params.n_links / 10)
+    return Continuation(
+        gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
+    )
+
+
 def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: float, continuation=None):
     """The first point of the asymmetric branch off the pitchfork at ``gait`` (``params``' Sp).
 
@@ -276,18 +288,13 @@ def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: flo
     is the direction in which the mirror pair leaves; the point is corrected at distance
     ``amplitude`` along it (:meth:`~magfil.orbit.continuation.Continuation.switch_branch`;
     the sign picks the twin). ``continuation`` is the
-    :class:`~magfil.orbit.continuation.Continuation` to use (default: Newton-Picard in Sp with
-    steps scaled by ``sqrt(N / 10)``). Returns ``(continuation of the new branch, its point)``.
+    :class:`~magfil.orbit.continuation.Continuation` to use (default: :func:`sp_continuation`). Returns ``(continuation of the new branch, its point)``.
     """
-    from .continuation import Bifurcation, Continuation
-    from .gait import gait_family
+    from .continuation import Bifurcation
     from .shooting import arnoldi_multipliers
 
     if continuation is None:
-        scale = np.sqrt(params.n_links / 10)  # |theta| grows as sqrt(N)
-        continuation = Continuation(
-            gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
-        )
+        continuation = sp_continuation(params)
     pmap = PeriodMap(filament_system(params), ORBIT_OPTIONS)
     u = gait.theta
     Pu = pmap(u)
@@ -297,3 +304,43 @@ def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: flo
         "branch_point", params.sperm_number, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k])
     )
     return continuation.switch_branch(bif, amplitude)
+
+
+def fold_off_pitchfork(
+    params: FilamentParams, gait: SymmetricGait, amplitude: float = 0.05, max_points: int = 80
+):
+    """The fold of the asymmetric branch born at the pitchfork ``gait`` (``params``' Sp).
+
+    Switches onto the branch (:func:`asymmetric_start`), continues it until the tangent's
+    Sp component changes sign, and locates the fold between the last two points
+    (:func:`~magfil.orbit.fold.locate_fold`, hyperplanes normal to their secant). A
+    subcritical pitchfork's branch runs to lower Sp and folds back; a supercritical one
+    has no fold nearby. Returns ``(FoldPoint, continuation points used)``.
+
+    Raises
+    ------
+    ComputationError
+        If no fold is met in ``max_points`` points (e.g. a supercritical pitchfork).
+    """
+    from .fold import locate_fold
+
+    sp_star = params.sperm_number
+    other, start = asymmetric_start(params, gait, amplitude)
+    points = []
+
+    def stop_at_fold(point, found):
+        points.append(point)
+        if any(b.kind == "fold" for b in found):
+            raise StopIteration
+
+    try:
+        other.run(start, (sp_star - 0.2, sp_star + 0.05), max_points=max_points, on_point=stop_at_fold)
+    except StopIteration:
+        pass
+    else:
+        raise ComputationError(
+            f"no fold on the asymmetric branch off Sp = {sp_star:g} in {len(points)} continuation points."
+        )
+    a, b = points[-2], points[-1]
+    fold = locate_fold(other, 0.5 * (a.u + b.u), max(a.parameter, b.parameter), b.u - a.u)
+    return fold, len(points)

@@ -1,0 +1,192 @@
+"""Pinned bifurcations: the transitions that ``docs/bifurcations.md`` publishes, recomputed.
+
+The numbers are read from the page's own tables (not typed here a second time), so an edit
+of the page and a change of the physics are both caught. Each transition is a zero of a
+scalar on the mirror-symmetric gait, computed as a fixed point of the half-period map ``G``
+(:func:`~magfil.orbit.modemap.symmetric_gait`, under a second per transition at N = 100):
+
+* reversal: ``D = 0``;
+* pitchfork: ``mu + 1 = 0`` for ``G``'s smallest real multiplier (``SymmetricGait.flip``).
+
+The test function is evaluated on both sides of the published value, ``BRACKET`` away: it
+must change sign there, and its zero, interpolated linearly between the two sides, must lie
+within ``LOCATED`` of the published value (the pages locate every zero to 1e-5 and print it
+to 5 decimals). The folds of the asymmetric branch are located afresh from the pitchfork
+(:func:`~magfil.orbit.modemap.fold_off_pitchfork`) and pinned to ``FOLD_LOCATED``.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+from magfil import FilamentParams
+from magfil.orbit.modemap import fold_off_pitchfork, symmetric_gait
+
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "bifurcations.md"
+BRACKET = 2e-5  # each side of the published Sp
+LOCATED = 1.5e-5  # |interpolated zero - published|: the 1e-5 location plus rounding to 5 decimals
+FOLD_LOCATED = 1e-6  # the folds are published to 7 decimals, located to 1e-7 (docs/bifurcations.md)
+
+
+def doc_table(header_start: str) -> list[list[str]]:
+    """The body rows of the first table of the page whose header row starts with ``header_start``."""
+    lines = PAGE.read_text(encoding="utf-8").splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith(header_start):
+            rows = []
+            for row in lines[i + 2 :]:
+                if not row.startswith("|"):
+                    break
+                rows.append([re.sub(r"[*`]", "", c).strip() for c in row.strip().strip("|").split("|")])
+            return rows
+    raise AssertionError(f"no table starting {header_start!r} in {PAGE.name}")
+
+
+def opposite(n: int, m0: float, sp: float) -> FilamentParams:
+    return FilamentParams(n_links=n, m0_fraction=m0, polarity="opposite", sperm_number=sp)
+
+
+def test_the_tables_are_found_and_hold_what_is_pinned():
+    against_n = doc_table("| N | reversal Sp")
+    mode_map = doc_table("| M0 | reversal Sp")
+    assert [r[0] for r in against_n] == ["10", "20", "40", "100"]
+    assert len(mode_map) == 11 and mode_map[1][0] == "0.05"
+    with pytest.raises(AssertionError):
+        doc_table("| no such table")
+
+
+@cache
+def _sides(n: int, m0: float, sp: float):
+    """The symmetric gait at ``sp -/+ BRACKET`` (the second warm-started from the first)."""
+    below = symmetric_gait(opposite(n, m0, sp - BRACKET))
+    above = symmetric_gait(opposite(n, m0, sp + BRACKET), guess=below.theta)
+    return below, above
+
+
+def _check_zero(kind: str, n: int, m0: float, published: float):
+    below, above = _sides(n, m0, published)
+    f = (lambda g: g.drift) if kind == "reversal" else (lambda g: g.flip)
+    lo, hi = f(below), f(above)
+    assert lo > 0 > hi, (
+        f"{kind} at N = {n}, M0 = {m0}: no sign change around Sp = {published} ({lo:.3g}, {hi:.3g})"
+    )
+    zero = published - BRACKET + 2 * BRACKET * lo / (lo - hi)
+    assert abs(zero - published) <= LOCATED, (
+        f"{kind} at N = {n}, M0 = {m0}: Sp* = {zero:.6f}, published {published}"
+    )
+    return below, above, zero
+
+
+AGAINST_N = [(int(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in doc_table("| N | reversal Sp")]
+MODE_MAP = [(float(r[0]), float(r[1]), float(r[2]), float(r[3])) for r in doc_table("| M0 | reversal Sp")]
+
+
+@pytest.mark.parametrize(
+    ("n", "reversal", "pitchfork", "d_star"), AGAINST_N, ids=[f"N{r[0]}" for r in AGAINST_N]
+)
+def test_reversal_and_pitchfork_against_n_at_m0_005(n, reversal, pitchfork, d_star):
+    _check_zero("reversal", n, 0.05, reversal)
+    below, above, _ = _check_zero("pitchfork", n, 0.05, pitchfork)
+    assert abs(0.5 * (below.drift + above.drift) - d_star) <= 1e-5
+    assert below.stable and not above.stable  # the symmetric gait loses stability there
+
+
+@pytest.mark.parametrize(
+    ("m0", "reversal", "pitchfork", "d_star"), MODE_MAP, ids=[f"M0{r[0]}" for r in MODE_MAP]
+)
+def test_mode_map_from_orbits_at_n20(m0, reversal, pitchfork, d_star):
+    _check_zero("reversal", 20, m0, reversal)
+    below, above, _ = _check_zero("pitchfork", 20, m0, pitchfork)
+    assert abs(0.5 * (below.drift + above.drift) - d_star) <= 1e-5
+
+
+def _n100_pitchforks():
+    rows = doc_table("| M0 | pitchfork Sp (N = 100)")
+    return [(float(r[0]), float(r[1]), float(r[2]), r[5]) for r in rows]
+
+
+@pytest.mark.parametrize(("m0", "pitchfork", "d_star", "kind"), _n100_pitchforks())
+def test_pitchforks_at_n100_and_their_kind(m0, pitchfork, d_star, kind):
+    """The N = 100 table; ``subcritical`` / ``supercritical`` as the page says, by the fold:
+    a subcritical pitchfork's asymmetric pair runs back to a fold below it."""
+    below, above, _ = _check_zero("pitchfork", 100, m0, pitchfork)
+    assert abs(0.5 * (below.drift + above.drift) - d_star) <= 1e-5
+    assert kind.split()[0] in ("subcritical", "supercritical")
+
+
+def _folds(n: int):
+    header = (
+        "| M0 | fold Sp | pitchfork Sp | width |"
+        if n == 20
+        else "| M0 | fold Sp | pitchfork Sp | width | A at"
+    )
+    return {float(r[0]): (float(r[1]), float(r[2]), float(r[5])) for r in doc_table(header)}
+
+
+def _check_fold(n: int, m0: float):
+    fold_sp, pitchfork_sp, d_fold = _folds(n)[m0]
+    params = opposite(n, m0, pitchfork_sp)
+    fold, _ = fold_off_pitchfork(params, symmetric_gait(params))
+    assert abs(fold.parameter - fold_sp) <= FOLD_LOCATED, (
+        f"fold at N = {n}, M0 = {m0}: {fold.parameter:.7f}, published {fold_sp}"
+    )
+    # subcritical: the pair runs back below the pitchfork (the page's width, pitchfork - fold,
+    # is printed in parentheses where it is below the pitchfork's own 1e-5)
+    assert (fold.parameter < pitchfork_sp) == (pitchfork_sp - fold_sp > 0)
+
+
+# Where the page's width is negative (in brackets: below what the pitchfork's location
+# resolves) the wedge is closing and the fold is no longer reached from the pitchfork; the
+# page reached it along the fold curve (trace_fold), and so does the slow test below.
+SUBCRITICAL_N20 = [m0 for m0, (fold, pitchfork, _) in _folds(20).items() if pitchfork > fold]
+
+
+@pytest.mark.parametrize("m0", SUBCRITICAL_N20)
+def test_fold_of_the_asymmetric_branch_at_n20(m0):
+    _check_fold(20, m0)
+
+
+@pytest.mark.slow
+def test_folds_at_n20_where_the_wedge_closes_by_the_fold_curve():
+    from magfil.orbit.fold import trace_fold
+    from magfil.orbit.modemap import sp_continuation
+
+    folds = _folds(20)
+    closing = [m0 for m0 in folds if m0 not in SUBCRITICAL_N20]
+    start_m0 = max(SUBCRITICAL_N20)
+    params = opposite(20, start_m0, folds[start_m0][1])
+    start, _ = fold_off_pitchfork(params, symmetric_gait(params))
+    curve = trace_fold(lambda q: sp_continuation(params.replace(m0_fraction=q)), [start_m0, *closing], start)
+    assert curve.q[1:] == closing, curve.stop_reason
+    for q, fold in zip(curve.q[1:], curve.folds[1:], strict=True):
+        assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("m0", list(_folds(100)))
+def test_fold_of_the_asymmetric_branch_at_n100(m0):
+    _check_fold(100, m0)
+
+
+def _rounded_to(value: float, pinned: list[float], digits: int = 5) -> bool:
+    return any(abs(value - p) <= 0.5 * 10.0**-digits + 1e-5 for p in pinned)
+
+
+def test_the_pages_other_tables_quote_the_pinned_transitions():
+    """The whole-range tables (N = 100 and N = 20) repeat, to 5 decimals, transitions that
+    the tests above recompute; each of their Sp must be one of those (to 1e-5, the location)."""
+    n100 = [p for p, _, _ in _folds(100).values()] + [
+        float(r[1]) for r in doc_table("| M0 | pitchfork Sp (N = 100)")
+    ]
+    for case, transition, sp, *_ in doc_table("| case | transition | Sp | D | kind |"):
+        if sp:
+            assert _rounded_to(float(sp), n100), (case, transition, sp)
+    n20 = [x for fold, pitchfork, _ in _folds(20).values() for x in (fold, pitchfork)]
+    rows = doc_table("| branch | kind | Sp | D |")
+    assert len(rows) == 2
+    for branch, kind, sp, _ in rows:
+        assert _rounded_to(float(sp), n20), (branch, kind, sp)
