@@ -190,3 +190,37 @@ def test_the_pages_other_tables_quote_the_pinned_transitions():
     assert len(rows) == 2
     for branch, kind, sp, _ in rows:
         assert _rounded_to(float(sp), n20), (branch, kind, sp)
+
+
+# ------------------------------------------------ D on the orbit, as the performance pages quote it
+BENCH = PAGE.parent / "scripts" / "output" / "bench_orbit_n100.md"
+
+
+def _bench_rows():
+    """``(polarity, M0, Sp, run, D)`` of the committed N = 100 bench (quoted in
+    docs/bifurcations.md's *Cost* and docs/performance.md)."""
+    rows = []
+    for line in BENCH.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"\| (\w+) M0=([\d.]+) Sp=([\d.]+) \| ([^|]+?) \|.*\| ([+-][\d.]+) \|$", line)
+        if m and m.group(4) in ("find_orbit from straight", "simulate 25 periods, rtol 1e-11"):
+            rows.append((m.group(1), float(m.group(2)), float(m.group(3)), m.group(4), float(m.group(5))))
+    return rows
+
+
+@pytest.mark.parametrize(("polarity", "m0", "sp", "run", "published"), _bench_rows())
+def test_the_n100_gaits_that_the_cost_section_quotes(polarity, m0, sp, run, published):
+    """D to the bench's printed 1e-9 (plus 1e-9 of round-off between machines)."""
+    from magfil import simulate
+    from magfil.orbit import find_orbit
+    from magfil.orbit.gait import ORBIT_OPTIONS
+
+    params = FilamentParams(n_links=100, sperm_number=sp, m0_fraction=m0, polarity=polarity)
+    if run.startswith("find_orbit"):
+        D = find_orbit(params).drift
+    else:
+        D = simulate(params, periods=25, options=ORBIT_OPTIONS).displacement_per_cycle()
+    assert abs(D - published) <= 1.5e-9, (run, D, published)
+
+
+def test_the_bench_rows_are_found():
+    assert len(_bench_rows()) == 4
