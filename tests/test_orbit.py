@@ -585,3 +585,45 @@ def test_anderson_that_runs_out_of_periods_hands_over_to_newton_from_its_best_po
     krylov = find_orbit(params, method="krylov")
     assert krylov.work.anderson_iterations == 1 and krylov.work.newton_iterations >= 1
     assert np.max(np.abs(dense.theta - krylov.theta)) <= 1e-7 and krylov.residual <= 1e-8
+
+
+# ---------------------------------------------------------------- Arnoldi on noisy products
+def _noisy_operator(eigs, n=60, noise=3e-6, seed=1):
+    """``v -> A v + noise |v| xi``: ``A`` of known spectrum (a complex entry is a pair), in a
+    random orthogonal basis; the noise is that of a difference product (shooting.FD_STEP)."""
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    D = np.zeros((n, n))
+    i = 0
+    for lam in eigs:
+        if isinstance(lam, complex):
+            D[i : i + 2, i : i + 2] = [[lam.real, lam.imag], [-lam.imag, lam.real]]
+            i += 2
+        else:
+            D[i, i] = lam
+            i += 1
+    A = Q @ D @ Q.T
+    noise_rng = np.random.default_rng(seed + 1)
+    return lambda v: A @ v + noise * np.linalg.norm(v) * noise_rng.standard_normal(n)
+
+
+def test_arnoldi_finds_the_multipliers_that_matter_through_the_products_noise():
+    from magfil.orbit.shooting import arnoldi_multipliers, sort_multipliers
+
+    eigs = [0.95, -0.6, 0.4 + 0.3j, 0.02, 1e-4, 1e-5]
+    exact = sort_multipliers([0.95, -0.6, 0.4 + 0.3j, 0.4 - 0.3j, 0.02])
+    mu, dim = arnoldi_multipliers(_noisy_operator(eigs), 60, 6)
+    assert np.max(np.abs(mu[:5] - exact)) <= 2e-5 and abs(mu[5]) < 1e-3
+    assert dim <= 8
+
+
+def test_arnoldi_does_not_wait_for_multipliers_below_its_floor_to_settle():
+    """One multiplier that matters (0.67, as at Sp = 5) and the rest ~1e-4 and below, seen
+    through difference-product noise: three products, where settling every Ritz value to
+    1e-5 takes ten (ARNOLDI_FLOOR = 0)."""
+    from magfil.orbit.shooting import arnoldi_multipliers
+
+    mu, dim = arnoldi_multipliers(_noisy_operator([0.67, 8e-5, 1e-6]), 60, 6)
+    assert dim == 3 and abs(mu[0] - 0.67) <= 1e-5 and np.all(np.abs(mu[1:]) < 1e-3)
+    _, settled = arnoldi_multipliers(_noisy_operator([0.67, 8e-5, 1e-6]), 60, 6, floor=0.0)
+    assert settled >= 8

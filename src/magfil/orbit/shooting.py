@@ -278,6 +278,10 @@ class MirroredMap(PeriodMap):
 
 ARNOLDI_TOL = 1e-5  # leading Ritz values this stable between Krylov dimensions are converged
 ARNOLDI_MIN = 3  # smallest Krylov dimension compared
+# Ritz values below this modulus need not settle: three orders inside the unit circle they
+# decide nothing (stability, a bifurcation), and below ~1e-5 they are the difference
+# products' own error (FD_STEP); they are still returned, as they are at that dimension.
+ARNOLDI_FLOOR = 1e-3
 
 
 def arnoldi_multipliers(
@@ -286,6 +290,7 @@ def arnoldi_multipliers(
     count: int,
     max_dim: int | None = None,
     tol: float = ARNOLDI_TOL,
+    floor: float = ARNOLDI_FLOOR,
     v0=None,
     vectors: bool = False,
 ):
@@ -294,8 +299,9 @@ def arnoldi_multipliers(
     The filament's monodromy is dominated by a few multipliers; the elastic modes behind
     the rest are damped to ``< 1e-4`` within a period (docs/bifurcations.md). Arnoldi
     (modified Gram-Schmidt, one re-orthogonalisation) grows the Krylov space one product
-    at a time and stops when the ``min(count, dim - 1)`` leading Ritz values have moved by
-    at most ``tol * max(1, |mu|)`` since the previous dimension, or the space is invariant.
+    at a time and stops when the ``min(count, dim - 1)`` leading Ritz values of modulus at
+    least ``floor`` (as many as at the previous dimension) have moved by at most
+    ``tol * max(1, |mu|)`` since then, or the space is invariant.
     Returns ``(multipliers by decreasing modulus (<= count), Krylov dimension used)``, and
     with ``vectors`` also their Ritz vectors ``(n, <= count)`` (unit norm; for branch
     switching). Unlike ARPACK, nothing is restarted: a handful of products, each one period.
@@ -327,9 +333,11 @@ def arnoldi_multipliers(
         mu = sort_multipliers(np.linalg.eigvals(H[: j + 1, : j + 1]))
         invariant = H[j + 1, j] <= 1e-12 * max(1.0, float(np.abs(H[: j + 1, : j + 1]).max()))
         if previous is not None and j + 1 >= ARNOLDI_MIN:
-            k = min(count, j)
+            # the leading values above the floor, as many now as at the previous dimension
+            k = min(count, j, int(np.sum(np.abs(mu) >= floor)))
+            same_count = k == min(count, j, int(np.sum(np.abs(previous) >= floor)))
             change = np.abs(mu[:k] - previous[:k]) / np.maximum(1.0, np.abs(previous[:k]))
-            if np.all(change <= tol):
+            if same_count and np.all(change <= tol):
                 return done(j + 1)
         if invariant:
             return done(j + 1)
