@@ -41,7 +41,15 @@ from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
 from ..validation import MIN_SAMPLES_PER_PERIOD, require_choice, require_int, require_positive
 from .newton import JVP_KINDS, choose_method, solve_fixed_point
-from .shooting import PeriodicSystem, PeriodMap, WorkRecord, sort_multipliers
+from .shooting import (
+    ARNOLDI_FLOOR,
+    MirroredMap,
+    PeriodicSystem,
+    PeriodMap,
+    WorkRecord,
+    arnoldi_multipliers,
+    sort_multipliers,
+)
 
 ORBIT_OPTIONS = SolverOptions(rtol=1e-11, atol=1e-11)  # P to ~1e-9 (Sp <= 6, N = 10), below ORBIT_TOL
 ORBIT_TOL = 1e-8  # max |P(theta) - theta| at which Newton stops
@@ -310,9 +318,15 @@ def find_orbit(
     pmap = observed_period_map(params, options, period_multiple)
     if guess is None:
         pmap.work.periods += GUESS_PERIODS
-    fixed = solve_fixed_point(pmap, u0, tol=tol, method=method, n_multipliers=n_multipliers, jvp=jvp)
+    half_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
+    fixed = solve_fixed_point(
+        pmap, u0, tol=tol, method=method, n_multipliers=0 if half_multipliers else n_multipliers, jvp=jvp
+    )
     state = geometry.pack((0.0, 0.0), fixed.u)
     drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
+    multipliers = fixed.multipliers
+    if half_multipliers:
+        multipliers = _krylov_multipliers(pmap, fixed, symmetric, n_multipliers)
     return OrbitResult(
         params=params,
         options=options,
@@ -320,12 +334,34 @@ def find_orbit(
         state=state,
         drift=drift,
         residual=fixed.residual,
-        multipliers=fixed.multipliers,
+        multipliers=multipliers,
         mirror_symmetric=symmetric,
         method=fixed.method,
         work=pmap.work.frozen(),
         wall_seconds=time.perf_counter() - start,
     )
+
+
+def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> np.ndarray:
+    """The leading multipliers of the orbit ``fixed`` by Arnoldi on difference products.
+
+    On a mirror-symmetric orbit ``P = G o G`` (``G = S o H``, :class:`MirroredMap`), so the
+    multipliers are the squares of ``G``'s, and each of ``G``'s products costs half a period:
+    used when ``G`` fixes the orbit to within ``SYMMETRY_TOL`` (one more half period, the
+    base of the products). Otherwise, and for an asymmetric orbit, on ``P`` around its image.
+    """
+    u, n = fixed.u, fixed.u.size
+    count = min(count, n)
+    if symmetric:
+        gmap = MirroredMap(pmap.system, pmap.options, work=pmap.work)
+        Gu = gmap(u)
+        if np.max(np.abs(Gu - u)) <= SYMMETRY_TOL:
+            # P's floor on G's multipliers, whose squares they are
+            floor = np.sqrt(ARNOLDI_FLOOR)
+            mu, _ = arnoldi_multipliers(lambda v: gmap.jvp_fd(u, v, Gu), n, count, floor=floor)
+            return sort_multipliers(np.asarray(mu) ** 2)
+    mu, _ = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, fixed.image), n, count)
+    return mu
 
 
 def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start) -> OrbitResult | None:

@@ -135,7 +135,8 @@ def solve_fixed_point(
 ) -> FixedPoint:
     """Newton on ``F(u) = P(u) - u`` from ``u0`` until ``max |F| <= tol``.
 
-    ``jvp`` (``"fd"`` or ``"variational"``) is how ``"krylov"`` forms ``M v``; ``anderson``
+    ``jvp`` (``"fd"`` or ``"variational"``) is how ``"krylov"`` forms ``M v`` (and
+    ``n_multipliers = 0`` leaves its multipliers to the caller: none are computed); ``anderson``
     the depth of its Anderson acceleration (default ``ANDERSON_DEPTH``; 0: Newton-Picard
     from the start).
 
@@ -263,5 +264,7 @@ def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: i
         du = newton_step(pmap, u, F, "krylov", jvp=jvp)
         u, F = _line_search(pmap, u, du, F)
     Pu = u + F
-    mu, _ = arnoldi_multipliers(product(pmap, u, Pu, jvp), n, min(max(n_multipliers, 1), n))
+    mu = np.zeros(0, dtype=complex)  # n_multipliers = 0: the caller's to compute
+    if n_multipliers > 0:
+        mu, _ = arnoldi_multipliers(product(pmap, u, Pu, jvp), n, min(n_multipliers, n))
     return FixedPoint(u, float(np.max(np.abs(F))), mu, None, "krylov", image=Pu)
