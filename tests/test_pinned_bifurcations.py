@@ -224,3 +224,27 @@ def test_the_n100_gaits_that_the_cost_section_quotes(polarity, m0, sp, run, publ
 
 def test_the_bench_rows_are_found():
     assert len(_bench_rows()) == 4
+
+
+def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
+    """A second route to the N = 100, M0 = 0.1 fold: pseudo-arclength continuation off the
+    pitchfork with secant tangents, the fold located by Illinois on the tangent's Sp
+    component. The fold lies only 1.6e-4 below the pitchfork, so the first step ends just
+    past it: the multiplier through +1 is seen before the secant turns, and the true tangent
+    must tell the fold from a branch point (the page's whole-range run once listed both)."""
+    import numpy as np
+
+    from magfil.orbit.continuation import Continuation
+    from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family
+    from magfil.orbit.modemap import asymmetric_start
+
+    fold_sp, pitchfork_sp, _ = _folds(100)[0.1]
+    params = opposite(100, 0.1, pitchfork_sp)
+    scale = np.sqrt(100 / 10)  # as docs/scripts/bifurcations.py continues its branches
+    cont = Continuation(
+        gait_family(params), options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05 * scale, max_step=0.2 * scale
+    )
+    other, start = asymmetric_start(params, symmetric_gait(params), 1e-2, continuation=cont)
+    branch = other.run(start, (1.0, 6.0), max_points=4)
+    assert [b.kind for b in branch.bifurcations] == ["fold"]
+    assert abs(branch.bifurcations[0].parameter - fold_sp) <= 2e-5  # Illinois stops at 1e-5 in Sp

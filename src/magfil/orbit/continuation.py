@@ -501,6 +501,21 @@ class Continuation(BifurcationLocator):
             f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
         )
 
+    def _fold_behind_the_secant(self, point: BranchPoint, new: BranchPoint) -> bool:
+        """Whether the multiplier through +1 between ``point`` and ``new`` is a fold that
+        ``new``'s secant tangent has not turned for yet.
+
+        A secant tangent is the direction of the last step, so it turns one step after the
+        branch: a step that ends just past a fold sees the multiplier through +1 but not the
+        turn, and would report a ``branch_point`` there besides the fold that the next step
+        reports at the same parameter. The true tangent at ``new`` (one bordered solve, at
+        these points only) decides. The fold is left to the next step to locate: between
+        ``new`` and the next point, both past the turn, the bracket is short, where one from
+        ``point`` can reach back to a pitchfork the branch was born at (``tau_p = 0`` there too).
+        """
+        tau = self.tangent(self.linearise(new.u, new.parameter, central=True), new.tangent)
+        return bool(np.sign(tau[-1]) != np.sign(point.tangent[-1]))
+
     def _secant(self, point: BranchPoint) -> bool:
         """Whether ``point``'s tangent is a secant (matrix-free difference products)."""
         return point.step != 0.0 and choose_method(self.method, point.u.size) == "krylov" and self.jvp == "fd"
@@ -553,7 +568,10 @@ class Continuation(BifurcationLocator):
                 rho = float(np.max(np.abs(point.multipliers)))
                 reason = f"{exc} (spectral radius there {rho:.3g})"
                 break
-            found = [self.locate(k, point, new, len(points)) for k in self.detect(point, new)]
+            kinds = self.detect(point, new)
+            if "branch_point" in kinds and self._secant(new) and self._fold_behind_the_secant(point, new):
+                kinds.remove("branch_point")
+            found = [self.locate(k, point, new, len(points)) for k in kinds]
             bifurcations.extend(found)
             points.append(new)
             if on_point:
