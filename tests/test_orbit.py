@@ -627,3 +627,23 @@ def test_arnoldi_does_not_wait_for_multipliers_below_its_floor_to_settle():
     assert dim == 3 and abs(mu[0] - 0.67) <= 1e-5 and np.all(np.abs(mu[1:]) < 1e-3)
     _, settled = arnoldi_multipliers(_noisy_operator([0.67, 8e-5, 1e-6]), 60, 6, floor=0.0)
     assert settled >= 8
+
+
+@pytest.mark.parametrize(("size", "words"), [(3e-8, "integration noise"), (0.1, "too far")])
+def test_a_line_search_that_cannot_descend_says_whether_it_met_the_noise(size, words):
+    """Near a gait whose period map is noisy at 3e-8 (M0 = 0.3, N = 20, Sp = 1.27972), a
+    failed line search is the integration's error, not a poor guess: the message says so."""
+    from types import SimpleNamespace
+
+    from magfil.orbit.newton import NewtonError, _line_search
+
+    F = np.full(3, size)
+
+    class Flat:  # P(u) - u the same wherever Newton steps: nothing reduces it
+        options = SimpleNamespace(rtol=1e-11)
+
+        def __call__(self, u):
+            return u + F
+
+    with pytest.raises(NewtonError, match=words):
+        _line_search(Flat(), np.zeros(3), np.ones(3), F, tol=1e-9)

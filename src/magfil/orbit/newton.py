@@ -56,6 +56,7 @@ PICARD_RATE = 0.05  # a plain period that shrinks |F| at least this much is kept
 JVP_KINDS = ("fd", "variational")
 ANDERSON_DEPTH = 5  # secant pairs kept by Anderson acceleration ("krylov"; 0: none)
 ANDERSON_MAXITER = 12  # its periods before Newton-Picard-GMRES takes over
+NOISE_STALL = 1e3  # a line search that fails within this factor of tol has met the noise
 
 
 class NewtonError(ComputationError):
@@ -163,7 +164,7 @@ def solve_fixed_point(
             raise _not_converged(tol, maxiter, F)
         pmap.work.newton_iterations += 1
         du = newton_step(pmap, u, F, method, M)
-        u, F = _line_search(pmap, u, du, F)
+        u, F = _line_search(pmap, u, du, F, tol)
     residual = float(np.max(np.abs(F)))
     mu = sort_multipliers(np.linalg.eigvals(M))[: max(n_multipliers, 1)]
     return FixedPoint(u, residual, mu, M, method)
@@ -175,7 +176,7 @@ def _not_converged(tol, maxiter, F) -> NewtonError:
     )
 
 
-def _line_search(pmap: PeriodMap, u, du, F):
+def _line_search(pmap: PeriodMap, u, du, F, tol: float):
     """``(u + lambda du, F there)`` for the first ``lambda = 1, 1/2, ...`` that reduces ``|F|``."""
     norm = np.linalg.norm(F)
     for _ in range(BACKTRACK_MAX + 1):
@@ -184,8 +185,16 @@ def _line_search(pmap: PeriodMap, u, du, F):
         if np.linalg.norm(F_trial) < norm:
             return trial, F_trial
         du = 0.5 * du
+    size = float(np.max(np.abs(F)))
+    if size <= NOISE_STALL * tol:
+        # So close, a step that cannot reduce |F| is lost in the integration's own error.
+        raise NewtonError(
+            f"Newton stalled at |P(u) - u| = {size:.3g}, above tol = {tol:g}: that is the "
+            f"period map's own integration noise here (rtol = {pmap.options.rtol:g}); tighten "
+            "rtol and atol, or loosen tol."
+        )
     raise NewtonError(
-        f"the line search could not reduce |P(u) - u| = {norm:.3g}; the guess is too far "
+        f"the line search could not reduce |P(u) - u| = {size:.3g}; the guess is too far "
         "from a periodic orbit."
     )
 
@@ -262,7 +271,7 @@ def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: i
             picard = False
         pmap.work.newton_iterations += 1
         du = newton_step(pmap, u, F, "krylov", jvp=jvp)
-        u, F = _line_search(pmap, u, du, F)
+        u, F = _line_search(pmap, u, du, F, tol)
     Pu = u + F
     mu = np.zeros(0, dtype=complex)  # n_multipliers = 0: the caller's to compute
     if n_multipliers > 0:
