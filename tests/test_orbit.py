@@ -639,11 +639,11 @@ def test_a_line_search_that_cannot_descend_says_whether_it_met_the_noise(size, w
 
     F = np.full(3, size)
 
-    class Flat:  # P(u) - u the same wherever Newton steps: nothing reduces it
+    class Rising:  # P(u) - u twice as large wherever Newton steps: nothing reduces it
         options = SimpleNamespace(rtol=1e-11)
 
         def __call__(self, u):
-            return u + F
+            return u + 2 * F
 
     with pytest.raises(NewtonError, match=words):
-        _line_search(Flat(), np.zeros(3), np.ones(3), F, tol=1e-9)
+        _line_search(Rising(), np.zeros(3), np.ones(3), F, tol=1e-9)
