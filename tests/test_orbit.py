@@ -647,3 +647,30 @@ def test_a_line_search_that_cannot_descend_says_whether_it_met_the_noise(size, w
 
     with pytest.raises(NewtonError, match=words):
         _line_search(Rising(), np.zeros(3), np.ones(3), F, tol=1e-9)
+
+
+@pytest.mark.parametrize(("rtol", "tol"), [("1e-10", "5e-10"), ("1e-11", "1e-7")])
+def test_cli_continue_notes_points_accepted_at_the_integration_noise(tmp_path, rtol, tol):
+    """--tol at what --rtol resolves (first case): the corrector accepts points where it
+    stalls at the noise (<= 100 tol), and the command says so, exactly when the branch file
+    holds such points; far from the noise (second case) it holds none."""
+    import xarray as xr
+
+    from magfil.commands.orbit import noise_note
+
+    path = tmp_path / "branch.nc"
+    args = ("continue", "--sp", "2:2.6", "--m0", "0.05", "--polarity", "opposite", "--links", "6")
+    out = cli(*args, "--no-progress", "--max-points", "15", "--out", str(path), "--rtol", rtol, "--tol", tol)
+    assert out.returncode == 0, out.stderr
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        above = int(np.sum(ds["residual"].values > float(tol)))
+    assert ("note:" in out.stdout) == (above > 0)
+    if float(tol) >= 1e-7:
+        assert above == 0
+    Point = type("Point", (), {})
+    points = [Point() for _ in range(3)]
+    for p, r in zip(points, (1e-9, 3e-8, 2e-8), strict=True):
+        p.residual = r
+    assert noise_note(points[:1], 1e-8, 1e-11) is None
+    note = noise_note(points, 1e-8, 1e-11)
+    assert note.startswith("note: 2 points") and "3.0e-08" in note and "--rtol (now 1e-11)" in note

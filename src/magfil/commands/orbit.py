@@ -164,6 +164,20 @@ def parse_value(flag: str, text: str) -> tuple[float, float | None]:
     return values[0], values[1] if len(values) == 2 else None
 
 
+def noise_note(points, tol: float, rtol: float) -> str | None:
+    """One line on the points accepted above ``tol`` (where the corrector stalled at the
+    integration's noise, ``Continuation.correct``), or ``None`` if there are none."""
+    noisy = [p.residual for p in points if p.residual > tol]
+    if not noisy:
+        return None
+    return (
+        f"note: {len(noisy)} points were accepted at residuals up to {max(noisy):.1e}, above "
+        f"--tol {tol:g}: there the period map's integration noise is as large as the residual "
+        f"asked for, and a fold or branch point found there may be noise; rerun that stretch "
+        f"with a tighter --rtol (now {rtol:g})."
+    )
+
+
 def _cmd_continue(args) -> int:
     from pathlib import Path
 
@@ -264,4 +278,7 @@ def _cmd_continue(args) -> int:
         print(
             f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
         )
+    note = noise_note(points, cont.tol, cont.options.rtol)
+    if note:
+        print(note)
     return 0
