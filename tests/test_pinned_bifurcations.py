@@ -248,3 +248,48 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
     branch = other.run(start, (1.0, 6.0), max_points=4)
     assert [b.kind for b in branch.bifurcations] == ["fold"]
     assert abs(branch.bifurcations[0].parameter - fold_sp) <= 2e-5  # Illinois stops at 1e-5 in Sp
+
+
+@pytest.mark.slow
+def test_the_m0_03_branch_climbs_without_a_turn_at_rtol_1e13():
+    """docs/bifurcations.md (M0 = 0.3, N = 20): at rtol = 1e-13 the asymmetric branch from the
+    pitchfork is single-valued in Sp (tau_p > 0 throughout), stable, and crosses D = 0 at the
+    Sp of the committed output (to 2e-6: D changes by ~0.003 over that there)."""
+    import numpy as np
+
+    from magfil.orbit.continuation import Continuation
+    from magfil.orbit.gait import gait_family
+    from magfil.orbit.modemap import asymmetric_start
+    from magfil.params import SolverOptions
+
+    out = (PAGE.parent / "scripts" / "output" / "vertical_branch_n20.md").read_text(encoding="utf-8")
+    row = next(line for line in out.splitlines() if line.startswith("| rtol = atol = 1e-13"))
+    published = float(row.split("|")[9])
+    tight = SolverOptions(rtol=1e-13, atol=1e-13)
+    params = opposite(20, 0.3, 1.27954)
+    scale = np.sqrt(2.0)
+    cont = Continuation(
+        gait_family(params, options=tight),
+        options=tight,
+        tol=1e-9,
+        step=0.05 * scale,
+        max_step=0.2 * scale,
+        min_step=1e-7,
+        method="krylov",
+    )
+    other, start = asymmetric_start(params, symmetric_gait(params, options=tight), 1e-2, continuation=cont)
+    points = []
+
+    def until_forward(point, found):
+        points.append(point)
+        if point.observable > 0.005:
+            raise StopIteration
+
+    with pytest.raises(StopIteration):
+        other.run(start, (1.0, 6.0), max_points=400, on_point=until_forward)
+    p = np.array([pt.parameter for pt in points])
+    D = np.array([pt.observable for pt in points])
+    assert all(pt.tangent[-1] > 0 for pt in points) and all(pt.stable for pt in points)
+    i = int(np.flatnonzero(D >= 0)[0])
+    zero = p[i - 1] + (p[i] - p[i - 1]) * (-D[i - 1]) / (D[i] - D[i - 1])
+    assert abs(zero - published) <= 2e-6, (zero, published)
