@@ -12,12 +12,14 @@ Sp = 1.052 this way).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from magfil import SolverOptions
 from magfil.orbit import PeriodicSystem
-from magfil.orbit.continuation import Continuation, Family
+from magfil.orbit.continuation import Continuation, ContinuationError, Family
 
 EPS = 0.01
 
@@ -137,3 +139,82 @@ def test_central_parameter_derivative_where_the_branch_is_nearly_vertical(monkey
         asked.clear()
         cont.correct_picard(np.array([EPS, EPS, 0.0]), row, V)
         assert bool(asked[0]) == expected
+
+
+# ---------------------------------------------------------------- noise-limited integration
+def _noisy_duffing(gain: float):
+    """Duffing (tests/test_orbit.py) whose period map carries an error ``gain * rtol`` that
+    varies erratically with the start, as an integrator's does: Newton stalls at it."""
+    from magfil.integrate import IntegrationResult, integrate
+    from test_orbit import duffing
+
+    def family(W: float):
+        base = duffing(W)
+
+        def integrator(y0, times, options):
+            out = integrate(base.rhs, y0, times, options, jac=base.jacobian)
+            y = out.y.copy()
+            y[-1] += gain * options.rtol * np.sin(1e7 * (y0 + np.arange(y0.size)))
+            return IntegrationResult(out.t, y, out.nfev, out.njev, out.method)
+
+        return replace(base, integrator=integrator)
+
+    return family
+
+
+@pytest.mark.parametrize("tighten", [True, False])
+def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tighten):
+    """Noise 1e3 rtol = 1e-7 against tol = 1e-8: correctors stall at the noise. With
+    tightening the start is redone at rtol 1e-12 (noise 1e-9) and every point meets tol;
+    without, the start fails (or points are accepted above tol)."""
+    family = Family(_noisy_duffing(1e3), "W", observable=lambda W, u, m: float(np.hypot(*u)))
+    W0 = 0.95
+    cont = Continuation(
+        family,
+        options=SolverOptions(rtol=1e-10, atol=1e-10),
+        tol=1e-8,
+        step=0.01,
+        max_step=0.02,
+        method="krylov",  # the period map through the noisy integrator (dense: variational)
+        tightest_rtol=1e-12 if tighten else None,
+    )
+    try:
+        start = cont.start(np.array([0.01 / (1 - W0**2), 0.0]), W0, +1)
+        branch = cont.run(start, (W0, 1.0), max_points=40)
+        residuals = [p.residual for p in branch.points]
+    except ContinuationError:  # the noise stops the start, or collapses a step
+        residuals, branch = [np.inf], None
+    if tighten:
+        assert cont.tightened == [(W0, 1e-12)] and cont.options.rtol == 1e-12
+        assert max(residuals) <= 1e-8 and branch.stop_reason == "left the parameter bounds"
+        assert branch.parameter.max() > 1.0
+    else:
+        assert not cont.tightened and max(residuals) > 1e-8
+
+
+def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way():
+    """Noise 5 rtol = 5e-10 against tol = 1e-10: the start converges, then a corrector
+    stalls at the noise and its point is accepted above tol (<= 100 tol). Tightening redoes
+    that step at rtol 1e-12, once, on the way; without it the branch keeps such points."""
+    family = Family(_noisy_duffing(5.0), "W", observable=lambda W, u, m: float(np.hypot(*u)))
+    W0 = 0.95
+    above = {}
+    for tightest in (1e-12, None):
+        cont = Continuation(
+            family,
+            options=SolverOptions(rtol=1e-10, atol=1e-10),
+            tol=1e-10,
+            step=0.01,
+            max_step=0.02,
+            method="krylov",
+            tightest_rtol=tightest,
+        )
+        branch = cont.run(cont.start(np.array([0.01 / (1 - W0**2), 0.0]), W0, +1), (W0, 1.0), max_points=40)
+        assert branch.stop_reason == "left the parameter bounds"
+        above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-10]
+        if tightest:
+            ((where, rtol),) = cont.tightened
+            assert W0 < where < 1.0 and rtol == 1e-12
+            # nothing above tol was kept at the looser integration
+            assert all(p >= where for p in above[tightest])
+    assert above[None]

@@ -64,6 +64,11 @@ VERTICAL = 0.1  # |tau_p| below which the chords take F_p by a central differenc
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
+# Where a point is only accepted above tol (its corrector stalled at the period map's noise),
+# the integration is tightened by this factor and the step redone, down to TIGHTEST_RTOL
+# (CVODE's rtol near 1e-13 is still ~500 times the unit round-off).
+TIGHTEN_FACTOR = 100.0
+TIGHTEST_RTOL = 1e-13
 
 
 class ContinuationError(ComputationError):
@@ -275,6 +280,10 @@ class Continuation(BifurcationLocator):
     # period per evaluation and product, and G - I stays regular where P has a
     # symmetry-breaking branch point (G has -1 there). Branches switched to are on P.
     half_period: bool = False
+    # Tighten the integration where the period map's noise reaches tol (see TIGHTEN_FACTOR);
+    # None: never. Each tightening is recorded in ``tightened`` as (parameter, rtol).
+    tightest_rtol: float | None = TIGHTEST_RTOL
+    tightened: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.half_period and (self.family.mirror_observe is None or self.period_multiple != 1):
@@ -347,6 +356,20 @@ class Continuation(BifurcationLocator):
             if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
                 return X, lin, it + 1
         return None
+
+    def _tighten(self, residual: float, p: float) -> bool:
+        """If ``residual`` is above ``tol`` (a corrector stalled at the noise; ``inf``: it
+        failed) and the integration may be tightened further, tighten it (by
+        ``TIGHTEN_FACTOR``, not below ``tightest_rtol``) and return True: the caller redoes
+        its step."""
+        floor = self.tightest_rtol
+        if residual <= self.tol or floor is None or self.options.rtol <= floor * (1 + 1e-9):
+            return False
+        rtol = max(self.options.rtol / TIGHTEN_FACTOR, floor)
+        atol = max(self.options.atol / TIGHTEN_FACTOR, floor)
+        self.options = replace(self.options, rtol=rtol, atol=atol)
+        self.tightened.append((float(p), rtol))
+        return True
 
     def _gives_up(self, it: int, size: float, previous: float, rate: float) -> bool:
         """A corrector stops at its last step, on a non-finite residual, or when a step
@@ -425,6 +448,9 @@ class Continuation(BifurcationLocator):
         row = np.zeros(X0.size)
         row[-1] = 1.0
         out = self.correct(X0, row)
+        # a start that fails, or converges only to the noise, is tried again tighter
+        while self._tighten(np.inf if out is None else float(np.max(np.abs(out[1].F))), p0):
+            out = self.correct(X0 if out is None else out[0], row)
         if out is None:
             raise ContinuationError(
                 f"no periodic orbit converged near the guess at {self.family.name} = {p0:g}."
@@ -487,6 +513,8 @@ class Continuation(BifurcationLocator):
                 turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
+                    if self._tighten(float(np.max(np.abs(lin.F))), float(Xn[-1])):
+                        continue  # the same step, at the tighter integration
                     new = replace(self._point(Xn, lin, tau, it, h), corrector=corrector)
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
                     # both tests above; the leading multipliers still tell them apart.
@@ -497,6 +525,10 @@ class Continuation(BifurcationLocator):
                     if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
                         return new, h
             h *= 0.5
+        # A collapsed step may be the period map's noise (correctors that neither converge
+        # nor stall): before giving up, the same step at a tighter integration.
+        if self._tighten(np.inf, point.parameter):
+            return self.advance(point, first)
         raise ContinuationError(
             f"the step fell below {self.min_step:g} at {self.family.name} = {point.parameter:.6g}."
         )
