@@ -650,10 +650,11 @@ def test_a_line_search_that_cannot_descend_says_whether_it_met_the_noise(size, w
 
 
 @pytest.mark.parametrize(("rtol", "tol"), [("1e-10", "5e-10"), ("1e-11", "1e-7")])
-def test_cli_continue_notes_points_accepted_at_the_integration_noise(tmp_path, rtol, tol):
-    """--tol at what --rtol resolves (first case): the corrector accepts points where it
-    stalls at the noise (<= 100 tol), and the command says so, exactly when the branch file
-    holds such points; far from the noise (second case) it holds none."""
+def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_path, rtol, tol):
+    """--tol at what --rtol resolves (first case: the noise is ~2e-9 at N = 6): the
+    continuation tightens the integration, and the command says where; points still
+    accepted above tol are noted, exactly when the branch file holds such points. Far from
+    the noise (second case) neither happens."""
     import xarray as xr
 
     from magfil.commands.orbit import noise_note
@@ -665,6 +666,8 @@ def test_cli_continue_notes_points_accepted_at_the_integration_noise(tmp_path, r
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         above = int(np.sum(ds["residual"].values > float(tol)))
     assert ("note:" in out.stdout) == (above > 0)
+    tightened = "integration tightened to rtol = atol = 1e-12 at sperm_number" in out.stdout
+    assert tightened == (float(tol) < 1e-9)
     if float(tol) >= 1e-7:
         assert above == 0
     Point = type("Point", (), {})

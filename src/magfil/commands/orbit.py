@@ -278,6 +278,11 @@ def _cmd_continue(args) -> int:
         print(
             f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
         )
+    for where, rtol in cont.tightened:
+        print(
+            f"integration tightened to rtol = atol = {rtol:g} at {name} = {where:.6g} "
+            f"(the period map's noise had reached --tol {cont.tol:g})"
+        )
     note = noise_note(points, cont.tol, cont.options.rtol)
     if note:
         print(note)
