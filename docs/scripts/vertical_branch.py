@@ -8,7 +8,9 @@ monodromy) is as large as the residual asked for. This script switches onto the 
 pitchfork (``magfil.orbit.modemap.asymmetric_start``) and continues it
 
 1. at ``rtol = atol = --rtol`` (default 1e-13), residual ``--tol`` (1e-9), to Sp = 6;
-2. at the default 1e-11 / 1e-8, with the same smallest step, for comparison;
+2. at the default 1e-11 / 1e-8, with the same smallest step and the continuation's own
+   tightening of the integration where its noise reaches tol (``Continuation.tightest_rtol``);
+3. the same without that tightening, for comparison;
 
 and reports where each stops, whether ``tau_p`` (the tangent's Sp component) ever changes
 sign (a fold pair, i.e. a bistable window), the multipliers, and where D = 0 on the branch.
@@ -44,7 +46,7 @@ SWITCH_AMPLITUDE = 1e-2
 MIN_STEP = 1e-7
 
 
-def branch(params: FilamentParams, options: SolverOptions, tol: float, max_points: int):
+def branch(params: FilamentParams, options: SolverOptions, tol: float, max_points: int, tighten: bool = True):
     scale = np.sqrt(params.n_links / 10)  # as docs/scripts/bifurcations.py
     cont = Continuation(
         gait_family(params, options=options),
@@ -54,15 +56,16 @@ def branch(params: FilamentParams, options: SolverOptions, tol: float, max_point
         max_step=0.2 * scale,
         min_step=MIN_STEP,
         method="krylov",
+        **({} if tighten else {"tightest_rtol": None}),
     )
     gait = symmetric_gait(params, options=options)
     other, start = asymmetric_start(params, gait, SWITCH_AMPLITUDE, continuation=cont)
     t0 = time.perf_counter()
     result = other.run(start, (1.0, 6.0), max_points=max_points)
-    return result, time.perf_counter() - t0
+    return result, time.perf_counter() - t0, other.tightened
 
 
-def summary(label: str, result, wall: float) -> dict:
+def summary(label: str, result, wall: float, tightened) -> dict:
     p, D = result.parameter, result.observable
     tau = np.array([pt.tangent[-1] for pt in result.points])
     rho = np.array([np.max(np.abs(pt.multipliers)) for pt in result.points])
@@ -77,7 +80,8 @@ def summary(label: str, result, wall: float) -> dict:
     print(
         f"| {label} | {len(p)} | {p.min():.6f} .. {p.max():.6f} | {D.min():+.4f} .. {D.max():+.4f} | "
         f"{turns} | {', '.join(kinds) or 'none'} | {int(np.sum(rho < 1))} of {len(p)} | {res.max():.1e} | "
-        f"{sp_zero:.6f} | {wall:.0f} s | {result.stop_reason} |",
+        f"{sp_zero:.6f} | {', '.join(f'{r:g} at {q:.6f}' for q, r in tightened) or 'no'} | "
+        f"{wall:.0f} s | {result.stop_reason} |",
         flush=True,
     )
     return dict(p=p, D=D, tau=tau, rho=rho)
@@ -96,18 +100,20 @@ def main() -> None:
     print(f"N = {args.links}, opposite polarity, M0 = 0.3, from the pitchfork at Sp = {PITCHFORK}\n")
     print(
         "| integration, residual | points | Sp | D | tau_p sign changes | bifurcations | stable | "
-        "max residual | Sp at D = 0 | wall | stopped |"
+        "max residual | Sp at D = 0 | tightened to | wall | stopped |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     runs = {}
-    for label, options, tol in (
-        (f"rtol = atol = {args.rtol:g}, {args.tol:g}", tight, args.tol),
-        (f"rtol = atol = {ORBIT_OPTIONS.rtol:g}, {ORBIT_TOL:g} (default)", ORBIT_OPTIONS, ORBIT_TOL),
+    default = f"rtol = atol = {ORBIT_OPTIONS.rtol:g}, {ORBIT_TOL:g} (default)"
+    for label, options, tol, tighten in (
+        (f"rtol = atol = {args.rtol:g}, {args.tol:g}", tight, args.tol, True),
+        (default, ORBIT_OPTIONS, ORBIT_TOL, True),
+        (f"{default}, not tightened", ORBIT_OPTIONS, ORBIT_TOL, False),
     ):
-        result, wall = branch(params, options, tol, args.max_points)
-        runs[label] = summary(label, result, wall)
+        result, wall, tightened = branch(params, options, tol, args.max_points, tighten)
+        runs[label] = summary(label, result, wall, tightened)
 
-    (first, tight_run), (second, default_run) = runs.items()
+    tight_run = next(iter(runs.values()))
     climb = tight_run["p"] <= PITCHFORK + 3e-4
     print("\nThe climb, every 20th point of the tight run:\n")
     print("| Sp | D | tau_p | leading multiplier (modulus) |")
@@ -118,7 +124,7 @@ def main() -> None:
         )
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for (label, run), style in zip(runs.items(), ("-", "--"), strict=True):
+    for (label, run), style in zip(runs.items(), ("-", ":", "--"), strict=True):
         keep = run["p"] <= PITCHFORK + 3e-4
         ax.plot((run["p"][keep] - PITCHFORK) * 1e4, run["D"][keep], style, marker=".", ms=3, label=label)
     ax.set_xlabel("(Sp - 1.27954) x 1e4")
