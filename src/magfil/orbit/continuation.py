@@ -636,7 +636,13 @@ class Continuation(BifurcationLocator):
             )
         multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
         other = Continuation(
-            **{**self.__dict__, "period_multiple": multiple, "work": self.work, "half_period": False}
+            **{
+                **self.__dict__,
+                "period_multiple": multiple,
+                "work": self.work,
+                "half_period": False,
+                "tightened": list(self.tightened),  # its own record, from this one's history
+            }
         )
         v = np.real(bif.eigenvector)
         v = v / np.linalg.norm(v)
