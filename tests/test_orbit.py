@@ -665,11 +665,23 @@ def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_p
     assert out.returncode == 0, out.stderr
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         above = int(np.sum(ds["residual"].values > float(tol)))
+        rtols = ds["rtol"].values.copy()
     assert ("note:" in out.stdout) == (above > 0)
     tightened = "integration tightened to rtol = atol = 1e-12 at sperm_number" in out.stdout
     assert tightened == (float(tol) < 1e-9)
+    # each point records the integration it was corrected at: the given one, then the tighter
+    assert rtols[0] == float(rtol) and np.all(np.diff(rtols) <= 0)
+    assert set(rtols) == ({float(rtol), 1e-12} if tightened else {float(rtol)})
     if float(tol) >= 1e-7:
         assert above == 0
+    else:  # resumed, it goes on at the tighter integration, not from --rtol again
+        again = cli(
+            *args, "--no-progress", "--max-points", "18", "--out", str(path), "--rtol", rtol, "--tol", tol
+        )
+        assert again.returncode == 0 and "(15 resumed)" in again.stdout
+        assert "tightened to rtol = atol = 1e-12" not in again.stdout
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            assert np.all(ds["rtol"].values[15:] <= 1e-12)
     Point = type("Point", (), {})
     points = [Point() for _ in range(3)]
     for p, r in zip(points, (1e-9, 3e-8, 2e-8), strict=True):

@@ -240,6 +240,8 @@ def _cmd_continue(args) -> int:
         max_step=max(max_step, step),
         half_period=meta["half_period"],
     )
+    if points and points[-1].rtol < options.rtol:  # resumed where it had been tightened
+        cont.options = options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)
     resumed = len(points)
 
     from tqdm import tqdm

@@ -119,6 +119,7 @@ class BranchPoint:
     vectors: np.ndarray | None = field(default=None, repr=False, compare=False)
     # "newton" (bordered Newton, dense or GMRES) or "newton-picard" (chords, linear rate)
     corrector: str = "newton"
+    rtol: float = float("nan")  # the integration's rtol it was corrected at (Continuation.tightened)
 
     @property
     def stable(self) -> bool:
@@ -472,7 +473,9 @@ class Continuation(BifurcationLocator):
             inv = self.family.invariant(p, u, self.period_multiple) if self.family.invariant else None
         residual = float(np.max(np.abs(lin.F)))
         vectors = vectors if lin.M is None else None  # dense: no subspace needed
-        return BranchPoint(p, u, tau, mu, float(obs), iterations, step, residual, inv, vectors)
+        return BranchPoint(
+            p, u, tau, mu, float(obs), iterations, step, residual, inv, vectors, rtol=self.options.rtol
+        )
 
     def _invariant(self, point: BranchPoint):
         if point.invariant is not None or self.family.invariant is None:

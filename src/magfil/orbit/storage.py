@@ -1,7 +1,7 @@
 """A continued branch on disk: NetCDF (h5netcdf), rewritten atomically after every point.
 
 One file holds the points (parameter, ``D``, stability, leading multipliers, shape and
-tangent), the bifurcations found so far and, in its attributes, everything that defines the
+tangent, residual and the integration ``rtol`` each was corrected at), the bifurcations found so far and, in its attributes, everything that defines the
 run (base parameters, continued parameter, bounds, solver options, period multiple). A run
 that stops - killed, out of time, failed - leaves a readable file; the same command resumes
 from its last point (:func:`load_branch`).
@@ -46,6 +46,7 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
             "iterations": ("point", np.array([p.iterations for p in points], dtype=np.int32)),
             "step": ("point", np.array([p.step for p in points])),
             "residual": ("point", np.array([p.residual for p in points])),
+            "rtol": ("point", np.array([p.rtol for p in points])),
             "bifurcation_kind": ("bifurcation", np.array([b.kind for b in bifurcations], dtype=object)),
             "bifurcation_parameter": ("bifurcation", np.array([b.parameter for b in bifurcations])),
             "bifurcation_D": ("bifurcation", np.array([b.observable for b in bifurcations])),
@@ -112,6 +113,7 @@ def load_branch(path, meta: dict | None = None):
             iterations=int(ds["iterations"][i]),
             step=float(ds["step"][i]),
             residual=float(ds["residual"][i]) if "residual" in ds else float("nan"),
+            rtol=float(ds["rtol"][i]) if "rtol" in ds else float("nan"),
         )
         for i in range(ds.sizes["point"])
     ]
