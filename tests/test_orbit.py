@@ -689,3 +689,17 @@ def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_p
     assert noise_note(points[:1], 1e-8, 1e-11) is None
     note = noise_note(points, 1e-8, 1e-11)
     assert note.startswith("note: 2 points") and "3.0e-08" in note and "--rtol (now 1e-11)" in note
+
+
+def test_find_orbit_tightens_the_integration_where_newton_stalls_at_its_noise():
+    """rtol = 1e-8 leaves the period map's noise (~1e-7 at N = 6) above tol = 1e-9: Newton
+    on plain periods stalls there, and find_orbit goes on from where it stopped at a 100x
+    tighter integration, which it reports in the result's options; the orbit is the tight
+    one's. (Dense Newton works on the variational integration's own map, which it solves
+    to 5e-12 at rtol = 1e-8: nothing to tighten.)"""
+    params = small(n_links=6, sperm_number=2.5, m0_fraction=0.05, polarity="opposite")
+    loose = find_orbit(params, options=SolverOptions(rtol=1e-8, atol=1e-8), tol=1e-9, method="krylov")
+    assert loose.options.rtol == pytest.approx(1e-10) and loose.residual <= 1e-9
+    tight = find_orbit(params, method="krylov")
+    assert abs(loose.drift - tight.drift) <= 1e-8
+    assert np.max(np.abs(loose.theta - tight.theta)) <= 1e-7

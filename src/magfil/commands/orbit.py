@@ -114,11 +114,12 @@ def _cmd_orbit(args) -> int:
             raise InputError(
                 f"--guess {args.guess} has N = {guess.params.n_links} links, --links is {params.n_links}."
             )
+    options = _options(args)
     orbit = find_orbit(
         params,
         guess=guess,
         period_multiple=args.period_multiple,
-        options=_options(args),
+        options=options,
         tol=require_positive("--tol", args.tol),
         method=_method(args),
     )
@@ -135,6 +136,11 @@ def _cmd_orbit(args) -> int:
         f"period {orbit.period:.6f} ({orbit.period_multiple} field period(s)), D = {orbit.drift:+.9f} per field period"
     )
     print(f"residual max|P(theta) - theta| = {orbit.residual:.2e}")
+    if orbit.options.rtol < options.rtol:
+        print(
+            f"integration tightened to rtol = atol = {orbit.options.rtol:g} "
+            f"(at --rtol {options.rtol:g} Newton stalled at the period map's noise)"
+        )
     print(f"Floquet multipliers: {_format_multipliers(orbit.multipliers)}")
     print(
         f"{'stable' if orbit.stable else 'unstable'} (spectral radius {orbit.spectral_radius:.6g}), "

@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import ComputationError
 from ..params import SolverOptions
 from .bifurcations import BifurcationLocator
-from .newton import choose_method
+from .newton import TIGHTEST_RTOL, choose_method, tighter
 from .shooting import MirroredMap, PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
@@ -64,11 +64,7 @@ VERTICAL = 0.1  # |tau_p| below which the chords take F_p by a central differenc
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
-# Where a point is only accepted above tol (its corrector stalled at the period map's noise),
-# the integration is tightened by this factor and the step redone, down to TIGHTEST_RTOL
-# (CVODE's rtol near 1e-13 is still ~500 times the unit round-off).
-TIGHTEN_FACTOR = 100.0
-TIGHTEST_RTOL = 1e-13
+
 
 
 class ContinuationError(ComputationError):
@@ -281,7 +277,7 @@ class Continuation(BifurcationLocator):
     # period per evaluation and product, and G - I stays regular where P has a
     # symmetry-breaking branch point (G has -1 there). Branches switched to are on P.
     half_period: bool = False
-    # Tighten the integration where the period map's noise reaches tol (see TIGHTEN_FACTOR);
+    # Tighten the integration where the period map's noise reaches tol (newton.TIGHTEN_FACTOR);
     # None: never. Each tightening is recorded in ``tightened`` as (parameter, rtol).
     tightest_rtol: float | None = TIGHTEST_RTOL
     tightened: list = field(default_factory=list)
@@ -360,16 +356,14 @@ class Continuation(BifurcationLocator):
 
     def _tighten(self, residual: float, p: float) -> bool:
         """If ``residual`` is above ``tol`` (a corrector stalled at the noise; ``inf``: it
-        failed) and the integration may be tightened further, tighten it (by
-        ``TIGHTEN_FACTOR``, not below ``tightest_rtol``) and return True: the caller redoes
-        its step."""
-        floor = self.tightest_rtol
-        if residual <= self.tol or floor is None or self.options.rtol <= floor * (1 + 1e-9):
+        failed) and the integration may be tightened further, tighten it
+        (:func:`~magfil.orbit.newton.tighter`, not below ``tightest_rtol``) and return True:
+        the caller redoes its step."""
+        options = tighter(self.options, self.tightest_rtol) if residual > self.tol else None
+        if options is None:
             return False
-        rtol = max(self.options.rtol / TIGHTEN_FACTOR, floor)
-        atol = max(self.options.atol / TIGHTEN_FACTOR, floor)
-        self.options = replace(self.options, rtol=rtol, atol=atol)
-        self.tightened.append((float(p), rtol))
+        self.options = options
+        self.tightened.append((float(p), options.rtol))
         return True
 
     def _gives_up(self, it: int, size: float, previous: float, rate: float) -> bool:

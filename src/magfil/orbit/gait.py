@@ -40,7 +40,7 @@ from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
 from ..validation import MIN_SAMPLES_PER_PERIOD, require_choice, require_int, require_positive
-from .newton import JVP_KINDS, choose_method, solve_fixed_point
+from .newton import JVP_KINDS, NoiseStall, choose_method, solve_fixed_point, tighter
 from .shooting import (
     ARNOLDI_FLOOR,
     MirroredMap,
@@ -287,7 +287,10 @@ def find_orbit(
     period_multiple
         Shoot for ``P^m(theta) = theta`` (``m = 2``: a period-doubled gait).
     options, tol
-        Integration tolerances, and the residual ``max |P(theta) - theta|`` to reach.
+        Integration tolerances, and the residual ``max |P(theta) - theta|`` to reach. Where
+        Newton stalls at the period map's own noise above ``tol``, the integration is
+        tightened 100x (down to ``rtol = 1e-13``) and the solve goes on from there; the
+        result's ``options`` are those it converged with.
     method
         ``"dense"`` (whole monodromy, small N), ``"krylov"`` (Newton-Picard-GMRES and
         Arnoldi on monodromy-vector products) or ``"auto"`` (dense up to
@@ -319,9 +322,24 @@ def find_orbit(
     if guess is None:
         pmap.work.periods += GUESS_PERIODS
     half_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
-    fixed = solve_fixed_point(
-        pmap, u0, tol=tol, method=method, n_multipliers=0 if half_multipliers else n_multipliers, jvp=jvp
-    )
+    while True:
+        try:
+            fixed = solve_fixed_point(
+                pmap,
+                u0,
+                tol=tol,
+                method=method,
+                n_multipliers=0 if half_multipliers else n_multipliers,
+                jvp=jvp,
+            )
+            break
+        except NoiseStall as stall:
+            # stalled at the period map's noise: the same solve, tighter, from where it stopped
+            options = tighter(options)
+            if options is None:
+                raise
+            u0 = stall.u
+            pmap = observed_period_map(params, options, period_multiple, work=pmap.work)
     state = geometry.pack((0.0, 0.0), fixed.u)
     drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
     multipliers = fixed.multipliers

@@ -57,10 +57,36 @@ JVP_KINDS = ("fd", "variational")
 ANDERSON_DEPTH = 5  # secant pairs kept by Anderson acceleration ("krylov"; 0: none)
 ANDERSON_MAXITER = 12  # its periods before Newton-Picard-GMRES takes over
 NOISE_STALL = 1e3  # a line search that fails within this factor of tol has met the noise
+# Where the period map's noise reaches tol, the integration is tightened by this factor and
+# the solve redone from where it stalled, down to TIGHTEST_RTOL (CVODE's rtol near 1e-13 is
+# still ~500 times the unit round-off).
+TIGHTEN_FACTOR = 100.0
+TIGHTEST_RTOL = 1e-13
 
 
 class NewtonError(ComputationError):
     """Newton's method did not converge to a fixed point of the period map."""
+
+
+class NoiseStall(NewtonError):
+    """Newton stalled within ``NOISE_STALL`` x tol: at the period map's own integration noise.
+
+    ``u`` is the last iterate, a start for the same solve at a tighter integration.
+    """
+
+    def __init__(self, message: str, u):
+        super().__init__(message)
+        self.u = np.array(u, dtype=float)
+
+
+def tighter(options, floor: float | None = TIGHTEST_RTOL):
+    """``options`` with ``rtol`` and ``atol`` divided by ``TIGHTEN_FACTOR`` (not below
+    ``floor``), or ``None`` if ``rtol`` is already at ``floor`` (or ``floor`` is None)."""
+    if floor is None or options.rtol <= floor * (1 + 1e-9):
+        return None
+    return options.replace(
+        rtol=max(options.rtol / TIGHTEN_FACTOR, floor), atol=max(options.atol / TIGHTEN_FACTOR, floor)
+    )
 
 
 @dataclass(frozen=True)
@@ -188,10 +214,11 @@ def _line_search(pmap: PeriodMap, u, du, F, tol: float):
     size = float(np.max(np.abs(F)))
     if size <= NOISE_STALL * tol:
         # So close, a step that cannot reduce |F| is lost in the integration's own error.
-        raise NewtonError(
+        raise NoiseStall(
             f"Newton stalled at |P(u) - u| = {size:.3g}, above tol = {tol:g}: that is the "
             f"period map's own integration noise here (rtol = {pmap.options.rtol:g}); tighten "
-            "rtol and atol, or loosen tol."
+            "rtol and atol, or loosen tol.",
+            u,
         )
     raise NewtonError(
         f"the line search could not reduce |P(u) - u| = {size:.3g}; the guess is too far "
