@@ -162,24 +162,34 @@ def _noisy_duffing(gain: float):
     return family
 
 
+W_NOISY = 0.95  # below the Duffing resonance: the linear response is a fine first guess
+
+
+def _noisy_continuation(gain: float, tol: float, tightest) -> tuple[Continuation, np.ndarray]:
+    """Matrix-free continuation of the noisy Duffing family from rtol = 1e-10 (krylov: the
+    period map goes through the noisy integrator; dense would take the variational one)."""
+    family = Family(_noisy_duffing(gain), "W", observable=lambda W, u, m: float(np.hypot(*u)))
+    cont = Continuation(
+        family,
+        options=SolverOptions(rtol=1e-10, atol=1e-10),
+        tol=tol,
+        step=0.01,
+        max_step=0.02,
+        method="krylov",
+        tightest_rtol=tightest,
+    )
+    return cont, np.array([0.01 / (1 - W_NOISY**2), 0.0])
+
+
 @pytest.mark.parametrize("tighten", [True, False])
 def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tighten):
     """Noise 1e3 rtol = 1e-7 against tol = 1e-8: correctors stall at the noise. With
     tightening the start is redone at rtol 1e-12 (noise 1e-9) and every point meets tol;
     without, the start fails (or points are accepted above tol)."""
-    family = Family(_noisy_duffing(1e3), "W", observable=lambda W, u, m: float(np.hypot(*u)))
-    W0 = 0.95
-    cont = Continuation(
-        family,
-        options=SolverOptions(rtol=1e-10, atol=1e-10),
-        tol=1e-8,
-        step=0.01,
-        max_step=0.02,
-        method="krylov",  # the period map through the noisy integrator (dense: variational)
-        tightest_rtol=1e-12 if tighten else None,
-    )
+    W0 = W_NOISY
+    cont, u0 = _noisy_continuation(1e3, 1e-8, 1e-12 if tighten else None)
     try:
-        start = cont.start(np.array([0.01 / (1 - W0**2), 0.0]), W0, +1)
+        start = cont.start(u0, W0, +1)
         branch = cont.run(start, (W0, 1.0), max_points=40)
         residuals = [p.residual for p in branch.points]
     except ContinuationError:  # the noise stops the start, or collapses a step
@@ -196,20 +206,11 @@ def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way():
     """Noise 5 rtol = 5e-10 against tol = 1e-10: the start converges, then a corrector
     stalls at the noise and its point is accepted above tol (<= 100 tol). Tightening redoes
     that step at rtol 1e-12, once, on the way; without it the branch keeps such points."""
-    family = Family(_noisy_duffing(5.0), "W", observable=lambda W, u, m: float(np.hypot(*u)))
-    W0 = 0.95
+    W0 = W_NOISY
     above = {}
     for tightest in (1e-12, None):
-        cont = Continuation(
-            family,
-            options=SolverOptions(rtol=1e-10, atol=1e-10),
-            tol=1e-10,
-            step=0.01,
-            max_step=0.02,
-            method="krylov",
-            tightest_rtol=tightest,
-        )
-        branch = cont.run(cont.start(np.array([0.01 / (1 - W0**2), 0.0]), W0, +1), (W0, 1.0), max_points=40)
+        cont, u0 = _noisy_continuation(5.0, 1e-10, tightest)
+        branch = cont.run(cont.start(u0, W0, +1), (W0, 1.0), max_points=40)
         assert branch.stop_reason == "left the parameter bounds"
         above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-10]
         if tightest:
