@@ -64,7 +64,13 @@ def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
     p.add_argument("--gamma", type=float, default=2.0, help="drag ratio xi_perp/xi_par (default 2)")
     p.add_argument("--hydro", default="rft", help="'rft' (default) or 'sbt' (non-local slender body)")
     p.add_argument("--slenderness", type=float, default=0.01, help="a/L of the slender body (default 0.01)")
-    p.add_argument("--rtol", type=float, default=1e-11, help="integration rtol = atol (default 1e-11)")
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=1e-11,
+        help="integration rtol = atol (default 1e-11); tightened 100x, down to 1e-13, where "
+        "the period map's noise reaches --tol",
+    )
     p.add_argument("--tol", type=float, default=1e-8, help="residual max|P(theta) - theta| (default 1e-8)")
     p.add_argument("--method", default="auto", help="'auto', 'dense' or 'krylov' (default auto)")
 
