@@ -142,19 +142,20 @@ def test_central_parameter_derivative_where_the_branch_is_nearly_vertical(monkey
 
 
 # ---------------------------------------------------------------- noise-limited integration
-def _noisy_duffing(gain: float):
-    """Duffing (tests/test_orbit.py) whose period map carries an error ``gain * rtol`` that
-    varies erratically with the start, as an integrator's does: Newton stalls at it."""
+def _noisy(base_family, gain: float, from_p: float = -np.inf):
+    """``base_family`` (a parameter -> PeriodicSystem) whose period map carries an error
+    ``gain * rtol`` that varies erratically with the start, as an integrator's does (from
+    ``p >= from_p`` on): Newton stalls at it."""
     from magfil.integrate import IntegrationResult, integrate
-    from test_orbit import duffing
 
-    def family(W: float):
-        base = duffing(W)
+    def family(p: float):
+        base = base_family(p)
 
         def integrator(y0, times, options):
             out = integrate(base.rhs, y0, times, options, jac=base.jacobian)
             y = out.y.copy()
-            y[-1] += gain * options.rtol * np.sin(1e7 * (y0 + np.arange(y0.size)))
+            if p >= from_p:
+                y[-1] += gain * options.rtol * np.sin(1e7 * (y0 + np.arange(y0.size)))
             return IntegrationResult(out.t, y, out.nfev, out.njev, out.method)
 
         return replace(base, integrator=integrator)
@@ -165,20 +166,19 @@ def _noisy_duffing(gain: float):
 W_NOISY = 0.95  # below the Duffing resonance: the linear response is a fine first guess
 
 
-def _noisy_continuation(gain: float, tol: float, tightest) -> tuple[Continuation, np.ndarray]:
-    """Matrix-free continuation of the noisy Duffing family from rtol = 1e-10 (krylov: the
-    period map goes through the noisy integrator; dense would take the variational one)."""
-    family = Family(_noisy_duffing(gain), "W", observable=lambda W, u, m: float(np.hypot(*u)))
+def _noisy_continuation(family, tol: float, tightest, step: float = 0.01) -> Continuation:
+    """Matrix-free continuation of ``family`` from rtol = 1e-10 (krylov: the period map goes
+    through the noisy integrator; dense would take the variational one)."""
     cont = Continuation(
-        family,
+        Family(family, "p", observable=lambda p, u, m: float(np.hypot(*u))),
         options=SolverOptions(rtol=1e-10, atol=1e-10),
         tol=tol,
-        step=0.01,
-        max_step=0.02,
+        step=step,
+        max_step=2 * step,
         method="krylov",
         tightest_rtol=tightest,
     )
-    return cont, np.array([0.01 / (1 - W_NOISY**2), 0.0])
+    return cont
 
 
 @pytest.mark.parametrize("tighten", [True, False])
@@ -186,10 +186,12 @@ def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tight
     """Noise 1e3 rtol = 1e-7 against tol = 1e-8: correctors stall at the noise. With
     tightening the start is redone at rtol 1e-12 (noise 1e-9) and every point meets tol;
     without, the start fails (or points are accepted above tol)."""
+    from test_orbit import duffing
+
     W0 = W_NOISY
-    cont, u0 = _noisy_continuation(1e3, 1e-8, 1e-12 if tighten else None)
+    cont = _noisy_continuation(_noisy(duffing, 1e3), 1e-8, 1e-12 if tighten else None)
     try:
-        start = cont.start(u0, W0, +1)
+        start = cont.start(np.array([0.01 / (1 - W0**2), 0.0]), W0, +1)
         branch = cont.run(start, (W0, 1.0), max_points=40)
         residuals = [p.residual for p in branch.points]
     except ContinuationError:  # the noise stops the start, or collapses a step
@@ -202,20 +204,43 @@ def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tight
         assert not cont.tightened and max(residuals) > 1e-8
 
 
-def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way():
-    """Noise 5 rtol = 5e-10 against tol = 1e-10: the start converges, then a corrector
-    stalls at the noise and its point is accepted above tol (<= 100 tol). Tightening redoes
-    that step at rtol 1e-12, once, on the way; without it the branch keeps such points."""
-    W0 = W_NOISY
+def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way(monkeypatch):
+    """A corrector that returns a point above tol (as one stalled at the noise does) from
+    p = -0.6 on, while the integration is looser than 1e-12: that point is not kept, the
+    integration is tightened to 1e-12 there and the step redone; without tightening the
+    branch keeps such points. (The x = 0 branch of x' = p x - x^3 beside a forced y,
+    tests/test_orbit.py; the stall itself is mimicked, whose size depends on the platform's
+    integrator, by adding 5e-8 to the returned residual.)"""
+    from test_orbit import pitchfork
+
+    p0, noisy_from, stalled = -0.8, -0.6, 5e-8
+    original = Continuation.correct
+
+    def stalling(self, X_pred, row, offset=0.0):
+        out = original(self, X_pred, row, offset)
+        if out is not None and out[0][-1] >= noisy_from and self.options.rtol > 1e-12:
+            X, lin, it = out
+            out = X, replace(lin, F=lin.F + stalled), it
+        return out
+
+    monkeypatch.setattr(Continuation, "correct", stalling)
     above = {}
     for tightest in (1e-12, None):
-        cont, u0 = _noisy_continuation(5.0, 1e-10, tightest)
-        branch = cont.run(cont.start(u0, W0, +1), (W0, 1.0), max_points=40)
+        cont = Continuation(
+            Family(pitchfork, "p"),
+            options=SolverOptions(rtol=1e-10, atol=1e-10),
+            tol=1e-8,
+            step=0.05,
+            max_step=0.1,
+            method="dense",
+            tightest_rtol=tightest,
+        )
+        branch = cont.run(cont.start(np.array([0.0, 0.5]), p0, +1), (p0, -0.3), max_points=40)
         assert branch.stop_reason == "left the parameter bounds"
-        above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-10]
+        above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-8]
         if tightest:
             ((where, rtol),) = cont.tightened
-            assert W0 < where < 1.0 and rtol == 1e-12
-            # nothing above tol was kept at the looser integration
-            assert all(p >= where for p in above[tightest])
-    assert above[None]
+            assert noisy_from <= where < -0.3 and rtol == 1e-12
+            assert not above[tightest]  # redone tighter, not kept
+            assert {p.rtol for p in branch.points} == {1e-10, 1e-12}
+    assert above[None] and min(above[None]) >= noisy_from
