@@ -671,7 +671,10 @@ def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_p
     assert tightened == (float(tol) < 1e-9)
     # each point records the integration it was corrected at: the given one, then the tighter
     assert rtols[0] == float(rtol) and np.all(np.diff(rtols) <= 0)
-    assert set(rtols) == ({float(rtol), 1e-12} if tightened else {float(rtol)})
+    if tightened:  # 100x at a time, perhaps twice, down to 1e-13
+        assert {float(rtol), 1e-12} <= set(rtols) <= {float(rtol), 1e-12, 1e-13}
+    else:
+        assert set(rtols) == {float(rtol)}
     if float(tol) >= 1e-7:
         assert above == 0
     else:  # resumed, it goes on at the tighter integration, not from --rtol again

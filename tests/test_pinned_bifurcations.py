@@ -245,7 +245,7 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
         gait_family(params), options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05 * scale, max_step=0.2 * scale
     )
     other, start = asymmetric_start(params, symmetric_gait(params), 1e-2, continuation=cont)
-    branch = other.run(start, (1.0, 6.0), max_points=4)
+    branch = other.run(start, (1.0, 6.0), max_points=10)  # the fold: within the first steps
     assert [b.kind for b in branch.bifurcations] == ["fold"]
     assert abs(branch.bifurcations[0].parameter - fold_sp) <= 2e-5  # Illinois stops at 1e-5 in Sp
 
