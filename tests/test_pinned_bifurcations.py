@@ -232,18 +232,11 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
     component. The fold lies only 1.6e-4 below the pitchfork, so the first step ends just
     past it: the multiplier through +1 is seen before the secant turns, and the true tangent
     must tell the fold from a branch point (the page's whole-range run once listed both)."""
-    import numpy as np
-
-    from magfil.orbit.continuation import Continuation
-    from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family
-    from magfil.orbit.modemap import asymmetric_start
+    from magfil.orbit.modemap import asymmetric_start, sp_continuation
 
     fold_sp, pitchfork_sp, _ = _folds(100)[0.1]
     params = opposite(100, 0.1, pitchfork_sp)
-    scale = np.sqrt(100 / 10)  # as docs/scripts/bifurcations.py continues its branches
-    cont = Continuation(
-        gait_family(params), options=ORBIT_OPTIONS, tol=ORBIT_TOL, step=0.05 * scale, max_step=0.2 * scale
-    )
+    cont = sp_continuation(params, 0.05, 0.2, min_step=1e-5)  # as docs/scripts/bifurcations.py
     other, start = asymmetric_start(params, symmetric_gait(params), 1e-2, continuation=cont)
     branch = other.run(start, (1.0, 6.0), max_points=10)  # the fold: within the first steps
     assert [b.kind for b in branch.bifurcations] == ["fold"]
@@ -257,9 +250,7 @@ def test_the_m0_03_branch_climbs_without_a_turn_at_rtol_1e13():
     Sp of the committed output (to 2e-6: D changes by ~0.003 over that there)."""
     import numpy as np
 
-    from magfil.orbit.continuation import Continuation
-    from magfil.orbit.gait import gait_family
-    from magfil.orbit.modemap import asymmetric_start
+    from magfil.orbit.modemap import asymmetric_start, sp_continuation
     from magfil.params import SolverOptions
 
     out = (PAGE.parent / "scripts" / "output" / "vertical_branch_n20.md").read_text(encoding="utf-8")
@@ -267,16 +258,7 @@ def test_the_m0_03_branch_climbs_without_a_turn_at_rtol_1e13():
     published = float(row.split("|")[9])
     tight = SolverOptions(rtol=1e-13, atol=1e-13)
     params = opposite(20, 0.3, 1.27954)
-    scale = np.sqrt(2.0)
-    cont = Continuation(
-        gait_family(params, options=tight),
-        options=tight,
-        tol=1e-9,
-        step=0.05 * scale,
-        max_step=0.2 * scale,
-        min_step=1e-7,
-        method="krylov",
-    )
+    cont = sp_continuation(params, 0.05, 0.2, 1e-7, tight, tol=1e-9)  # as docs/scripts/vertical_branch.py
     other, start = asymmetric_start(params, symmetric_gait(params, options=tight), 1e-2, continuation=cont)
     points = []
 

@@ -35,9 +35,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
-from magfil.orbit.continuation import Continuation  # noqa: E402
-from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
-from magfil.orbit.modemap import asymmetric_start, symmetric_gait  # noqa: E402
+from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL  # noqa: E402
+from magfil.orbit.modemap import asymmetric_start, sp_continuation, symmetric_gait  # noqa: E402
 from magfil.params import SolverOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -47,17 +46,9 @@ MIN_STEP = 1e-7
 
 
 def branch(params: FilamentParams, options: SolverOptions, tol: float, max_points: int, tighten: bool = True):
-    scale = np.sqrt(params.n_links / 10)  # as docs/scripts/bifurcations.py
-    cont = Continuation(
-        gait_family(params, options=options),
-        options=options,
-        tol=tol,
-        step=0.05 * scale,
-        max_step=0.2 * scale,
-        min_step=MIN_STEP,
-        method="krylov",
-        **({} if tighten else {"tightest_rtol": None}),
-    )
+    # the steps of docs/scripts/bifurcations.py
+    extra = {} if tighten else {"tightest_rtol": None}
+    cont = sp_continuation(params, 0.05, 0.2, MIN_STEP, options, tol=tol, **extra)
     gait = symmetric_gait(params, options=options)
     other, start = asymmetric_start(params, gait, SWITCH_AMPLITUDE, continuation=cont)
     t0 = time.perf_counter()

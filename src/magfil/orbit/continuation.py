@@ -66,7 +66,6 @@ BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with differen
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 
 
-
 class ContinuationError(ComputationError):
     """The continuation could not go on (the step fell below its minimum)."""
 

@@ -321,7 +321,8 @@ def find_orbit(
     pmap = observed_period_map(params, options, period_multiple)
     if guess is None:
         pmap.work.periods += GUESS_PERIODS
-    half_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
+    # difference-product multipliers are computed here, on G where the orbit is symmetric
+    own_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
     while True:
         try:
             fixed = solve_fixed_point(
@@ -329,7 +330,7 @@ def find_orbit(
                 u0,
                 tol=tol,
                 method=method,
-                n_multipliers=0 if half_multipliers else n_multipliers,
+                n_multipliers=0 if own_multipliers else n_multipliers,
                 jvp=jvp,
             )
             break
@@ -343,7 +344,7 @@ def find_orbit(
     state = geometry.pack((0.0, 0.0), fixed.u)
     drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
     multipliers = fixed.multipliers
-    if half_multipliers:
+    if own_multipliers:
         multipliers = _krylov_multipliers(pmap, fixed, symmetric, n_multipliers)
     return OrbitResult(
         params=params,

@@ -269,15 +269,31 @@ def symmetric_test(
     return evaluate
 
 
-def sp_continuation(params: FilamentParams):
-    """Newton-Picard continuation in Sp of ``params``' gaits, steps scaled by ``sqrt(N / 10)``
-    (``|theta|`` grows as ``sqrt(N)``): the one the asymmetric branches and folds use."""
+def sp_continuation(
+    params: FilamentParams,
+    step: float = 0.01,
+    max_step: float = 0.05,
+    min_step: float = 1e-6,
+    options: SolverOptions = ORBIT_OPTIONS,
+    **continuation,
+):
+    """Newton-Picard continuation in Sp of ``params``' gaits, with ``step`` and ``max_step``
+    scaled by ``sqrt(N / 10)`` (``|theta|`` grows as ``sqrt(N)``), integrated at ``options``;
+    ``continuation``: further :class:`~magfil.orbit.continuation.Continuation` fields (tol,
+    tightest_rtol). The defaults are the steps the asymmetric branches and folds use; the
+    whole-range scripts take 0.05 and 0.2."""
     from .continuation import Continuation
     from .gait import gait_family
 
     scale = np.sqrt(params.n_links / 10)
     return Continuation(
-        gait_family(params), method="krylov", step=0.01 * scale, max_step=0.05 * scale, min_step=1e-6
+        gait_family(params, options=options),
+        options=options,
+        method="krylov",
+        step=step * scale,
+        max_step=max_step * scale,
+        min_step=min_step,
+        **continuation,
     )
 
 

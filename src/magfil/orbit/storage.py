@@ -1,8 +1,9 @@
 """A continued branch on disk: NetCDF (h5netcdf), rewritten atomically after every point.
 
 One file holds the points (parameter, ``D``, stability, leading multipliers, shape and
-tangent, residual and the integration ``rtol`` each was corrected at), the bifurcations found so far and, in its attributes, everything that defines the
-run (base parameters, continued parameter, bounds, solver options, period multiple). A run
+tangent, residual and the integration ``rtol`` each was corrected at), the bifurcations
+found so far and, in its attributes, everything that defines the run (base parameters,
+continued parameter, bounds, solver options, period multiple). A run
 that stops - killed, out of time, failed - leaves a readable file; the same command resumes
 from its last point (:func:`load_branch`).
 """
