@@ -96,10 +96,11 @@ def test_newton_krylov_and_dense_agree(jvp, mu_tol, accelerated, monkeypatch):
 @pytest.mark.parametrize("accelerated", [True, False], ids=["anderson", "picard"])
 def test_plain_periods_alone_converge_a_strongly_attracting_gait(accelerated, monkeypatch):
     """Spectral radius ~1e-5: the plain period is the Newton step; no GMRES is needed."""
-    from magfil.orbit import newton
+    from magfil.orbit import gait, newton
 
     if not accelerated:
         monkeypatch.setattr(newton, "ANDERSON_DEPTH", 0)
+    monkeypatch.setattr(gait, "SYMMETRIC_START", -1.0)  # on P: this straight start would go to G
     params = small(sperm_number=3.0)
     dense = find_orbit(params, method="dense")
     krylov = find_orbit(params, method="krylov")
@@ -125,6 +126,43 @@ def test_a_mirror_symmetric_neighbour_is_shot_on_the_half_period_map():
     assert np.max(np.abs(half.multipliers[:3] - dense.multipliers[:3])) <= 2e-5
     assert half.residual <= 1e-8 and half.mirror_symmetric  # the residual of P = G o G
     assert half.work.periods <= 0.7 * full.work.periods
+
+
+def test_a_mirror_symmetric_straight_start_is_shot_on_the_half_period_map(monkeypatch):
+    """From straight, a transient whose last half period is mirror-symmetric to within
+    SYMMETRIC_START goes to G first: the same gait, D and multipliers as dense Newton on P,
+    for fewer periods than the same start shot on P (0.67 is a slow multiplier: Anderson
+    needs several evaluations, each half a period on G)."""
+    from magfil.orbit import gait
+
+    params = small(sperm_number=5.0)
+    assert gait._initial_shape(params, None, TIGHT)[1] <= gait.SYMMETRIC_START
+    dense = find_orbit(params, method="dense")
+    half = find_orbit(params, method="krylov")
+    monkeypatch.setattr(gait, "SYMMETRIC_START", -1.0)
+    full = find_orbit(params, method="krylov")
+    assert half.method == "krylov-half-period" and full.method == "krylov"
+    assert np.max(np.abs(half.theta - dense.theta)) <= 1e-7 and abs(half.drift - dense.drift) <= 1e-9
+    assert np.max(np.abs(half.multipliers[:2] - dense.multipliers[:2])) <= 5e-5
+    assert half.residual <= 1e-8
+    assert half.work.periods < full.work.periods
+
+
+def test_a_symmetric_straight_start_keeps_g_s_gait_only_if_it_is_stable(monkeypatch):
+    """Just past the supercritical pitchfork (N = 20, M0 = 0.3, at Sp = 1.27954) the straight
+    start is still nearly mirror-symmetric after its 4 periods, and G has a symmetric gait
+    there - an unstable one, which the transient leaves. find_orbit then shoots on P from the
+    same start: the stable asymmetric gait that P alone finds, its cost counting both tries."""
+    from magfil.orbit import gait
+
+    params = FilamentParams(sperm_number=1.2796, m0_fraction=0.3, polarity="opposite", n_links=20)
+    assert gait._initial_shape(params, None, TIGHT)[1] <= gait.SYMMETRIC_START
+    orbit = find_orbit(params, method="krylov")
+    monkeypatch.setattr(gait, "SYMMETRIC_START", -1.0)
+    on_p = find_orbit(params, method="krylov")
+    assert orbit.stable and not orbit.mirror_symmetric and orbit.method == "krylov"
+    assert abs(orbit.drift - on_p.drift) <= 1e-9 and orbit.residual <= 1e-8
+    assert orbit.work.periods > on_p.work.periods  # the symmetric try is counted
 
 
 def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():

@@ -46,6 +46,7 @@ from .shooting import (
     MirroredMap,
     PeriodicSystem,
     PeriodMap,
+    Work,
     WorkRecord,
     arnoldi_multipliers,
     sort_multipliers,
@@ -58,6 +59,9 @@ GUESS_PERIODS = 4  # periods of simulate() from straight that make the default g
 # ORBIT_OPTIONS per period at N = 100); Newton-Picard then works at ORBIT_OPTIONS.
 GUESS_OPTIONS = SolverOptions()
 SYMMETRY_TOL = 1e-6  # max |theta(t + pi) + theta(t)| of a mirror-symmetric gait
+# A straight start whose last half period is mirror-symmetric to this (rad) is shot on G
+# first (half-period evaluations); it keeps that gait only if it is stable.
+SYMMETRIC_START = 0.1
 N_MULTIPLIERS = 6  # leading Floquet multipliers kept
 ORBIT_FORMAT = "magfil-orbit-1"  # the "format" key of OrbitResult.save's JSON
 
@@ -193,13 +197,18 @@ class OrbitResult:
         )
 
 
-def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> np.ndarray:
+def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> tuple[np.ndarray, float | None]:
+    """``(theta, asymmetry)``: the guess's link angles, and for the default (straight) start
+    how far its last half period is from mirror-symmetric, ``max |theta(4T) + theta(3.5T)|``
+    (``None`` for a caller's guess)."""
     n = params.n_links
     if guess is None:
         run = simulate(
             params, periods=GUESS_PERIODS, samples_per_period=MIN_SAMPLES_PER_PERIOD, options=GUESS_OPTIONS
         )
-        return geometry.unpack(run.states[-1])[1].copy()
+        theta = geometry.unpack(run.states[-1])[1].copy()
+        theta_half = geometry.unpack(run.states[-1 - MIN_SAMPLES_PER_PERIOD // 2])[1]  # at t = 3.5 T
+        return theta, mirror_asymmetry(theta_half, theta)
     if isinstance(guess, OrbitResult):
         guess = guess.theta
     guess = np.asarray(guess, dtype=float)
@@ -210,7 +219,7 @@ def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> np.
             f"guess must be N = {n} finite link angles or a state of length {n + 2}, "
             f"got an array of shape {guess.shape}."
         )
-    return guess.copy()
+    return guess.copy(), None
 
 
 def drift_observer(params: FilamentParams, period_multiple: int):
@@ -235,11 +244,15 @@ def drift_observer(params: FilamentParams, period_multiple: int):
     return times, observe
 
 
+def mirror_asymmetry(theta0, theta_half) -> float:
+    """``max |theta(pi) + theta(0)|``, angles modulo ``2 pi`` (-theta and -theta + 2 pi are
+    the same mirrored shape): 0 on a mirror-symmetric gait."""
+    return float(np.max(np.abs(np.angle(np.exp(1j * (np.asarray(theta_half) + np.asarray(theta0)))))))
+
+
 def mirror_symmetric_shape(theta0, theta_half) -> bool:
     """``theta(pi) = -theta(0)`` to ``SYMMETRY_TOL`` (angles modulo ``2 pi``)."""
-    # -theta and -theta + 2 pi are the same mirrored shape.
-    asymmetry = np.max(np.abs(np.angle(np.exp(1j * (np.asarray(theta_half) + np.asarray(theta0))))))
-    return bool(asymmetry < SYMMETRY_TOL)
+    return mirror_asymmetry(theta0, theta_half) < SYMMETRY_TOL
 
 
 def observed_period_map(
@@ -312,15 +325,18 @@ def find_orbit(
     n_multipliers = require_int("n_multipliers", n_multipliers, 1)
     method = choose_method(method, params.n_links)
     jvp = require_choice("jvp", jvp, JVP_KINDS)
-    u0 = _initial_shape(params, guess, options)
-    symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
-    if symmetric_guess and method == "krylov" and period_multiple == 1:
-        orbit = _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start)
-        if orbit is not None:
-            return orbit
-    pmap = observed_period_map(params, options, period_multiple)
+    u0, start_asymmetry = _initial_shape(params, guess, options)
+    work = Work()
     if guess is None:
-        pmap.work.periods += GUESS_PERIODS
+        work.periods += GUESS_PERIODS
+    symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
+    symmetric_start = start_asymmetry is not None and start_asymmetry <= SYMMETRIC_START
+    if (symmetric_guess or symmetric_start) and method == "krylov" and period_multiple == 1:
+        orbit = _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start, work)
+        # From straight, an unstable symmetric gait is not where the transient settles.
+        if orbit is not None and (symmetric_guess or orbit.stable):
+            return orbit
+    pmap = observed_period_map(params, options, period_multiple, work=work)
     # difference-product multipliers are computed here, on G where the orbit is symmetric
     own_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
     while True:
@@ -383,7 +399,9 @@ def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> 
     return mu
 
 
-def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start) -> OrbitResult | None:
+def _mirror_symmetric_orbit(
+    params, u0, options, tol, n_multipliers, jvp, start, work: Work
+) -> OrbitResult | None:
     """The mirror-symmetric gait near ``u0`` as a fixed point of the half-period map
     ``G = S o H`` (:class:`~magfil.orbit.shooting.MirroredMap`), or ``None`` if shooting on ``G`` fails.
 
@@ -396,7 +414,7 @@ def _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start)
 
     try:
         gmap, fixed, drift = solve_on_half_period_map(
-            params, u0, options, tol, method="krylov", n_multipliers=n_multipliers, jvp=jvp
+            params, u0, options, tol, work=work, method="krylov", n_multipliers=n_multipliers, jvp=jvp
         )
     except NewtonError:
         return None

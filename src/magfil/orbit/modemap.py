@@ -85,14 +85,16 @@ def half_period_drift(params: FilamentParams):
     return times, observe
 
 
-def solve_on_half_period_map(params: FilamentParams, guess, options, tol, **newton):
+def solve_on_half_period_map(params: FilamentParams, guess, options, tol, work=None, **newton):
     """``(G, its fixed point near guess, D per field period there)``: Newton on ``G = S o H``.
 
+    ``work`` (optional) is the :class:`~magfil.orbit.shooting.Work` to count into;
     ``newton`` goes to :func:`~magfil.orbit.newton.solve_fixed_point` (method,
     n_multipliers, jvp). Raises :class:`~magfil.orbit.newton.NewtonError` if it fails.
     """
     times, observe = half_period_drift(params)
-    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times)
+    extra = {} if work is None else {"work": work}
+    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times, **extra)
     fixed = solve_fixed_point(gmap, np.asarray(guess, float), tol=tol, **newton)
     return gmap, fixed, float(gmap.observed_at(fixed.u))
 
