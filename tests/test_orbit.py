@@ -143,7 +143,7 @@ def test_a_mirror_symmetric_straight_start_is_shot_on_the_half_period_map(monkey
     full = find_orbit(params, method="krylov")
     assert half.method == "krylov-half-period" and full.method == "krylov"
     assert np.max(np.abs(half.theta - dense.theta)) <= 1e-7 and abs(half.drift - dense.drift) <= 1e-9
-    assert np.max(np.abs(half.multipliers[:2] - dense.multipliers[:2])) <= 5e-5
+    assert np.max(np.abs(half.multipliers[:2] - dense.multipliers[:2])) <= 2e-5
     assert half.residual <= 1e-8
     assert half.work.periods < full.work.periods
 
