@@ -296,7 +296,11 @@ def find_orbit(
     guess
         Link angles ``(N,)``, a state ``(N + 2,)`` or an :class:`OrbitResult` (e.g. a
         neighbour on a branch). Default: the shape after ``GUESS_PERIODS`` periods of
-        :func:`~magfil.simulation.simulate` from the straight start.
+        :func:`~magfil.simulation.simulate` from the straight start. A mirror-symmetric
+        neighbour is shot on the half-period map ``G``; so is a straight start whose last
+        half period is mirror-symmetric to ``SYMMETRIC_START``, which keeps that gait only
+        if it is stable (an unstable one is not where the transient settles: it is then
+        shot on ``P`` from the same start).
     period_multiple
         Shoot for ``P^m(theta) = theta`` (``m = 2``: a period-doubled gait).
     options, tol
