@@ -58,6 +58,9 @@ GUESS_PERIODS = 4  # periods of simulate() from straight that make the default g
 # The guess is a transient: it runs at simulate's default tolerances (a third of the cost of
 # ORBIT_OPTIONS per period at N = 100); Newton-Picard then works at ORBIT_OPTIONS.
 GUESS_OPTIONS = SolverOptions()
+# Where the orbit shot from that guess is unstable (the transient does not settle there), the
+# transient runs on to the seed's 25 periods and is shot again from there.
+SETTLED_PERIODS = 25
 SYMMETRY_TOL = 1e-6  # max |theta(t + pi) + theta(t)| of a mirror-symmetric gait
 # A straight start whose last half period is mirror-symmetric to this (rad) is shot on G
 # first (half-period evaluations); it keeps that gait only if it is stable.
@@ -198,17 +201,14 @@ class OrbitResult:
 
 
 def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> tuple[np.ndarray, float | None]:
-    """``(theta, asymmetry)``: the guess's link angles, and for the default (straight) start
-    how far its last half period is from mirror-symmetric, ``max |theta(4T) + theta(3.5T)|``
-    (``None`` for a caller's guess)."""
+    """``(theta, asymmetry)``: the guess's link angles and, for the default (straight) start,
+    :func:`_last_shape`'s asymmetry (``None`` for a caller's guess)."""
     n = params.n_links
     if guess is None:
         run = simulate(
             params, periods=GUESS_PERIODS, samples_per_period=MIN_SAMPLES_PER_PERIOD, options=GUESS_OPTIONS
         )
-        theta = geometry.unpack(run.states[-1])[1].copy()
-        theta_half = geometry.unpack(run.states[-1 - MIN_SAMPLES_PER_PERIOD // 2])[1]  # at t = 3.5 T
-        return theta, mirror_asymmetry(theta_half, theta)
+        return _last_shape(run)
     if isinstance(guess, OrbitResult):
         guess = guess.theta
     guess = np.asarray(guess, dtype=float)
@@ -220,6 +220,15 @@ def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> tup
             f"got an array of shape {guess.shape}."
         )
     return guess.copy(), None
+
+
+def _last_shape(run) -> tuple[np.ndarray, float]:
+    """``(theta, asymmetry)`` at the end of a run sampled ``MIN_SAMPLES_PER_PERIOD`` times a
+    period: how far its last half period is from mirror-symmetric, ``max |theta(t_end) +
+    theta(t_end - T/2)|``."""
+    theta = geometry.unpack(run.states[-1])[1].copy()
+    theta_half = geometry.unpack(run.states[-1 - MIN_SAMPLES_PER_PERIOD // 2])[1]
+    return theta, mirror_asymmetry(theta_half, theta)
 
 
 def drift_observer(params: FilamentParams, period_multiple: int):
@@ -334,51 +343,89 @@ def find_orbit(
     if guess is None:
         work.periods += GUESS_PERIODS
     symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
-    symmetric_start = start_asymmetry is not None and start_asymmetry <= SYMMETRIC_START
-    if (symmetric_guess or symmetric_start) and method == "krylov" and period_multiple == 1:
-        orbit = _mirror_symmetric_orbit(params, u0, options, tol, n_multipliers, jvp, start, work)
-        # From straight, an unstable symmetric gait is not where the transient settles.
-        if orbit is not None and (symmetric_guess or orbit.stable):
-            return orbit
-    pmap = observed_period_map(params, options, period_multiple, work=work)
-    # difference-product multipliers are computed here, on G where the orbit is symmetric
-    own_multipliers = method == "krylov" and period_multiple == 1 and jvp == "fd"
-    while True:
-        try:
-            fixed = solve_fixed_point(
-                pmap,
-                u0,
-                tol=tol,
-                method=method,
-                n_multipliers=0 if own_multipliers else n_multipliers,
-                jvp=jvp,
+    shoot = _Shot(params, period_multiple, options, tol, method, n_multipliers, jvp, start, work)
+    orbit = shoot(u0, symmetric_guess, start_asymmetry)
+    if guess is None and not orbit.stable:
+        # The straight start's transient does not settle on an unstable gait: it runs on to
+        # the seed's SETTLED_PERIODS, and is shot again from there.
+        run = simulate(
+            params,
+            periods=SETTLED_PERIODS - GUESS_PERIODS,
+            samples_per_period=MIN_SAMPLES_PER_PERIOD,
+            options=GUESS_OPTIONS,
+            initial_state=geometry.pack((0.0, 0.0), u0),
+        )
+        work.periods += SETTLED_PERIODS - GUESS_PERIODS
+        u0, start_asymmetry = _last_shape(run)
+        orbit = shoot(u0, False, start_asymmetry)
+    return orbit
+
+
+@dataclass(frozen=True)
+class _Shot:
+    """find_orbit's settings, shooting from a start; ``work`` counts every shot."""
+
+    params: FilamentParams
+    period_multiple: int
+    options: SolverOptions
+    tol: float
+    method: str
+    n_multipliers: int
+    jvp: str
+    start: float  # perf_counter at find_orbit's start
+    work: Work
+
+    def __call__(self, u0, symmetric_guess: bool, asymmetry: float | None) -> OrbitResult:
+        """The orbit from ``u0``: on G first for a symmetric guess or start (the start's
+        gait kept only if stable), else on P."""
+        params, options, multiple, work = self.params, self.options, self.period_multiple, self.work
+        symmetric_start = asymmetry is not None and asymmetry <= SYMMETRIC_START
+        if (symmetric_guess or symmetric_start) and self.method == "krylov" and multiple == 1:
+            orbit = _mirror_symmetric_orbit(
+                params, u0, options, self.tol, self.n_multipliers, self.jvp, self.start, work
             )
-            break
-        except NoiseStall as stall:
-            # stalled at the period map's noise: the same solve, tighter, from where it stopped
-            options = tighter(options)
-            if options is None:
-                raise
-            u0 = stall.u
-            pmap = observed_period_map(params, options, period_multiple, work=pmap.work)
-    state = geometry.pack((0.0, 0.0), fixed.u)
-    drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
-    multipliers = fixed.multipliers
-    if own_multipliers:
-        multipliers = _krylov_multipliers(pmap, fixed, symmetric, n_multipliers)
-    return OrbitResult(
-        params=params,
-        options=options,
-        period_multiple=period_multiple,
-        state=state,
-        drift=drift,
-        residual=fixed.residual,
-        multipliers=multipliers,
-        mirror_symmetric=symmetric,
-        method=fixed.method,
-        work=pmap.work.frozen(),
-        wall_seconds=time.perf_counter() - start,
-    )
+            # From straight, an unstable symmetric gait is not where the transient settles.
+            if orbit is not None and (symmetric_guess or orbit.stable):
+                return orbit
+        pmap = observed_period_map(params, options, multiple, work=work)
+        # difference-product multipliers are computed here, on G where the orbit is symmetric
+        own_multipliers = self.method == "krylov" and multiple == 1 and self.jvp == "fd"
+        while True:
+            try:
+                fixed = solve_fixed_point(
+                    pmap,
+                    u0,
+                    tol=self.tol,
+                    method=self.method,
+                    n_multipliers=0 if own_multipliers else self.n_multipliers,
+                    jvp=self.jvp,
+                )
+                break
+            except NoiseStall as stall:
+                # stalled at the period map's noise: the same solve, tighter, from where it stopped
+                options = tighter(options)
+                if options is None:
+                    raise
+                u0 = stall.u
+                pmap = observed_period_map(params, options, multiple, work=work)
+        state = geometry.pack((0.0, 0.0), fixed.u)
+        drift, symmetric = pmap.observed_at(fixed.u)  # dense: one more period (the last was variational)
+        multipliers = fixed.multipliers
+        if own_multipliers:
+            multipliers = _krylov_multipliers(pmap, fixed, symmetric, self.n_multipliers)
+        return OrbitResult(
+            params=params,
+            options=options,
+            period_multiple=multiple,
+            state=state,
+            drift=drift,
+            residual=fixed.residual,
+            multipliers=multipliers,
+            mirror_symmetric=symmetric,
+            method=fixed.method,
+            work=work.frozen(),
+            wall_seconds=time.perf_counter() - self.start,
+        )
 
 
 def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> np.ndarray:
