@@ -6,6 +6,8 @@ What it measures (run: ``python benchmarks/bench_orbit.py [--links 20]``, ~1 min
   ``rtol = atol = 1e-7`` and at the orbit's ``1e-11``;
 * ``find_orbit(params)`` from the straight start (its default guess: 4 periods of simulate);
 * ``find_orbit(params, guess=neighbour)`` from the gait at ``Sp - 0.05``;
+* one period from the converged orbit at the orbit's tolerances (``orbit_drift``: its residual
+  and D), the least that any shot costs - a shot from a guess needs at least two;
 * one point of a continued branch (predictor, corrector, multipliers, D; the mean over
   ``--points`` points after the start), the cost a branch pays per point; a mirror-symmetric
   gait is continued on the half-period map, as ``magfil continue`` does.
@@ -27,7 +29,7 @@ import time  # noqa: E402
 from magfil import FilamentParams, simulate  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
-from magfil.orbit.gait import ORBIT_OPTIONS, gait_family  # noqa: E402
+from magfil.orbit.gait import ORBIT_OPTIONS, gait_family, orbit_drift  # noqa: E402
 
 CASES = [
     dict(sperm_number=3.0, m0_fraction=0.05, polarity="opposite"),
@@ -66,12 +68,16 @@ def main() -> None:
         t_orbit, orbit = best(lambda p=params: find_orbit(p), args.repeats)
         neighbour = find_orbit(params.replace(sperm_number=params.sperm_number - 0.05))
         t_next, orbit_next = best(lambda p=params, g=neighbour: find_orbit(p, guess=g), args.repeats)
+        t_one, (D_one, _) = best(
+            lambda o=orbit: orbit_drift(o.params, o.state, 1, ORBIT_OPTIONS), args.repeats
+        )
         t_point, periods_point, D_point = branch_points(params, orbit, args.points)
         rows = [
             ("simulate 25 periods, rtol 1e-7", t_sim, 25, run.displacement_per_cycle()),
             ("simulate 25 periods, rtol 1e-11", t_sim_tight, 25, run_tight.displacement_per_cycle()),
             ("find_orbit from straight", t_orbit, _periods(orbit), orbit.drift),
             ("find_orbit from Sp - 0.05", t_next, _periods(orbit_next), orbit_next.drift),
+            ("one period from the orbit, rtol 1e-11", t_one, 1, D_one),
             (f"branch point (mean of {args.points})", t_point, periods_point, D_point),
         ]
         for name, t, periods, D in rows:

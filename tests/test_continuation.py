@@ -244,3 +244,67 @@ def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way(monke
             assert not above[tightest]  # redone tighter, not kept
             assert {p.rtol for p in branch.points} == {1e-10, 1e-12}
     assert above[None] and min(above[None]) >= noisy_from
+
+
+def _stalling_between(monkeypatch, start: float, end: float, stalled: float = 5e-8) -> None:
+    """Correctors return 5e-8 above their residual for ``start <= p < end`` while the
+    integration is looser than 1e-12: a stall at the noise, mimicked (see above)."""
+    original = Continuation.correct
+
+    def stalling(self, X_pred, row, offset=0.0):
+        out = original(self, X_pred, row, offset)
+        if out is not None and start <= out[0][-1] < end and self.options.rtol > 1e-12:
+            X, lin, it = out
+            out = X, replace(lin, F=lin.F + stalled), it
+        return out
+
+    monkeypatch.setattr(Continuation, "correct", stalling)
+
+
+def _pitchfork_continuation(**kw) -> Continuation:
+    from test_orbit import pitchfork
+
+    return Continuation(
+        Family(pitchfork, "p"),
+        options=SolverOptions(rtol=1e-10, atol=1e-10),
+        tol=1e-8,
+        step=0.02,
+        max_step=0.02,
+        method="dense",
+        **kw,
+    )
+
+
+@pytest.mark.parametrize("loosen", [5, None])
+def test_the_integration_is_loosened_again_once_the_noise_is_behind(monkeypatch, loosen):
+    """Noise in -0.6 <= p < -0.5 only: tightened to 1e-12 there, and 5 points later loosened
+    back to the branch's 1e-10, where every later point meets tol again; with loosening off
+    the branch stays at 1e-12 to its end."""
+    _stalling_between(monkeypatch, -0.6, -0.5)
+    cont = _pitchfork_continuation(loosen_after=loosen)
+    branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, -0.1), max_points=60)
+    assert branch.stop_reason == "left the parameter bounds"
+    assert max(p.residual for p in branch.points) <= 1e-8
+    ((where, rtol),) = cont.tightened
+    assert -0.6 <= where < -0.5 and rtol == 1e-12
+    last = branch.points[-1]
+    if loosen:
+        ((back, looser),) = cont.loosened
+        assert looser == 1e-10 and where < back < -0.3
+        assert sum(p.rtol == 1e-12 for p in branch.points) == 5  # then back, and it held
+        assert last.rtol == 1e-10 and cont.options.rtol == 1e-10
+    else:
+        assert not cont.loosened and last.rtol == 1e-12
+
+
+def test_a_loosening_that_meets_the_noise_is_redone_and_the_next_waits_twice_as_long(monkeypatch):
+    """Noise from p = -0.6 to the end: each loosening meets it at once; that step is redone
+    tighter (no point kept above tol), and the waits before the tries double: 5, 10, 20."""
+    _stalling_between(monkeypatch, -0.6, np.inf)
+    cont = _pitchfork_continuation(loosen_after=5)
+    branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, -0.1), max_points=60)
+    assert max(p.residual for p in branch.points) <= 1e-8
+    assert len(cont.loosened) == 2 and len(cont.tightened) == 3  # at -0.6, then after each try
+    tries = [next(i for i, p in enumerate(branch.points) if p.parameter > where) for where, _ in cont.loosened]
+    first = next(i for i, p in enumerate(branch.points) if p.parameter >= cont.tightened[0][0])
+    assert tries[0] - first >= 5 and tries[1] - tries[0] >= 10

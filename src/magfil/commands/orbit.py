@@ -69,7 +69,7 @@ def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
         type=float,
         default=1e-11,
         help="integration rtol = atol (default 1e-11); tightened 100x, down to 1e-13, where "
-        "the period map's noise reaches --tol",
+        "the period map's noise reaches --tol (magfil continue loosens it back after 20 points)",
     )
     p.add_argument("--tol", type=float, default=1e-8, help="residual max|P(theta) - theta| (default 1e-8)")
     p.add_argument("--method", default="auto", help="'auto', 'dense' or 'krylov' (default auto)")
@@ -297,6 +297,8 @@ def _cmd_continue(args) -> int:
             f"integration tightened to rtol = atol = {rtol:g} at {name} = {where:.6g} "
             f"(the period map's noise had reached --tol {cont.tol:g})"
         )
+    for where, rtol in cont.loosened:
+        print(f"integration loosened again to rtol = atol = {rtol:g} at {name} = {where:.6g}")
     note = noise_note(points, cont.tol, cont.options.rtol)
     if note:
         print(note)

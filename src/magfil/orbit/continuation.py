@@ -28,14 +28,14 @@ step, on its test function (``tau_p``, ``mu - 1``, ``mu + 1`` or ``|mu| - 1``).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from ..errors import ComputationError
 from ..params import SolverOptions
 from .bifurcations import BifurcationLocator
-from .newton import TIGHTEST_RTOL, choose_method, tighter
+from .newton import TIGHTEN_FACTOR, TIGHTEST_RTOL, choose_method, tighter
 from .shooting import MirroredMap, PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
@@ -53,6 +53,10 @@ MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
 MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
+# After this many points in a row at a tightened integration, the next step tries it
+# TIGHTEN_FACTOR looser again (not looser than where the branch started); a try that meets
+# the noise at once is redone tighter, and doubles the wait before the next one.
+LOOSEN_AFTER = 20
 MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
 # Newton-Picard corrector (matrix-free, difference products): multipliers of at least this
@@ -280,10 +284,22 @@ class Continuation(BifurcationLocator):
     # None: never. Each tightening is recorded in ``tightened`` as (parameter, rtol).
     tightest_rtol: float | None = TIGHTEST_RTOL
     tightened: list = field(default_factory=list)
+    # Loosen it again after ``loosen_after`` points in a row at a tightened integration
+    # (LOOSEN_AFTER; None: never), by the same factor, not above ``loosest_rtol`` (default:
+    # ``options.rtol`` at construction). Each loosening is recorded in ``loosened``.
+    loosen_after: int | None = LOOSEN_AFTER
+    loosest_rtol: float | None = None
+    loosened: list = field(default_factory=list)
+    _calm: int = field(default=0, init=False, repr=False)  # points in a row since the last change
+    _wait: int = field(default=0, init=False, repr=False)  # points to wait before loosening
+    _trying: bool = field(default=False, init=False, repr=False)  # the current step is a loosening's
 
     def __post_init__(self) -> None:
         if self.half_period and (self.family.mirror_observe is None or self.period_multiple != 1):
             raise ValueError("half_period needs Family.mirror_observe and period_multiple = 1.")
+        if self.loosest_rtol is None:
+            self.loosest_rtol = self.options.rtol
+        self._wait = self.loosen_after or 0
 
     def _pmap(self, p: float, observe: bool = False) -> PeriodMap:
         extra = {}
@@ -361,9 +377,22 @@ class Continuation(BifurcationLocator):
         options = tighter(self.options, self.tightest_rtol) if residual > self.tol else None
         if options is None:
             return False
+        if self._trying:  # the loosening met the noise at once: wait twice as long next time
+            self._wait *= 2
         self.options = options
         self.tightened.append((float(p), options.rtol))
+        self._calm, self._trying = 0, False
         return True
+
+    def _loosen(self, p: float) -> None:
+        """After ``_wait`` points in a row at a tightened integration, loosen it by
+        ``TIGHTEN_FACTOR`` (not above ``loosest_rtol``) for the next step."""
+        if not self.loosen_after or self._calm < self._wait or self.options.rtol >= self.loosest_rtol:
+            return
+        factor = min(TIGHTEN_FACTOR, self.loosest_rtol / self.options.rtol)
+        self.options = self.options.replace(rtol=self.options.rtol * factor, atol=self.options.atol * factor)
+        self.loosened.append((float(p), self.options.rtol))
+        self._calm, self._trying = 0, True
 
     def _gives_up(self, it: int, size: float, previous: float, rate: float) -> bool:
         """A corrector stops at its last step, on a non-finite residual, or when a step
@@ -480,6 +509,7 @@ class Continuation(BifurcationLocator):
         X = np.concatenate([point.u, [point.parameter]])
         first, refreshed = h, False
         V = self._picard_subspace(point)  # the chords' subspace: the point's, for every retry
+        self._loosen(point.parameter)
         while abs(h) >= self.min_step:
             if not refreshed and abs(h) <= REFRESH_FRACTION * abs(first) and self._secant(point):
                 # A secant tangent is the tangent at the middle of the last step, not at its
@@ -519,6 +549,7 @@ class Continuation(BifurcationLocator):
                     jump = np.max(np.abs(new.multipliers[:lead] - old) / np.maximum(1.0, np.abs(old)))
                     same_kind = self._invariant(new) == self._invariant(point)
                     if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
+                        self._calm, self._trying = self._calm + 1, False
                         return new, h
             h *= 0.5
         # A collapsed step may be the period map's noise (correctors that neither converge
@@ -631,13 +662,16 @@ class Continuation(BifurcationLocator):
                 "branch switching needs a branch point or a period doubling with its eigenvector."
             )
         multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
+        settings = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         other = Continuation(
             **{
-                **self.__dict__,
+                **settings,
                 "period_multiple": multiple,
                 "work": self.work,
                 "half_period": False,
-                "tightened": list(self.tightened),  # its own record, from this one's history
+                # its own records, from this one's history
+                "tightened": list(self.tightened),
+                "loosened": list(self.loosened),
             }
         )
         v = np.real(bif.eigenvector)
