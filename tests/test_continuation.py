@@ -204,48 +204,6 @@ def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tight
         assert not cont.tightened and max(residuals) > 1e-8
 
 
-def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way(monkeypatch):
-    """A corrector that returns a point above tol (as one stalled at the noise does) from
-    p = -0.6 on, while the integration is looser than 1e-12: that point is not kept, the
-    integration is tightened to 1e-12 there and the step redone; without tightening the
-    branch keeps such points. (The x = 0 branch of x' = p x - x^3 beside a forced y,
-    tests/test_orbit.py; the stall itself is mimicked, whose size depends on the platform's
-    integrator, by adding 5e-8 to the returned residual.)"""
-    from test_orbit import pitchfork
-
-    p0, noisy_from, stalled = -0.8, -0.6, 5e-8
-    original = Continuation.correct
-
-    def stalling(self, X_pred, row, offset=0.0):
-        out = original(self, X_pred, row, offset)
-        if out is not None and out[0][-1] >= noisy_from and self.options.rtol > 1e-12:
-            X, lin, it = out
-            out = X, replace(lin, F=lin.F + stalled), it
-        return out
-
-    monkeypatch.setattr(Continuation, "correct", stalling)
-    above = {}
-    for tightest in (1e-12, None):
-        cont = Continuation(
-            Family(pitchfork, "p"),
-            options=SolverOptions(rtol=1e-10, atol=1e-10),
-            tol=1e-8,
-            step=0.05,
-            max_step=0.1,
-            method="dense",
-            tightest_rtol=tightest,
-        )
-        branch = cont.run(cont.start(np.array([0.0, 0.5]), p0, +1), (p0, -0.3), max_points=40)
-        assert branch.stop_reason == "left the parameter bounds"
-        above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-8]
-        if tightest:
-            ((where, rtol),) = cont.tightened
-            assert noisy_from <= where < -0.3 and rtol == 1e-12
-            assert not above[tightest]  # redone tighter, not kept
-            assert {p.rtol for p in branch.points} == {1e-10, 1e-12}
-    assert above[None] and min(above[None]) >= noisy_from
-
-
 def _stalling_between(monkeypatch, start: float, end: float, stalled: float = 5e-8) -> None:
     """Correctors return 5e-8 above their residual for ``start <= p < end`` while the
     integration is looser than 1e-12: a stall at the noise, mimicked (see above)."""
@@ -261,18 +219,42 @@ def _stalling_between(monkeypatch, start: float, end: float, stalled: float = 5e
     monkeypatch.setattr(Continuation, "correct", stalling)
 
 
-def _pitchfork_continuation(**kw) -> Continuation:
+def _pitchfork_continuation(step: float = 0.02, max_step: float = 0.02, **kw) -> Continuation:
+    """The x = 0 branch of x' = p x - x^3 beside a forced y (tests/test_orbit.py), from rtol 1e-10."""
     from test_orbit import pitchfork
 
     return Continuation(
         Family(pitchfork, "p"),
         options=SolverOptions(rtol=1e-10, atol=1e-10),
         tol=1e-8,
-        step=0.02,
-        max_step=0.02,
+        step=step,
+        max_step=max_step,
         method="dense",
         **kw,
     )
+
+
+def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way(monkeypatch):
+    """A corrector that returns a point above tol (as one stalled at the noise does) from
+    p = -0.6 on, while the integration is looser than 1e-12: that point is not kept, the
+    integration is tightened to 1e-12 there and the step redone; without tightening the
+    branch keeps such points. (The x = 0 branch of x' = p x - x^3 beside a forced y,
+    tests/test_orbit.py; the stall itself is mimicked, whose size depends on the platform's
+    integrator, by adding 5e-8 to the returned residual.)"""
+    p0, noisy_from = -0.8, -0.6
+    _stalling_between(monkeypatch, noisy_from, np.inf)
+    above = {}
+    for tightest in (1e-12, None):
+        cont = _pitchfork_continuation(0.05, 0.1, tightest_rtol=tightest)
+        branch = cont.run(cont.start(np.array([0.0, 0.5]), p0, +1), (p0, -0.3), max_points=40)
+        assert branch.stop_reason == "left the parameter bounds"
+        above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-8]
+        if tightest:
+            ((where, rtol),) = cont.tightened
+            assert noisy_from <= where < -0.3 and rtol == 1e-12
+            assert not above[tightest]  # redone tighter, not kept
+            assert {p.rtol for p in branch.points} == {1e-10, 1e-12}
+    assert above[None] and min(above[None]) >= noisy_from
 
 
 @pytest.mark.parametrize("loosen", [5, None])
@@ -305,6 +287,8 @@ def test_a_loosening_that_meets_the_noise_is_redone_and_the_next_waits_twice_as_
     branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, -0.1), max_points=60)
     assert max(p.residual for p in branch.points) <= 1e-8
     assert len(cont.loosened) == 2 and len(cont.tightened) == 3  # at -0.6, then after each try
-    tries = [next(i for i, p in enumerate(branch.points) if p.parameter > where) for where, _ in cont.loosened]
+    tries = [
+        next(i for i, p in enumerate(branch.points) if p.parameter > where) for where, _ in cont.loosened
+    ]
     first = next(i for i, p in enumerate(branch.points) if p.parameter >= cont.tightened[0][0])
     assert tries[0] - first >= 5 and tries[1] - tries[0] >= 10

@@ -53,10 +53,15 @@ def branch(params: FilamentParams, options: SolverOptions, tol: float, max_point
     other, start = asymmetric_start(params, gait, SWITCH_AMPLITUDE, continuation=cont)
     t0 = time.perf_counter()
     result = other.run(start, (1.0, 6.0), max_points=max_points)
-    return result, time.perf_counter() - t0, other.tightened
+    return result, time.perf_counter() - t0, other.tightened, other.loosened
 
 
-def summary(label: str, result, wall: float, tightened) -> dict:
+def changes(record) -> str:
+    """``rtol at Sp, ...`` of a continuation's tightenings or loosenings, or ``no``."""
+    return ", ".join(f"{r:g} at {q:.6f}" for q, r in record) or "no"
+
+
+def summary(label: str, result, wall: float, tightened, loosened) -> dict:
     p, D = result.parameter, result.observable
     tau = np.array([pt.tangent[-1] for pt in result.points])
     rho = np.array([np.max(np.abs(pt.multipliers)) for pt in result.points])
@@ -71,7 +76,7 @@ def summary(label: str, result, wall: float, tightened) -> dict:
     print(
         f"| {label} | {len(p)} | {p.min():.6f} .. {p.max():.6f} | {D.min():+.4f} .. {D.max():+.4f} | "
         f"{turns} | {', '.join(kinds) or 'none'} | {int(np.sum(rho < 1))} of {len(p)} | {res.max():.1e} | "
-        f"{sp_zero:.6f} | {', '.join(f'{r:g} at {q:.6f}' for q, r in tightened) or 'no'} | "
+        f"{sp_zero:.6f} | {changes(tightened)} | {changes(loosened)} | "
         f"{wall:.0f} s | {result.stop_reason} |",
         flush=True,
     )
@@ -91,9 +96,9 @@ def main() -> None:
     print(f"N = {args.links}, opposite polarity, M0 = 0.3, from the pitchfork at Sp = {PITCHFORK}\n")
     print(
         "| integration, residual | points | Sp | D | tau_p sign changes | bifurcations | stable | "
-        "max residual | Sp at D = 0 | tightened to | wall | stopped |"
+        "max residual | Sp at D = 0 | tightened to | loosened to | wall | stopped |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     runs = {}
     default = f"rtol = atol = {ORBIT_OPTIONS.rtol:g}, {ORBIT_TOL:g} (default)"
     for label, options, tol, tighten in (
@@ -101,8 +106,8 @@ def main() -> None:
         (default, ORBIT_OPTIONS, ORBIT_TOL, True),
         (f"{default}, not tightened", ORBIT_OPTIONS, ORBIT_TOL, False),
     ):
-        result, wall, tightened = branch(params, options, tol, args.max_points, tighten)
-        runs[label] = summary(label, result, wall, tightened)
+        result, wall, tightened, loosened = branch(params, options, tol, args.max_points, tighten)
+        runs[label] = summary(label, result, wall, tightened, loosened)
 
     tight_run = next(iter(runs.values()))
     climb = tight_run["p"] <= PITCHFORK + 3e-4
