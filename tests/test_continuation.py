@@ -280,15 +280,17 @@ def test_the_integration_is_loosened_again_once_the_noise_is_behind(monkeypatch,
 
 
 def test_a_loosening_that_meets_the_noise_is_redone_and_the_next_waits_twice_as_long(monkeypatch):
-    """Noise from p = -0.6 to the end: each loosening meets it at once; that step is redone
-    tighter (no point kept above tol), and the waits before the tries double: 5, 10, 20."""
+    """Noise from p = -0.6 on, for 100 points: each loosening meets it at once; that step is
+    redone tighter (no point kept above tol), and the waits before the tries double up to
+    LOOSEN_WAIT_MAX times loosen_after: 5, 10, 20, 20, 20 points."""
+    from magfil.orbit.continuation import LOOSEN_WAIT_MAX
+
     _stalling_between(monkeypatch, -0.6, np.inf)
     cont = _pitchfork_continuation(loosen_after=5)
-    branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, -0.1), max_points=60)
+    branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, 0.7), max_points=100)
     assert max(p.residual for p in branch.points) <= 1e-8
-    assert len(cont.loosened) == 2 and len(cont.tightened) == 3  # at -0.6, then after each try
-    tries = [
-        next(i for i, p in enumerate(branch.points) if p.parameter > where) for where, _ in cont.loosened
-    ]
+    assert len(cont.tightened) == len(cont.loosened) + 1  # at -0.6, then after each try
     first = next(i for i, p in enumerate(branch.points) if p.parameter >= cont.tightened[0][0])
-    assert tries[0] - first >= 5 and tries[1] - tries[0] >= 10
+    tries = [next(i for i, p in enumerate(branch.points) if p.parameter > q) for q, _ in cont.loosened]
+    waits = np.diff([first, *tries])  # points at the tight integration before each try
+    assert LOOSEN_WAIT_MAX == 4 and list(waits) == [5, 10, 20, 20, 20]

@@ -55,8 +55,10 @@ MAX_SPECTRAL_RADIUS = 100.0
 STALL_STEP = 1e-9  # a Newton update this small ends the corrector once the residual is near the noise
 # After this many points in a row at a tightened integration, the next step tries it
 # TIGHTEN_FACTOR looser again (not looser than where the branch started); a try that meets
-# the noise at once is redone tighter, and doubles the wait before the next one.
+# the noise at once is redone tighter, and doubles the wait before the next one, up to
+# LOOSEN_WAIT_MAX times LOOSEN_AFTER: on a branch that stays noisy, one redone step per wait.
 LOOSEN_AFTER = 20
+LOOSEN_WAIT_MAX = 4
 MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
 # Newton-Picard corrector (matrix-free, difference products): multipliers of at least this
@@ -378,7 +380,7 @@ class Continuation(BifurcationLocator):
         if options is None:
             return False
         if self._trying:  # the loosening met the noise at once: wait twice as long next time
-            self._wait *= 2
+            self._wait = min(2 * self._wait, LOOSEN_WAIT_MAX * (self.loosen_after or 0))
         self.options = options
         self.tightened.append((float(p), options.rtol))
         self._calm, self._trying = 0, False
