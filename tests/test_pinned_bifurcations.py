@@ -244,22 +244,27 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
 
 
 @pytest.mark.slow
-def test_the_m0_03_branch_climbs_without_a_turn_at_rtol_1e13():
-    """docs/bifurcations.md (M0 = 0.3, N = 20): at rtol = 1e-13 the asymmetric branch from the
+@pytest.mark.parametrize(
+    ("row_start", "rtol", "tol"),
+    [("| rtol = atol = 1e-13", 1e-13, 1e-9), ("| rtol = atol = 1e-11, 1e-08 (default) |", 1e-11, 1e-8)],
+)
+def test_the_m0_03_branch_climbs_without_a_turn(row_start, rtol, tol):
+    """docs/bifurcations.md (M0 = 0.3, N = 20): at rtol = 1e-13, and at the default 1e-11
+    with the continuation's own tightening (and loosening), the asymmetric branch from the
     pitchfork is single-valued in Sp (tau_p > 0 throughout), stable, and crosses D = 0 at the
-    Sp of the committed output (to 2e-6: D changes by ~0.003 over that there)."""
+    Sp of the committed output's row (to 2e-6: D changes by ~0.003 over that there)."""
     import numpy as np
 
     from magfil.orbit.modemap import asymmetric_start, sp_continuation
     from magfil.params import SolverOptions
 
     out = (PAGE.parent / "scripts" / "output" / "vertical_branch_n20.md").read_text(encoding="utf-8")
-    row = next(line for line in out.splitlines() if line.startswith("| rtol = atol = 1e-13"))
+    row = next(line for line in out.splitlines() if line.startswith(row_start))
     published = float(row.split("|")[9])
-    tight = SolverOptions(rtol=1e-13, atol=1e-13)
+    options = SolverOptions(rtol=rtol, atol=rtol)
     params = opposite(20, 0.3, 1.27954)
-    cont = sp_continuation(params, 0.05, 0.2, 1e-7, tight, tol=1e-9)  # as docs/scripts/vertical_branch.py
-    other, start = asymmetric_start(params, symmetric_gait(params, options=tight), 1e-2, continuation=cont)
+    cont = sp_continuation(params, 0.05, 0.2, 1e-7, options, tol=tol)  # as docs/scripts/vertical_branch.py
+    other, start = asymmetric_start(params, symmetric_gait(params, options=options), 1e-2, continuation=cont)
     points = []
 
     def until_forward(point, found):
@@ -275,3 +280,4 @@ def test_the_m0_03_branch_climbs_without_a_turn_at_rtol_1e13():
     i = int(np.flatnonzero(D >= 0)[0])
     zero = p[i - 1] + (p[i] - p[i - 1]) * (-D[i - 1]) / (D[i] - D[i - 1])
     assert abs(zero - published) <= 2e-6, (zero, published)
+    assert bool(other.tightened) == (rtol > 1e-13)  # the default run tightens on its own
