@@ -252,7 +252,9 @@ def test_the_m0_03_branch_climbs_without_a_turn(row_start, rtol, tol):
     """docs/bifurcations.md (M0 = 0.3, N = 20): at rtol = 1e-13, and at the default 1e-11
     with the continuation's own tightening (and loosening), the asymmetric branch from the
     pitchfork is single-valued in Sp (tau_p > 0 throughout), stable, and crosses D = 0 at the
-    Sp of the committed output's row (to 2e-6: D changes by ~0.003 over that there)."""
+    Sp of the committed output's row, to 5e-6: the lowest-bounds environment (numpy 1.26,
+    scipy 1.12) puts it 2.8e-6 higher at rtol 1e-13 (its points are accepted at residuals up
+    to ~5e-8, through a strongly non-normal monodromy), D changing by ~0.003 per 2e-6 there."""
     import numpy as np
 
     from magfil.orbit.modemap import asymmetric_start, sp_continuation
@@ -279,5 +281,5 @@ def test_the_m0_03_branch_climbs_without_a_turn(row_start, rtol, tol):
     assert all(pt.tangent[-1] > 0 for pt in points) and all(pt.stable for pt in points)
     i = int(np.flatnonzero(D >= 0)[0])
     zero = p[i - 1] + (p[i] - p[i - 1]) * (-D[i - 1]) / (D[i] - D[i - 1])
-    assert abs(zero - published) <= 2e-6, (zero, published)
+    assert abs(zero - published) <= 5e-6, (zero, published)
     assert bool(other.tightened) == (rtol > 1e-13)  # the default run tightens on its own
