@@ -171,12 +171,15 @@ def test_an_unstable_orbit_from_the_straight_start_sends_the_transient_on(sp):
     2.38022, pitchfork at 2.38375) the 4-period start lies near the unstable middle gait,
     onto which the shooting converges; the straight filament itself swims on to the stable
     symmetric gait. find_orbit then runs the transient on to 25 periods and shoots from
-    there: the gait of a 40-period run."""
+    there: the gait of a 40-period run. Where Anderson's periods from the start fall short
+    (2.3803), the transient is sent on at once, not after Newton-GMRES has found the unstable
+    gait (182 periods in all that way, against 43)."""
     params = FilamentParams(sperm_number=sp, m0_fraction=0.05, polarity="opposite", n_links=20)
     orbit = find_orbit(params, method="krylov")
     run = simulate(params, periods=40)
     assert orbit.stable and orbit.mirror_symmetric and orbit.residual <= 1e-8
     assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-5  # the run's transient: ~2e-6
+    assert orbit.work.periods <= 60
 
 
 def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():

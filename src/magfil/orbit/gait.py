@@ -40,7 +40,7 @@ from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import PERIOD, midpoint_velocities, quadrature_rule, simulate
 from ..validation import MIN_SAMPLES_PER_PERIOD, require_choice, require_int, require_positive
-from .newton import JVP_KINDS, NoiseStall, choose_method, solve_fixed_point, tighter
+from .newton import JVP_KINDS, AndersonShort, NoiseStall, choose_method, solve_fixed_point, tighter
 from .shooting import (
     ARNOLDI_FLOOR,
     MirroredMap,
@@ -344,8 +344,10 @@ def find_orbit(
         work.periods += GUESS_PERIODS
     symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
     shoot = _Shot(params, period_multiple, options, tol, method, n_multipliers, jvp, start, work)
-    orbit = shoot(u0, symmetric_guess, start_asymmetry)
-    if guess is None and not orbit.stable:
+    # From straight, Anderson falling short means the start is far from a stable gait: the
+    # transient is sent on at once rather than Newton-GMRES (often onto an unstable gait).
+    orbit = shoot(u0, symmetric_guess, start_asymmetry, anderson_only=guess is None)
+    if guess is None and (orbit is None or not orbit.stable):
         # The straight start's transient does not settle on an unstable gait: it runs on to
         # the seed's SETTLED_PERIODS, and is shot again from there.
         run = simulate(
@@ -375,9 +377,12 @@ class _Shot:
     start: float  # perf_counter at find_orbit's start
     work: Work
 
-    def __call__(self, u0, symmetric_guess: bool, asymmetry: float | None) -> OrbitResult:
+    def __call__(
+        self, u0, symmetric_guess: bool, asymmetry: float | None, anderson_only: bool = False
+    ) -> OrbitResult | None:
         """The orbit from ``u0``: on G first for a symmetric guess or start (the start's
-        gait kept only if stable), else on P."""
+        gait kept only if stable), else on P; ``None`` where ``anderson_only`` and P's
+        Anderson periods fall short (:class:`~magfil.orbit.newton.AndersonShort`)."""
         params, options, multiple, work = self.params, self.options, self.period_multiple, self.work
         symmetric_start = asymmetry is not None and asymmetry <= SYMMETRIC_START
         if (symmetric_guess or symmetric_start) and self.method == "krylov" and multiple == 1:
@@ -399,8 +404,11 @@ class _Shot:
                     method=self.method,
                     n_multipliers=0 if own_multipliers else self.n_multipliers,
                     jvp=self.jvp,
+                    anderson_only=anderson_only,
                 )
                 break
+            except AndersonShort:
+                return None
             except NoiseStall as stall:
                 # stalled at the period map's noise: the same solve, tighter, from where it stopped
                 options = tighter(options)

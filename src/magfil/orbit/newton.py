@@ -159,13 +159,16 @@ def solve_fixed_point(
     maxiter: int = NEWTON_MAXITER,
     jvp: str = "fd",
     anderson: int | None = None,
+    anderson_only: bool = False,
 ) -> FixedPoint:
     """Newton on ``F(u) = P(u) - u`` from ``u0`` until ``max |F| <= tol``.
 
     ``jvp`` (``"fd"`` or ``"variational"``) is how ``"krylov"`` forms ``M v`` (and
     ``n_multipliers = 0`` leaves its multipliers to the caller: none are computed); ``anderson``
     the depth of its Anderson acceleration (default ``ANDERSON_DEPTH``; 0: Newton-Picard
-    from the start).
+    from the start); with ``anderson_only``, ``"krylov"`` raises :class:`AndersonShort`
+    where Anderson's periods end above ``NOISE_STALL * tol``, instead of going on with
+    Newton-Picard-GMRES.
 
     Raises
     ------
@@ -178,7 +181,7 @@ def solve_fixed_point(
     require_choice("jvp", jvp, JVP_KINDS)
     if method == "krylov":
         depth = ANDERSON_DEPTH if anderson is None else int(anderson)
-        return _solve_krylov(pmap, u, tol, n_multipliers, maxiter, jvp, depth)
+        return _solve_krylov(pmap, u, tol, n_multipliers, maxiter, jvp, depth, anderson_only)
     F = M = None
     for step in range(maxiter + 1):
         # the monodromy at every accepted u; the last one gives the multipliers
@@ -224,6 +227,10 @@ def _line_search(pmap: PeriodMap, u, du, F, tol: float):
         f"the line search could not reduce |P(u) - u| = {size:.3g}; the guess is too far "
         "from a periodic orbit."
     )
+
+
+class AndersonShort(NewtonError):
+    """Anderson acceleration ended above ``NOISE_STALL * tol`` (``solve_fixed_point(anderson_only=True)``)."""
 
 
 class _Exhausted(Exception):
@@ -272,12 +279,20 @@ def _anderson(pmap: PeriodMap, u, tol: float, depth: int):
     return best_u, best_F
 
 
-def _solve_krylov(pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: int = 0) -> FixedPoint:
-    """Anderson-accelerated periods; if they fall short, Picard periods while they contract
-    by ``PICARD_RATE``, then Newton-GMRES; the multipliers by Arnoldi."""
+def _solve_krylov(
+    pmap: PeriodMap, u, tol, n_multipliers, maxiter, jvp, depth: int = 0, anderson_only: bool = False
+) -> FixedPoint:
+    """Anderson-accelerated periods; if they fall short (and not ``anderson_only``), Picard
+    periods while they contract by ``PICARD_RATE``, then Newton-GMRES; the multipliers by Arnoldi."""
     n = u.size
     if depth > 0:
         u, F = _anderson(pmap, u, tol, depth)
+        # short of tol, and not by the period map's own noise (the line search's business)
+        if anderson_only and np.max(np.abs(F)) > NOISE_STALL * tol:
+            raise AndersonShort(
+                f"Anderson acceleration did not reach |P(u) - u| <= {tol:g} in {ANDERSON_MAXITER} "
+                f"periods (best {np.max(np.abs(F)):.3g})."
+            )
     else:
         F = pmap(u) - u
     picard = True
