@@ -642,6 +642,31 @@ def test_anderson_that_runs_out_of_periods_hands_over_to_newton_from_its_best_po
     assert np.max(np.abs(dense.theta - krylov.theta)) <= 1e-7 and krylov.residual <= 1e-8
 
 
+@pytest.mark.parametrize(("left", "short"), [(5e-7, False), (5e-5, True)])
+def test_anderson_only_gives_up_where_anderson_ends_far_from_tol_not_at_the_noise(left, short, monkeypatch):
+    """solve_fixed_point(anderson_only=True) raises AndersonShort where Anderson's periods end
+    above NOISE_STALL * tol (1e-5 for tol = 1e-8), and goes on with Newton-Picard where they
+    end below it, at what may be the period map's noise (Anderson's ending mimicked: its best
+    point moved by ``left`` off the stable fixed point sqrt(p) of x' = p x - x^3)."""
+    from magfil.orbit import newton
+
+    p = 0.1
+    pmap = PeriodMap(pitchfork(p), TIGHT)
+    fixed = np.array([np.sqrt(p), 0.5])  # y = (cos t + sin t) / 2 on its forced orbit
+
+    def ending(pmap, u, tol, depth):
+        v = fixed + [left, 0.0]
+        return v, pmap(v) - v
+
+    monkeypatch.setattr(newton, "_anderson", ending)
+    if short:
+        with pytest.raises(newton.AndersonShort, match="did not reach"):
+            newton.solve_fixed_point(pmap, fixed, tol=1e-8, method="krylov", anderson_only=True)
+    else:
+        out = newton.solve_fixed_point(pmap, fixed, tol=1e-8, method="krylov", anderson_only=True)
+        assert abs(out.u[0] - np.sqrt(p)) <= 1e-8
+
+
 # ---------------------------------------------------------------- Arnoldi on noisy products
 def _noisy_operator(eigs, n=60, noise=3e-6, seed=1):
     """``v -> A v + noise |v| xi``: ``A`` of known spectrum (a complex entry is a pair), in a
