@@ -380,7 +380,7 @@ class Continuation(BifurcationLocator):
         if options is None:
             return False
         if self._trying:  # the loosening met the noise at once: wait twice as long next time
-            self._wait = min(2 * self._wait, LOOSEN_WAIT_MAX * (self.loosen_after or 0))
+            self._wait = min(2 * self._wait, LOOSEN_WAIT_MAX * self.loosen_after)
         self.options = options
         self.tightened.append((float(p), options.rtol))
         self._calm, self._trying = 0, False

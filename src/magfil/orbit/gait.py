@@ -227,8 +227,8 @@ def _last_shape(run) -> tuple[np.ndarray, float]:
     period: how far its last half period is from mirror-symmetric, ``max |theta(t_end) +
     theta(t_end - T/2)|``."""
     theta = geometry.unpack(run.states[-1])[1].copy()
-    theta_half = geometry.unpack(run.states[-1 - MIN_SAMPLES_PER_PERIOD // 2])[1]
-    return theta, mirror_asymmetry(theta_half, theta)
+    theta_before = geometry.unpack(run.states[-1 - MIN_SAMPLES_PER_PERIOD // 2])[1]  # T/2 earlier
+    return theta, mirror_asymmetry(theta_before, theta)
 
 
 def drift_observer(params: FilamentParams, period_multiple: int):

@@ -35,7 +35,7 @@ from ..simulation import D_QUADRATURE_NODES, PERIOD, midpoint_velocities
 from .gait import GUESS_OPTIONS, GUESS_PERIODS, ORBIT_OPTIONS, ORBIT_TOL, filament_system
 from .marching import march
 from .newton import solve_fixed_point
-from .shooting import MirroredMap, PeriodMap, sort_multipliers  # noqa: F401 (MirroredMap: re-exported)
+from .shooting import MirroredMap, PeriodMap, Work, sort_multipliers  # noqa: F401 (MirroredMap: re-exported)
 
 TRACE_TOL = 1e-5  # |p - p*| at which a point of a traced curve is accepted
 TRACE_MAXITER = 12  # corrector evaluations per point
@@ -93,8 +93,13 @@ def solve_on_half_period_map(params: FilamentParams, guess, options, tol, work=N
     n_multipliers, jvp). Raises :class:`~magfil.orbit.newton.NewtonError` if it fails.
     """
     times, observe = half_period_drift(params)
-    extra = {} if work is None else {"work": work}
-    gmap = MirroredMap(filament_system(params), options, observer=observe, observe_times=times, **extra)
+    gmap = MirroredMap(
+        filament_system(params),
+        options,
+        observer=observe,
+        observe_times=times,
+        work=Work() if work is None else work,
+    )
     fixed = solve_fixed_point(gmap, np.asarray(guess, float), tol=tol, **newton)
     return gmap, fixed, float(gmap.observed_at(fixed.u))
 
