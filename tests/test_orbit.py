@@ -162,6 +162,7 @@ def test_a_symmetric_straight_start_keeps_g_s_gait_only_if_it_is_stable(monkeypa
     on_p = find_orbit(params, method="krylov")
     assert orbit.stable and not orbit.mirror_symmetric and orbit.method == "krylov"
     assert abs(orbit.drift - on_p.drift) <= 1e-9 and orbit.residual <= 1e-8
+    assert orbit.start == on_p.start == "straight"  # P's gait from the same start: no run-on
     assert orbit.work.periods > on_p.work.periods  # the symmetric try is counted
 
 
@@ -180,6 +181,7 @@ def test_an_unstable_orbit_from_the_straight_start_sends_the_transient_on(sp):
     assert orbit.stable and orbit.mirror_symmetric and orbit.residual <= 1e-8
     assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-5  # the run's transient: ~2e-6
     assert orbit.work.periods <= 60
+    assert orbit.start == "settled"
 
 
 def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():
@@ -260,9 +262,13 @@ def test_orbit_save_load_round_trip_is_exact(tmp_path):
     back = type(orbit).load(orbit.save(tmp_path / "gait.json"))
     assert np.array_equal(back.state, orbit.state) and np.array_equal(back.multipliers, orbit.multipliers)
     assert back.params == orbit.params and back.options == orbit.options and back.work == orbit.work
-    assert (back.drift, back.residual, back.stable, back.mirror_symmetric, back.period) == (
-        orbit.drift, orbit.residual, orbit.stable, orbit.mirror_symmetric, orbit.period
+    assert (back.drift, back.residual, back.stable, back.mirror_symmetric, back.period, back.start) == (
+        orbit.drift, orbit.residual, orbit.stable, orbit.mirror_symmetric, orbit.period, "straight"
     )  # fmt: skip
+    older = json.loads((tmp_path / "gait.json").read_text())
+    del older["start"]  # a file saved before the field existed
+    (tmp_path / "older.json").write_text(json.dumps(older))
+    assert type(orbit).load(tmp_path / "older.json").start == "unrecorded"
     again = find_orbit(back.params, guess=back)  # the saved gait is already a fixed point
     assert again.work.newton_iterations == 0 and again.work.picard_iterations == 0
     (tmp_path / "bad.json").write_text('{"format": "other"}')
@@ -462,6 +468,9 @@ def test_cli_orbit_json(tmp_path):
     again = cli("orbit", "--sp", "3", "--links", "10", "--json", "--guess", str(saved))
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout)["work"]["newton_iterations"] == 0  # started on the orbit
+    assert data["start"] == "straight" and json.loads(again.stdout)["start"] == "guess"
+    text = cli("orbit", "--sp", "3", "--links", "10", "--guess", str(saved))
+    assert "shot from the --guess orbit" in text.stdout
     wrong = cli("orbit", "--sp", "3", "--links", "12", "--guess", str(saved))
     assert wrong.returncode == 2 and "N = 10 links" in wrong.stderr
 

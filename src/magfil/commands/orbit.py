@@ -106,6 +106,20 @@ def _format_multipliers(mu) -> str:
     return ", ".join(f"{m.real:+.6g}{m.imag:+.3g}j" if abs(m.imag) > 0 else f"{m.real:+.6g}" for m in mu)
 
 
+def _start_text() -> dict:
+    from ..orbit.gait import GUESS_PERIODS, SETTLED_PERIODS
+
+    return {
+        "guess": "the --guess orbit",
+        "straight": f"the straight filament after {GUESS_PERIODS} periods of simulate",
+        "settled": (
+            f"the straight filament after {SETTLED_PERIODS} periods of simulate: the orbit shot "
+            f"after {GUESS_PERIODS} was unstable or not reached, and the transient ran on"
+        ),
+        "unrecorded": "an unrecorded start",
+    }
+
+
 def _cmd_orbit(args) -> int:
     from ..orbit import find_orbit
     from ..validation import require_positive
@@ -142,6 +156,7 @@ def _cmd_orbit(args) -> int:
         f"period {orbit.period:.6f} ({orbit.period_multiple} field period(s)), D = {orbit.drift:+.9f} per field period"
     )
     print(f"residual max|P(theta) - theta| = {orbit.residual:.2e}")
+    print(f"shot from {_start_text()[orbit.start]}")
     if orbit.options.rtol < options.rtol:
         print(
             f"integration tightened to rtol = atol = {orbit.options.rtol:g} "

@@ -67,6 +67,11 @@ SYMMETRY_TOL = 1e-6  # max |theta(t + pi) + theta(t)| of a mirror-symmetric gait
 SYMMETRIC_START = 0.1
 N_MULTIPLIERS = 6  # leading Floquet multipliers kept
 ORBIT_FORMAT = "magfil-orbit-1"  # the "format" key of OrbitResult.save's JSON
+# What find_orbit shot from (OrbitResult.start): the caller's guess, the straight start's
+# GUESS_PERIODS of simulate, or that transient run on to SETTLED_PERIODS because the orbit
+# shot from the first was unstable or its Anderson periods fell short; "unrecorded" in a
+# file saved before the field existed.
+ORBIT_STARTS = ("guess", "straight", "settled", "unrecorded")
 
 
 def filament_system(params: FilamentParams) -> PeriodicSystem:
@@ -103,7 +108,7 @@ class OrbitResult:
     ``state (N + 2,)`` is the state at ``t = 0`` (phase of the field) with the left end at
     the origin; ``multipliers`` are the leading Floquet multipliers of the shape over
     ``period``, by decreasing modulus (the two trivial multipliers 1 of translation are
-    not among them).
+    not among them). ``start`` is what the orbit was shot from (``ORBIT_STARTS``).
     """
 
     params: FilamentParams
@@ -118,6 +123,7 @@ class OrbitResult:
     work: WorkRecord
     wall_seconds: float
     version: str = __version__
+    start: str = "guess"
 
     @property
     def period(self) -> float:
@@ -153,6 +159,7 @@ class OrbitResult:
             "solver": self.options.to_dict(),
             "wall_seconds": self.wall_seconds,
             "version": self.version,
+            "start": self.start,
         }
 
     def save(self, path) -> Path:
@@ -197,6 +204,7 @@ class OrbitResult:
             work=WorkRecord(**data["work"]),
             wall_seconds=float(data["wall_seconds"]),
             version=str(data["version"]),
+            start=str(data.get("start", "unrecorded")),
         )
 
 
@@ -359,8 +367,8 @@ def find_orbit(
         )
         work.periods += SETTLED_PERIODS - GUESS_PERIODS
         u0, start_asymmetry = _last_shape(run)
-        orbit = shoot(u0, False, start_asymmetry)
-    return orbit
+        return dataclasses.replace(shoot(u0, False, start_asymmetry), start="settled")
+    return dataclasses.replace(orbit, start="guess" if guess is not None else "straight")
 
 
 @dataclass(frozen=True)
