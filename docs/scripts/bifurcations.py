@@ -35,17 +35,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
+from magfil.figures.branches import MARKERS, SWEEP_STYLE, draw_branches  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, gait_family  # noqa: E402
-from magfil.orbit.hysteresis import disagreements, sweep_up_down  # noqa: E402
+from magfil.orbit.hysteresis import SweepStep, disagreements, sweep_up_down  # noqa: E402
 from magfil.orbit.storage import save_branch  # noqa: E402
 
 SP_RANGE = (1.0, 6.0)
 SECOND_START = 3.5  # where a second start (from the straight filament) catches coexisting gaits
 MAX_POINTS = 300  # per branch
 SWITCH_AMPLITUDE = 1e-2  # distance along the critical eigenvector of a switched branch's first point
-MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
 
 
 def continue_case(polarity: str, m0: float, n: int, data: Path, method: str = "krylov"):
@@ -190,19 +190,15 @@ def plot(cases, n: int, path: Path, sweeps=None) -> None:
     fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 5.2), squeeze=False)
     for ax, ((polarity, m0), runs) in zip(axes[0], cases.items(), strict=True):
         rows, windows = sweeps.get((polarity, m0), ([], []))
-        targets = [ax]
         if windows:  # the hysteresis window, too narrow to see on the whole range
             inset = ax.inset_axes([0.55, 0.08, 0.42, 0.38])
             lo, hi = windows[0]
             inset.set_xlim(lo, hi)
             inset.tick_params(labelsize=6)
-            targets.append(inset)
-        for target in targets:
-            for direction, marker, colour in (("up", "^", "C2"), ("down", "v", "C3")):
+            for direction, (marker, colour) in SWEEP_STYLE.items():
                 pts = [(sp, D) for d, sp, D in rows if d == direction]
                 if pts:
-                    target.plot(*zip(*pts, strict=True), marker, color=colour, ms=3.5, mfc="none", ls="none")
-        if windows:
+                    inset.plot(*zip(*pts, strict=True), marker, color=colour, ms=3.5, mfc="none", ls="none")
             for _label, branch, _ in runs:
                 sp, D = branch.parameter, branch.observable
                 keep = (sp >= windows[0][0]) & (sp <= windows[0][1])
@@ -211,23 +207,8 @@ def plot(cases, n: int, path: Path, sweeps=None) -> None:
                 for b in branch.bifurcations:
                     inset.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc="none", ms=5)
             inset.set_ylim(*_span([D for _, sp, D in rows if windows[0][0] <= sp <= windows[0][1]]))
-        if rows:
-            ax.plot([], [], "^", color="C2", mfc="none", label="simulate, Sp up")
-            ax.plot([], [], "v", color="C3", mfc="none", label="simulate, Sp down")
-        for k, (label, branch, _) in enumerate(runs):
-            sp, D, stable = branch.parameter, branch.observable, branch.stable
-            colour = f"C{k}"
-            ax.plot([], [], "-", color=colour, label=label)
-            for i in range(len(sp) - 1):
-                style = "-" if stable[i] and stable[i + 1] else "--"
-                ax.plot(sp[i : i + 2], D[i : i + 2], style, color=colour, lw=1.4)
-            for b in branch.bifurcations:
-                ax.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc="none", ms=7)
-        for kind, marker in MARKERS.items():
-            ax.plot([], [], marker, color="k", mfc="none", label=kind.replace("_", " "))
-        ax.plot([], [], "-", color="0.4", label="stable")
-        ax.plot([], [], "--", color="0.4", label="unstable")
-        ax.axhline(0, color="0.8", lw=0.8)
+        sweep = [SweepStep(d, sp, D, float("nan")) for d, sp, D in rows]
+        draw_branches(ax, [(label, branch) for label, branch, _ in runs], sweep)
         ax.set_xlim(*SP_RANGE)
         ax.set_xlabel("Sp")
         ax.set_ylabel("D per field period")

@@ -16,7 +16,7 @@ import argparse
 import json
 import math
 
-from ..errors import InputError
+from ..errors import InputError, MagfilError
 
 # The parameter behind each flag that may be a range in ``magfil continue``.
 RANGE_FLAGS = {"--sp": "sperm_number", "--m0": "m0_fraction", "--mn": "mason_number"}
@@ -48,6 +48,24 @@ def register(subparsers) -> None:
     cont.add_argument("--max-step", type=float, default=0.2, help="largest arclength step (default 0.2)")
     cont.add_argument("--max-points", type=int, default=300, help="most points on the branch (default 300)")
     cont.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cont.add_argument(
+        "--figure",
+        default=None,
+        help="also draw D against the parameter to this file (.png, .pdf or .svg): stable parts "
+        "solid, unstable dashed, bifurcations marked, a time-stepping sweep's points on top",
+    )
+    cont.add_argument(
+        "--sweep-points",
+        type=int,
+        default=SWEEP_POINTS,
+        help=f"--figure: values of the up-and-down sweep across the range (default {SWEEP_POINTS}; 0: none)",
+    )
+    cont.add_argument(
+        "--sweep-periods",
+        type=int,
+        default=SWEEP_PERIODS,
+        help=f"--figure: periods of each sweep run, from the previous run's end (default {SWEEP_PERIODS})",
+    )
     cont.set_defaults(handler=_cmd_continue)
 
 
@@ -233,6 +251,7 @@ def _cmd_continue(args) -> int:
     max_points = require_int("--max-points", args.max_points, 2)
     method = _method(args)
     tol = require_positive("--tol", args.tol)
+    figure = _figure_path(args)
     n_multipliers = 6
     meta = {
         "params": base.to_dict(),
@@ -295,6 +314,14 @@ def _cmd_continue(args) -> int:
         branch = cont.run(
             first, (start, stop), max_points=max_points, on_point=on_point, previous=tuple(points), h=h
         )
+    except MagfilError:
+        bar.close()
+        if figure is not None and points:  # what was continued is drawn all the same
+            try:
+                _branch_figure(args, figure, base, name, (start, stop), out, points, bifurcations)
+            except MagfilError as exc:  # the continuation's error is the one to report
+                print(f"figure not drawn: {exc}")
+        raise
     finally:
         bar.close()
     stable = sum(p.stable for p in points)
@@ -317,4 +344,81 @@ def _cmd_continue(args) -> int:
     note = noise_note(points, cont.tol, cont.options.rtol)
     if note:
         print(note)
+    if figure is not None:
+        _branch_figure(args, figure, base, name, (start, stop), out, points, bifurcations)
     return 0
+
+
+SWEEP_POINTS = 21  # values of the --figure's up-and-down sweep
+SWEEP_PERIODS = 25  # periods of each of its runs: the seed's protocol for D
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _figure_path(args):
+    """``--figure`` as a Path (None if not given), its sweep options checked first."""
+    from pathlib import Path
+
+    from ..validation import require_int
+
+    if args.figure is None:
+        return None
+    path = Path(args.figure)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(
+            f"--figure {args.figure} must end in one of {', '.join(FIGURE_SUFFIXES)}, got {path.suffix or 'none'}."
+        )
+    require_int("--sweep-points", args.sweep_points, 0)
+    require_int("--sweep-periods", args.sweep_periods, 2)
+    return path
+
+
+def sweep_path(out):
+    """Where ``magfil continue --figure`` keeps its sweep: beside the branch file ``out``."""
+    return out.with_name(out.stem + "_sweep.json")
+
+
+def _branch_figure(args, figure, base, name, bounds, out, points, bifurcations) -> None:
+    """Draw the branch with its up-and-down sweep (kept beside ``out`` after every run, so a
+    repeated command reuses it and an interrupted one resumes it)."""
+    import numpy as np
+    from tqdm import tqdm
+
+    from ..figures.branches import plot_branch_figure
+    from ..orbit.continuation import Branch
+    from ..orbit.hysteresis import load_sweep, save_sweep, sweep_up_down
+
+    values = [float(v) for v in np.linspace(*bounds, args.sweep_points)] if args.sweep_points else []
+    meta = {"params": base.to_dict(), "parameter": name, "values": values, "periods": args.sweep_periods}
+    path = sweep_path(out)
+    done, state = load_sweep(path, meta)
+    reused = len(done)
+    sweep = done
+    if values and len(done) < 2 * len(values):
+        bar = tqdm(
+            total=2 * len(values), initial=len(done), unit="run", disable=args.no_progress, leave=False
+        )
+
+        def on_step(step, end_state) -> None:
+            sweep.append(step)
+            save_sweep(path, sweep, end_state, meta)
+            bar.update()
+
+        try:
+            sweep_up_down(
+                base, values, name, periods=args.sweep_periods, done=tuple(done), state=state, on_step=on_step
+            )
+        finally:
+            bar.close()
+    p = base
+    title = f"{p.polarity} polarity, M0 = {p.m0_fraction:g}, Mn = {p.mason_number:g}, N = {p.n_links}"
+    if name != "sperm_number":
+        title = f"Sp = {p.sperm_number:g}, " + title
+    branch = Branch(name, 1, tuple(points), tuple(bifurcations), None)
+    plot_branch_figure(figure, [("continued branch", branch)], sweep, name, title)
+    ran = len(sweep) - reused
+    where = (
+        f" ({len(sweep)} sweep runs of {args.sweep_periods} periods, {ran} run now, {reused} from {path})"
+        if values
+        else ""
+    )
+    print(f"figure -> {figure}{where}")

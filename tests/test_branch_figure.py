@@ -1,0 +1,126 @@
+"""The branch figure (magfil.figures.branches), the resumable sweep behind it and
+``magfil continue --figure``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from magfil import FilamentParams
+from magfil.orbit.hysteresis import load_sweep, save_sweep, sweep_up_down
+
+
+def test_stability_runs_split_where_a_segment_changes_stability():
+    """A segment is stable only if both its ends are: one unstable point dashes both of
+    its segments; consecutive runs share their end point."""
+    from magfil.figures.branches import stability_runs
+
+    runs = stability_runs([True, True, False, True, True, True])
+    assert [(r.start, r.stop, s) for r, s in runs] == [(0, 2, True), (1, 4, False), (3, 6, True)]
+    assert stability_runs([False, False]) == [(slice(0, 2), False)]
+    assert stability_runs([True]) == []
+
+
+def test_draw_branches_dashes_exactly_the_unstable_part_and_marks_the_bifurcations():
+    from magfil.figures.branches import draw_branches
+    from magfil.figures.style import use_agg
+    from magfil.orbit.hysteresis import SweepStep
+
+    plt = use_agg()
+    sp = np.linspace(1.0, 2.0, 6)
+    branch = SimpleNamespace(
+        parameter=sp,
+        observable=sp**2,
+        stable=np.array([True, True, True, False, False, False]),
+        bifurcations=[SimpleNamespace(kind="branch_point", parameter=1.5, observable=2.25)],
+    )
+    sweep = [SweepStep("up", 1.0, 1.0, 0.0), SweepStep("down", 1.0, 1.01, 0.0)]
+    fig, ax = plt.subplots()
+    draw_branches(ax, [("a branch", branch)], sweep)
+    drawn = [line for line in ax.lines if len(line.get_xdata()) > 1 and line.get_color() == "C0"]
+    solid = [line for line in drawn if line.get_linestyle() == "-"]
+    dashed = [line for line in drawn if line.get_linestyle() == "--"]
+    assert [list(line.get_xdata()) for line in solid] == [list(sp[:3])]
+    assert [list(line.get_xdata()) for line in dashed] == [list(sp[2:])]
+    marks = [line for line in ax.lines if line.get_marker() == "s" and len(line.get_xdata()) == 1]
+    assert [(m.get_xdata()[0], m.get_ydata()[0]) for m in marks] == [(1.5, 2.25)]
+    labels = ax.get_legend_handles_labels()[1]
+    assert {"simulate, swept up", "simulate, swept down", "a branch", "branch point"} <= set(labels)
+    assert "fold" not in labels  # only the kinds that are there
+    plt.close(fig)
+
+
+def test_a_sweep_resumed_from_its_file_gives_the_uninterrupted_sweep(tmp_path):
+    """Stopped after 3 of its 4 runs and resumed from what save_sweep kept, the sweep ends
+    as the one run through: each run starts from the state the previous one ended in."""
+    params = FilamentParams(sperm_number=2.0, n_links=6)
+    values, meta = [2.0, 3.0], {"values": [2.0, 3.0], "periods": 3}
+    whole = sweep_up_down(params, values, periods=3)
+    path = tmp_path / "sweep.json"
+
+    class Stop(Exception):
+        pass
+
+    kept = []
+
+    def on_step(step, state):
+        kept.append(step)
+        save_sweep(path, kept, state, meta)
+        if len(kept) == 3:
+            raise Stop
+
+    with pytest.raises(Stop):
+        sweep_up_down(params, values, periods=3, on_step=on_step)
+    done, state = load_sweep(path, meta)
+    assert len(done) == 3 and state.shape == (8,)
+    resumed = sweep_up_down(params, values, periods=3, done=done, state=state)
+    assert [(s.direction, s.value) for s in resumed] == [(s.direction, s.value) for s in whole]
+    assert np.allclose([s.drift for s in resumed], [s.drift for s in whole], rtol=0, atol=1e-12)
+    assert load_sweep(path, meta | {"periods": 4}) == ([], None)  # another sweep's file: not reused
+    assert load_sweep(tmp_path / "absent.json", meta) == ([], None)
+
+
+MAGFIL = shutil.which("magfil")
+
+
+def cli(*args, cwd=None):
+    cmd = [MAGFIL] if MAGFIL else [sys.executable, "-m", "magfil.cli"]
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+def test_cli_continue_draws_the_branch_with_its_sweep_and_reuses_the_sweep(tmp_path):
+    import matplotlib.image
+
+    out, figure = tmp_path / "branch.nc", tmp_path / "branch.png"
+    args = ("continue", "--sp", "3:3.3", "--links", "6", "--out", str(out), "--no-progress")
+    args += ("--rtol", "1e-9", "--tol", "1e-7", "--step", "0.1", "--max-points", "3")
+    args += ("--figure", str(figure), "--sweep-points", "3", "--sweep-periods", "4")
+    first = cli(*args)
+    assert first.returncode == 0, first.stderr
+    assert f"figure -> {figure} (6 sweep runs of 4 periods, 6 run now, 0 from" in first.stdout
+    image = matplotlib.image.imread(figure)
+    assert image.ndim == 3 and image.shape[0] > 100
+    kept = json.loads((tmp_path / "branch_sweep.json").read_text())
+    assert [s["value"] for s in kept["steps"]] == [3.0, 3.15, 3.3, 3.3, 3.15, 3.0]
+    again = cli(*args)
+    assert again.returncode == 0 and "0 run now, 6 from" in again.stdout, again.stderr
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (("--figure", "branch.gif"), "--figure branch.gif must end in one of .png, .pdf, .svg"),
+        (("--figure", "b.png", "--sweep-points", "-1"), "--sweep-points"),
+        (("--figure", "b.png", "--sweep-periods", "1"), "--sweep-periods"),
+    ],
+)
+def test_cli_bad_figure_options_exit_2_with_one_line_before_any_work(tmp_path, extra, words):
+    out = cli("continue", "--sp", "3:3.3", "--links", "6", "--out", "b.nc", *extra, cwd=tmp_path)
+    assert out.returncode == 2 and words in out.stderr and out.stderr.count("\n") == 1
+    assert not (tmp_path / "b.nc").exists()
