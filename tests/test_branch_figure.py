@@ -124,3 +124,30 @@ def test_cli_bad_figure_options_exit_2_with_one_line_before_any_work(tmp_path, e
     out = cli("continue", "--sp", "3:3.3", "--links", "6", "--out", "b.nc", *extra, cwd=tmp_path)
     assert out.returncode == 2 and words in out.stderr and out.stderr.count("\n") == 1
     assert not (tmp_path / "b.nc").exists()
+
+
+def test_cli_continue_switch_follows_the_branch_born_at_the_pitchfork_and_resumes_both(tmp_path):
+    """N = 8, M0 = 0.05, opposite polarity: the symmetric gait's branch point at Sp = 2.4209
+    and, off it, the asymmetric branch, which turns at a fold below it (subcritical, as at
+    N = 20 and 100: docs/bifurcations.md). Each branch has its own file, and both resume."""
+    from magfil.orbit.storage import load_branch
+
+    out = tmp_path / "b.nc"
+    args = ("continue", "--m0", "0.05", "--polarity", "opposite", "--sp", "2.415:2.43", "--links", "8")
+    args += ("--out", str(out), "--switch", "--step", "0.1", "--no-progress")
+    first = cli(*args, "--max-points", "12")
+    assert first.returncode == 0, first.stderr
+    points, bifurcations, meta = load_branch(out)
+    (bp,) = [b for b in bifurcations if b.kind == "branch_point"]
+    assert bp.parameter == pytest.approx(2.42085, abs=1e-4) and bp.eigenvector is not None
+    other, other_bifs, other_meta = load_branch(tmp_path / "b_switch1.nc")
+    assert other_meta["switched_at"] == {"kind": "branch_point", "sperm_number": bp.parameter}
+    assert other_meta["half_period"] is False and other_meta["period_multiple"] == 1
+    assert abs(other[0].parameter - bp.parameter) <= 1e-3  # it starts at the branch point ...
+    assert abs(other[0].observable - bp.observable) <= 0.05
+    (fold,) = [b for b in other_bifs if b.kind == "fold"]
+    assert fold.parameter < bp.parameter - 1e-4  # ... and turns below it: subcritical
+    assert first.stdout.count("(0 resumed)") == 2
+    again = cli(*args, "--max-points", "13")
+    assert again.returncode == 0 and again.stdout.count("(12 resumed)") == 2, again.stdout + again.stderr
+    assert len(load_branch(tmp_path / "b_switch1.nc")[0]) == 13

@@ -49,6 +49,12 @@ def register(subparsers) -> None:
     cont.add_argument("--max-points", type=int, default=300, help="most points on the branch (default 300)")
     cont.add_argument("--no-progress", action="store_true", help="no progress bar")
     cont.add_argument(
+        "--switch",
+        action="store_true",
+        help="also continue the branches born at its branch points and period doublings "
+        "(each to its own file beside --out: NAME_switch1.nc, ...)",
+    )
+    cont.add_argument(
         "--figure",
         default=None,
         help="also draw D against the parameter to this file (.png, .pdf or .svg): stable parts "
@@ -229,7 +235,7 @@ def _cmd_continue(args) -> int:
     from ..orbit.continuation import Continuation
     from ..orbit.gait import find_orbit, gait_family
     from ..orbit.newton import choose_method
-    from ..orbit.storage import load_branch, require_same_run, save_branch
+    from ..orbit.storage import load_branch, require_same_run
     from ..validation import require_int, require_positive
 
     if args.sp is None:
@@ -265,10 +271,9 @@ def _cmd_continue(args) -> int:
         "method": method,
     }
     out = Path(args.out)
-    points, bifurcations = [], []
-    orbit = None
+    points, orbit = [], None
     if out.exists():
-        points, bifurcations, stored = load_branch(out)
+        points, _, stored = load_branch(out)
         # how the run continued (on P or on the half-period map) is the file's
         meta["half_period"] = bool(stored.get("half_period", False))
         require_same_run(out, stored, meta)
@@ -286,67 +291,129 @@ def _cmd_continue(args) -> int:
         max_step=max(max_step, step),
         half_period=meta["half_period"],
     )
-    if points and points[-1].rtol < options.rtol:  # resumed where it had been tightened
-        cont.options = options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)
-    resumed = len(points)
-
-    from tqdm import tqdm
-
-    bar = tqdm(total=abs(stop - start), unit=name, disable=args.no_progress, leave=False)
-
-    def on_point(point, found) -> None:
-        if not (points and point is points[-1]):
-            points.append(point)
-        bifurcations.extend(found)
-        save_branch(out, points, bifurcations, meta, n_multipliers)
-        bar.n = min(abs(point.parameter - start), abs(stop - start))
-        bar.refresh()
-        for b in found:
-            bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
-
-    if points:
-        first = points[-1]
-        h = first.step if first.step else step
-    else:
-        first = cont.start(orbit.theta, start, stop - start)
-        h = None
-    try:
-        branch = cont.run(
-            first, (start, stop), max_points=max_points, on_point=on_point, previous=tuple(points), h=h
-        )
-    except MagfilError:
-        bar.close()
-        if figure is not None and points:  # what was continued is drawn all the same
-            try:
-                _branch_figure(args, figure, base, name, (start, stop), out, points, bifurcations)
-            except MagfilError as exc:  # the continuation's error is the one to report
-                print(f"figure not drawn: {exc}")
-        raise
-    finally:
-        bar.close()
-    stable = sum(p.stable for p in points)
-    print(
-        f"{len(points)} points ({resumed} resumed), {stable} stable, {name} from "
-        f"{points[0].parameter:g} to {points[-1].parameter:g} -> {out}"
-    )
-    print(f"stopped: {branch.stop_reason}")
-    for b in bifurcations:
-        print(
-            f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
-        )
-    for where, rtol in cont.tightened:
-        print(
-            f"integration tightened to rtol = atol = {rtol:g} at {name} = {where:.6g} "
-            f"(the period map's noise had reached --tol {cont.tol:g})"
-        )
-    for where, rtol in cont.loosened:
-        print(f"integration loosened again to rtol = atol = {rtol:g} at {name} = {where:.6g}")
-    note = noise_note(points, cont.tol, cont.options.rtol)
-    if note:
-        print(note)
+    run = _BranchRun(args, name, (start, stop), max_points, n_multipliers, figure, base, out)
+    label = f"from {LABELS[name]} = {start:g}"
+    main = run.branch(label, out, meta, cont, lambda: cont.start(orbit.theta, start, stop - start))
+    if args.switch:
+        switchable = [b for b in main.bifurcations if b.kind in SWITCHABLE]
+        for k, bif in enumerate(switchable, start=1):
+            path = out.with_name(f"{out.stem}_switch{k}{out.suffix}")
+            multiple = 2 if bif.kind == "period_doubling" else 1
+            where = {"kind": bif.kind, name: bif.parameter}
+            meta_k = meta | {"period_multiple": multiple, "half_period": False, "switched_at": where}
+            other = cont.for_other_branch(multiple) if path.exists() else None
+            run.branch(
+                f"off the {bif.kind.replace('_', ' ')} at {LABELS[name]} = {bif.parameter:.6g}",
+                path,
+                meta_k,
+                other,
+                lambda bif=bif: _switched(cont, bif),
+            )
     if figure is not None:
-        _branch_figure(args, figure, base, name, (start, stop), out, points, bifurcations)
+        _branch_figure(args, figure, base, name, (start, stop), out, run.drawn)
     return 0
+
+
+LABELS = {"sperm_number": "Sp", "m0_fraction": "M0", "mason_number": "Mn"}
+SWITCHABLE = ("branch_point", "period_doubling")  # where --switch starts another branch
+SWITCH_AMPLITUDE = 1e-2  # distance of a switched branch's first point along the critical eigenvector
+
+
+def _switched(cont, bif):
+    """``(continuation, first point)`` of the branch crossing at ``bif``; InputError where
+    the file it was read from holds no eigenvector."""
+    if bif.eigenvector is None:
+        raise InputError(
+            f"the {bif.kind} at {bif.parameter:.6g} has no eigenvector in the branch file (written by an "
+            "older magfil); continue into a new --out to switch branches."
+        )
+    return cont.switch_branch(bif, SWITCH_AMPLITUDE)
+
+
+class _BranchRun:
+    """One resumable branch of ``magfil continue`` after another: each is written to its
+    own file after every point, resumed from it, summarised, and kept for the figure."""
+
+    def __init__(self, args, name, bounds, max_points, n_multipliers, figure, base, out):
+        self.args, self.name, self.bounds, self.max_points = args, name, bounds, max_points
+        self.n_multipliers, self.figure, self.base = n_multipliers, figure, base
+        self.out = out  # the main branch's file, beside which the figure's sweep is kept
+        self.drawn = []  # (label, Branch) of every branch so far
+
+    def branch(self, label, out, meta, cont, first_point):
+        """Continue (or resume, if ``out`` exists) one branch; ``first_point()`` gives
+        ``(continuation, first point)`` or, for the main branch, the first point."""
+        import numpy as np
+        from tqdm import tqdm
+
+        from ..orbit.continuation import Branch
+        from ..orbit.storage import load_branch, save_branch
+
+        args, name, (start, stop) = self.args, self.name, self.bounds
+        points, bifurcations = [], []
+        if out.exists():
+            points, bifurcations, _ = load_branch(out, meta)
+        resumed = len(points)
+        if points:
+            first = points[-1]
+            h = first.step if first.step else cont.step
+        else:
+            made = first_point()
+            cont, first = made if isinstance(made, tuple) else (cont, made)
+            h = None
+        if points and np.isfinite(points[-1].rtol):  # resumed at the integration it had reached
+            cont.options = cont.options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)
+        records = len(cont.tightened), len(cont.loosened)  # a switched branch's start with the main's
+        bar = tqdm(total=abs(stop - start), unit=name, disable=args.no_progress, leave=False)
+
+        def on_point(point, found) -> None:
+            if not (points and point is points[-1]):
+                points.append(point)
+            bifurcations.extend(found)
+            save_branch(out, points, bifurcations, meta, self.n_multipliers)
+            bar.n = min(abs(point.parameter - start), abs(stop - start))
+            bar.refresh()
+            for b in found:
+                bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
+
+        try:
+            branch = cont.run(
+                first, (start, stop), max_points=self.max_points, on_point=on_point, previous=tuple(points), h=h
+            )
+        except MagfilError:
+            bar.close()
+            if self.figure is not None and points:  # what was continued is drawn all the same
+                self.drawn.append((label, Branch(name, 1, tuple(points), tuple(bifurcations), None)))
+                try:
+                    _branch_figure(args, self.figure, self.base, name, self.bounds, self.out, self.drawn)
+                except MagfilError as exc:  # the continuation's error is the one to report
+                    print(f"figure not drawn: {exc}")
+            raise
+        finally:
+            bar.close()
+        stable = sum(p.stable for p in points)
+        print(
+            f"{label}: {len(points)} points ({resumed} resumed), {stable} stable, {name} from "
+            f"{points[0].parameter:g} to {points[-1].parameter:g} -> {out}"
+        )
+        print(f"stopped: {branch.stop_reason}")
+        for b in bifurcations:
+            print(
+                f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
+            )
+        for where, rtol in cont.tightened[records[0] :]:
+            print(
+                f"integration tightened to rtol = atol = {rtol:g} at {name} = {where:.6g} "
+                f"(the period map's noise had reached --tol {cont.tol:g})"
+            )
+        for where, rtol in cont.loosened[records[1] :]:
+            print(f"integration loosened again to rtol = atol = {rtol:g} at {name} = {where:.6g}")
+        note = noise_note(points, cont.tol, cont.options.rtol)
+        if note:
+            print(note)
+        done = Branch(name, 1, tuple(points), tuple(bifurcations), None, branch.stop_reason)
+        self.drawn.append((label, done))
+        return done
 
 
 SWEEP_POINTS = 21  # values of the --figure's up-and-down sweep
@@ -377,14 +444,13 @@ def sweep_path(out):
     return out.with_name(out.stem + "_sweep.json")
 
 
-def _branch_figure(args, figure, base, name, bounds, out, points, bifurcations) -> None:
+def _branch_figure(args, figure, base, name, bounds, out, branches) -> None:
     """Draw the branch with its up-and-down sweep (kept beside ``out`` after every run, so a
     repeated command reuses it and an interrupted one resumes it)."""
     import numpy as np
     from tqdm import tqdm
 
     from ..figures.branches import plot_branch_figure
-    from ..orbit.continuation import Branch
     from ..orbit.hysteresis import load_sweep, save_sweep, sweep_up_down
 
     values = [float(v) for v in np.linspace(*bounds, args.sweep_points)] if args.sweep_points else []
@@ -413,8 +479,7 @@ def _branch_figure(args, figure, base, name, bounds, out, points, bifurcations) 
     title = f"{p.polarity} polarity, M0 = {p.m0_fraction:g}, Mn = {p.mason_number:g}, N = {p.n_links}"
     if name != "sperm_number":
         title = f"Sp = {p.sperm_number:g}, " + title
-    branch = Branch(name, 1, tuple(points), tuple(bifurcations), None)
-    plot_branch_figure(figure, [("continued branch", branch)], sweep, name, title)
+    plot_branch_figure(figure, branches, sweep, name, title)
     ran = len(sweep) - reused
     where = (
         f" ({len(sweep)} sweep runs of {args.sweep_periods} periods, {ran} run now, {reused} from {path})"

@@ -648,6 +648,22 @@ class Continuation(BifurcationLocator):
             reason,
         )
 
+    def for_other_branch(self, period_multiple: int) -> Continuation:
+        """This continuation's settings for a branch switched to (:meth:`switch_branch`, or
+        its resumption): on ``P``, with ``period_multiple``, sharing ``work``, its records of
+        tightening and loosening starting from this one's."""
+        settings = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        return Continuation(
+            **{
+                **settings,
+                "period_multiple": period_multiple,
+                "work": self.work,
+                "half_period": False,
+                "tightened": list(self.tightened),
+                "loosened": list(self.loosened),
+            }
+        )
+
     def switch_branch(self, bif: Bifurcation, amplitude: float = 1e-2) -> tuple[Continuation, BranchPoint]:
         """A first point on the branch that crosses at ``bif`` (its eigenvector: dense or Ritz).
 
@@ -663,19 +679,7 @@ class Continuation(BifurcationLocator):
             raise ContinuationError(
                 "branch switching needs a branch point or a period doubling with its eigenvector."
             )
-        multiple = self.period_multiple * (2 if bif.kind == "period_doubling" else 1)
-        settings = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
-        other = Continuation(
-            **{
-                **settings,
-                "period_multiple": multiple,
-                "work": self.work,
-                "half_period": False,
-                # its own records, from this one's history
-                "tightened": list(self.tightened),
-                "loosened": list(self.loosened),
-            }
-        )
+        other = self.for_other_branch(self.period_multiple * (2 if bif.kind == "period_doubling" else 1))
         v = np.real(bif.eigenvector)
         v = v / np.linalg.norm(v)
         row = np.concatenate([v, [0.0]])

@@ -31,6 +31,10 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
         mu[i, : min(k, p.multipliers.size)] = p.multipliers[:k]
     n = points[0].u.size if points else 0
     bif_u = np.array([b.u for b in bifurcations]).reshape(len(bifurcations), n)
+    # the critical eigenvector (real part, the direction branch switching takes); NaN if none
+    bif_v = np.array(
+        [np.full(n, np.nan) if b.eigenvector is None else np.real(b.eigenvector) for b in bifurcations]
+    ).reshape(len(bifurcations), n)
     ds = xr.Dataset(
         {
             "parameter": ("point", np.array([p.parameter for p in points])),
@@ -61,6 +65,7 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
             ),
             "bifurcation_index": ("bifurcation", np.array([b.index for b in bifurcations], dtype=np.int32)),
             "bifurcation_theta": (("bifurcation", "link"), bif_u),
+            "bifurcation_eigenvector": (("bifurcation", "link"), bif_v),
         },
         coords={"point": np.arange(len(points)), "link": np.arange(1, n + 1)},
     )
@@ -126,7 +131,17 @@ def load_branch(path, meta: dict | None = None):
             observable=float(ds["bifurcation_D"][j]),
             multiplier=complex(ds["bifurcation_multiplier_real"][j], ds["bifurcation_multiplier_imag"][j]),
             index=int(ds["bifurcation_index"][j]),
+            eigenvector=_eigenvector(ds, j),
         )
         for j in range(ds.sizes.get("bifurcation", 0))
     ]
     return points, bifurcations, stored
+
+
+def _eigenvector(ds, j: int) -> np.ndarray | None:
+    """The stored critical eigenvector of bifurcation ``j``; None where there is none (or the
+    file is from before it was stored)."""
+    if "bifurcation_eigenvector" not in ds:
+        return None
+    v = ds["bifurcation_eigenvector"].values[j]
+    return v.copy() if np.isfinite(v).all() else None
