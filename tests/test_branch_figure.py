@@ -118,6 +118,7 @@ def test_cli_continue_draws_the_branch_with_its_sweep_and_reuses_the_sweep(tmp_p
         (("--figure", "branch.gif"), "--figure branch.gif must end in one of .png, .pdf, .svg"),
         (("--figure", "b.png", "--sweep-points", "-1"), "--sweep-points"),
         (("--figure", "b.png", "--sweep-periods", "1"), "--sweep-periods"),
+        (("--max-spectral-radius", "-3"), "--max-spectral-radius"),
     ],
 )
 def test_cli_bad_figure_options_exit_2_with_one_line_before_any_work(tmp_path, extra, words):

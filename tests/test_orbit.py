@@ -381,6 +381,16 @@ def test_pitchfork_is_a_branch_point_and_switching_finds_the_other_branch():
     assert new.stable[1:].all() and not branch.stable[-1]  # supercritical: exchange of stability
 
 
+def test_a_branch_stops_where_its_spectral_radius_passes_the_bound():
+    """On x = 0 of x' = p x - x^3 the multiplier is exp(2 pi p): with the bound 2 the branch
+    stops at its first point past p = ln 2 / (2 pi) = 0.1103, and says why."""
+    cont = Continuation(Family(pitchfork, "p"), step=0.05, max_step=0.1, max_spectral_radius=2.0)
+    branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.3, +1), (-0.3, 0.3))
+    p = branch.parameter
+    assert np.log(2) / (2 * np.pi) < p[-1] <= np.log(2) / (2 * np.pi) + 0.1 and np.all(p[:-1] < 0.1104)
+    assert branch.stop_reason.startswith("spectral radius") and branch.stop_reason.endswith("the bound set")
+
+
 HENON_B = -0.3  # orientation-preserving Hénon map, so that it is the period map of an ODE
 HENON_LOG = np.real(scipy.linalg.logm(np.array([[0.0, 1.0], [HENON_B, 0.0]])))
 

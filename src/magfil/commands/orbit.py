@@ -49,6 +49,13 @@ def register(subparsers) -> None:
     cont.add_argument("--max-points", type=int, default=300, help="most points on the branch (default 300)")
     cont.add_argument("--no-progress", action="store_true", help="no progress bar")
     cont.add_argument(
+        "--max-spectral-radius",
+        type=float,
+        default=None,
+        help="stop a branch where its spectral radius passes this (default 100, where single "
+        "shooting loses accuracy; e.g. 5 to spend no time far along unstable branches)",
+    )
+    cont.add_argument(
         "--switch",
         action="store_true",
         help="also continue the branches born at its branch points and period doublings "
@@ -233,7 +240,7 @@ def _cmd_continue(args) -> int:
     from pathlib import Path
 
     from ..orbit.continuation import Continuation
-    from ..orbit.gait import find_orbit, gait_family
+    from ..orbit.gait import SYMBOLS, find_orbit, gait_family
     from ..orbit.newton import choose_method
     from ..orbit.storage import load_branch, require_same_run
     from ..validation import require_int, require_positive
@@ -258,6 +265,9 @@ def _cmd_continue(args) -> int:
     method = _method(args)
     tol = require_positive("--tol", args.tol)
     figure = _figure_path(args)
+    bound = {}
+    if args.max_spectral_radius is not None:
+        bound["max_spectral_radius"] = require_positive("--max-spectral-radius", args.max_spectral_radius)
     n_multipliers = 6
     meta = {
         "params": base.to_dict(),
@@ -290,9 +300,10 @@ def _cmd_continue(args) -> int:
         step=step,
         max_step=max(max_step, step),
         half_period=meta["half_period"],
+        **bound,
     )
     run = _BranchRun(args, name, (start, stop), max_points, n_multipliers, figure, base, out)
-    label = f"from {LABELS[name]} = {start:g}"
+    label = f"from {SYMBOLS[name]} = {start:g}"
     main = run.branch(label, out, meta, cont, lambda: cont.start(orbit.theta, start, stop - start))
     if args.switch:
         switchable = [b for b in main.bifurcations if b.kind in SWITCHABLE]
@@ -303,7 +314,7 @@ def _cmd_continue(args) -> int:
             meta_k = meta | {"period_multiple": multiple, "half_period": False, "switched_at": where}
             other = cont.for_other_branch(multiple) if path.exists() else None
             run.branch(
-                f"off the {bif.kind.replace('_', ' ')} at {LABELS[name]} = {bif.parameter:.6g}",
+                f"off the {bif.kind.replace('_', ' ')} at {SYMBOLS[name]} = {bif.parameter:.6g}",
                 path,
                 meta_k,
                 other,
@@ -314,7 +325,6 @@ def _cmd_continue(args) -> int:
     return 0
 
 
-LABELS = {"sperm_number": "Sp", "m0_fraction": "M0", "mason_number": "Mn"}
 SWITCHABLE = ("branch_point", "period_doubling")  # where --switch starts another branch
 SWITCH_AMPLITUDE = 1e-2  # distance of a switched branch's first point along the critical eigenvector
 
@@ -378,7 +388,12 @@ class _BranchRun:
 
         try:
             branch = cont.run(
-                first, (start, stop), max_points=self.max_points, on_point=on_point, previous=tuple(points), h=h
+                first,
+                (start, stop),
+                max_points=self.max_points,
+                on_point=on_point,
+                previous=tuple(points),
+                h=h,
             )
         except MagfilError:
             bar.close()
@@ -475,10 +490,10 @@ def _branch_figure(args, figure, base, name, bounds, out, branches) -> None:
             )
         finally:
             bar.close()
-    p = base
-    title = f"{p.polarity} polarity, M0 = {p.m0_fraction:g}, Mn = {p.mason_number:g}, N = {p.n_links}"
-    if name != "sperm_number":
-        title = f"Sp = {p.sperm_number:g}, " + title
+    from ..orbit.gait import SYMBOLS
+
+    fixed = [f"{symbol} = {getattr(base, key):g}" for key, symbol in SYMBOLS.items() if key != name]
+    title = f"{base.polarity} polarity, {', '.join(fixed)}, N = {base.n_links}"
     plot_branch_figure(figure, branches, sweep, name, title)
     ran = len(sweep) - reused
     where = (

@@ -17,7 +17,6 @@ from .style import use_agg
 # marker of each bifurcation kind (magfil.orbit.bifurcations)
 MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
 SWEEP_STYLE = {"up": ("^", "C2"), "down": ("v", "C3")}  # marker and colour of a sweep direction
-LABELS = {"sperm_number": "Sp", "m0_fraction": "M0", "mason_number": "Mn"}
 
 
 def stability_runs(stable) -> list[tuple[slice, bool]]:
@@ -71,7 +70,9 @@ def plot_branch_figure(path, branches, sweep=(), parameter: str = "sperm_number"
     plt = use_agg()
     fig, ax = plt.subplots(figsize=(6.0, 4.6), constrained_layout=True)
     draw_branches(ax, branches, sweep)
-    ax.set_xlabel(LABELS.get(parameter, parameter))
+    from ..orbit.gait import SYMBOLS
+
+    ax.set_xlabel(SYMBOLS.get(parameter, parameter))
     ax.set_ylabel("D per field period")
     if title:
         ax.set_title(title, fontsize=9)

@@ -619,7 +619,12 @@ class Continuation(BifurcationLocator):
                 break
             rho = float(np.max(np.abs(point.multipliers)))
             if rho > self.max_spectral_radius:
-                reason = f"spectral radius {rho:.3g} > {self.max_spectral_radius:g}: single shooting too inaccurate"
+                why = (
+                    "single shooting too inaccurate"
+                    if self.max_spectral_radius >= MAX_SPECTRAL_RADIUS
+                    else "the bound set"
+                )
+                reason = f"spectral radius {rho:.3g} > {self.max_spectral_radius:g}: {why}"
                 break
             try:
                 new, used = self.advance(point, h)

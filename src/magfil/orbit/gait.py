@@ -515,6 +515,7 @@ def mirror_multipliers(orbit: OrbitResult, count: int = N_MULTIPLIERS) -> np.nda
 
 
 CONTINUABLE = ("sperm_number", "m0_fraction", "mason_number")
+SYMBOLS = {"sperm_number": "Sp", "m0_fraction": "M0", "mason_number": "Mn"}  # of CONTINUABLE, for labels
 
 
 def gait_family(
