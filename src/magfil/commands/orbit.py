@@ -466,6 +466,7 @@ def _branch_figure(args, figure, base, name, bounds, out, branches) -> None:
     from tqdm import tqdm
 
     from ..figures.branches import plot_branch_figure
+    from ..orbit.gait import SYMBOLS
     from ..orbit.hysteresis import load_sweep, save_sweep, sweep_up_down
 
     values = [float(v) for v in np.linspace(*bounds, args.sweep_points)] if args.sweep_points else []
@@ -490,8 +491,6 @@ def _branch_figure(args, figure, base, name, bounds, out, branches) -> None:
             )
         finally:
             bar.close()
-    from ..orbit.gait import SYMBOLS
-
     fixed = [f"{symbol} = {getattr(base, key):g}" for key, symbol in SYMBOLS.items() if key != name]
     title = f"{base.polarity} polarity, {', '.join(fixed)}, N = {base.n_links}"
     plot_branch_figure(figure, branches, sweep, name, title)
