@@ -391,6 +391,36 @@ def test_a_branch_stops_where_its_spectral_radius_passes_the_bound():
     assert branch.stop_reason.startswith("spectral radius") and branch.stop_reason.endswith("the bound set")
 
 
+def relaxation_on_unit_interval(p: float) -> PeriodicSystem:
+    """x' = p - x beside a forced y' = -y + cos t, defined for 0 <= p <= 1 only (as M0): the
+    period map is P(x) = p + (x - p) exp(-2 pi), so dP/dp = 1 - exp(-2 pi)."""
+    if not 0.0 <= p <= 1.0:
+        raise InputError(f"p must lie in [0, 1], got {p}.")
+
+    def rhs(t, y):
+        return np.array([p - y[0], -y[1] + np.cos(t)])
+
+    def jac(t, y):
+        return np.array([[-1.0, 0.0], [0.0, -1.0]])
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+@pytest.mark.parametrize("p", [0.0, 0.5, 1.0])
+def test_the_parameter_derivative_is_one_sided_at_the_ends_of_the_parameter_range(p):
+    """At p = 0 and p = 1 the other side is no parameter: F_p by a one-sided difference, for
+    dense and matrix-free. The map is linear in p, so what is left is the integration's error
+    over the step dp = 1e-5: ~6e-11 / dp inside a one-sided difference (its O(tol / dp)),
+    and less in the central one, whose two runs are alike."""
+    for method in ("dense", "krylov"):
+        cont = Continuation(Family(relaxation_on_unit_interval, "p"), method=method, options=TIGHT)
+        lin = cont.linearise(np.array([p, 0.5]), p)
+        central = 0 < p < 1 and method == "dense"
+        assert lin.Fp == pytest.approx([1 - np.exp(-2 * np.pi), 0.0], abs=1e-7 if central else 2e-5)
+    branch = cont.run(cont.start(np.array([p, 0.5]), p, +1 if p < 1 else -1), (0.0, 1.0), max_points=5)
+    assert len(branch.points) == 5 and np.allclose([q.u[0] for q in branch.points], branch.parameter, atol=1e-7)
+
+
 HENON_B = -0.3  # orientation-preserving Hénon map, so that it is the period map of an ODE
 HENON_LOG = np.real(scipy.linalg.logm(np.array([[0.0, 1.0], [HENON_B, 0.0]])))
 
@@ -527,6 +557,16 @@ def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
     assert out.returncode == 0 and "(2 resumed)" in out.stdout, out.stderr
     with xr.open_dataset(krylov, engine="h5netcdf") as ds:
         assert json.loads(ds.attrs["half_period"]) is True and ds.sizes["point"] == 3
+
+
+def test_cli_continue_starts_at_m0_zero(tmp_path):
+    """M0 = 0 is the end of the moment fraction's range: the branch starts there (its F_p
+    one-sided), where it used to fail at once with "no periodic orbit converged"."""
+    path = tmp_path / "m0.nc"
+    out = cli("continue", "--sp", "3", "--m0", "0:0.05", "--polarity", "opposite", "--links", "6",
+              "--out", str(path), "--max-points", "3", "--no-progress")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "from M0 = 0: 3 points (0 resumed), 3 stable, m0_fraction from 0 to" in out.stdout
 
 
 def test_state_layout_helpers_are_used():

@@ -328,11 +328,26 @@ class Continuation(BifurcationLocator):
         else:
             Pu, M = pmap(u), None
         dp = PARAM_FD * max(1.0, abs(p))
-        if fd and not central:  # forward: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two
-            Fp = (self._pmap(p + dp)(u) - Pu) / dp
+        ahead, behind = self._shifted_map(p + dp), self._shifted_map(p - dp)
+        # One-sided where the other side is not a parameter (M0 = 0, M0 = 1); forward with
+        # difference products: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two.
+        if ahead is not None and behind is not None and not (fd and not central):
+            Fp = (ahead(u) - behind(u)) / (2 * dp)
+        elif ahead is None and behind is None:
+            raise ValueError(f"{self.family.name} = {p:g} has no neighbour on either side to difference.")
         else:
-            Fp = (self._pmap(p + dp)(u) - self._pmap(p - dp)(u)) / (2 * dp)
+            # against a plain P(u), run as its neighbour is (the dense monodromy's is another run)
+            base = Pu if M is None else self._pmap(p)(u)
+            Fp = (ahead(u) - base) / dp if ahead is not None else (base - behind(u)) / dp
         return _Linear(u, p, Pu - u, Fp, pmap, M, jvp="fd" if fd else "variational")
+
+    def _shifted_map(self, p: float) -> PeriodMap | None:
+        """The period map at ``p``, or ``None`` where ``p`` is outside the family's parameters
+        (e.g. a moment fraction below 0): its difference is then taken on the other side."""
+        try:
+            return self._pmap(p)
+        except ValueError:  # InputError is one
+            return None
 
     def tangent(self, lin: _Linear, previous) -> np.ndarray:
         """Unit null vector of ``[F_u F_p]``, oriented along ``previous (n + 1,)``."""
