@@ -294,3 +294,66 @@ def test_a_loosening_that_meets_the_noise_is_redone_and_the_next_waits_twice_as_
     tries = [next(i for i, p in enumerate(branch.points) if p.parameter > q) for q, _ in cont.loosened]
     waits = np.diff([first, *tries])  # points at the tight integration before each try
     assert LOOSEN_WAIT_MAX == 4 and list(waits) == [5, 10, 20, 20, 20]
+
+
+def _point_with(multipliers, previous=None, step: float = 1.0):
+    from magfil.orbit.continuation import BranchPoint
+
+    mu = np.asarray(multipliers, dtype=complex)
+    before = None if previous is None else np.asarray(previous, dtype=complex)
+    return BranchPoint(0.0, np.zeros(1), np.ones(2), mu, 0.0, 1, step, previous_multipliers=before)
+
+
+def test_a_multiplier_beyond_two_is_measured_from_its_trend_and_one_near_the_unit_circle_is_not():
+    """The step's multiplier test: a change relative beyond 1 (5 % allowed), except for a
+    multiplier of modulus >= 2, which is measured from its extrapolated trend."""
+    from magfil.orbit.continuation import MAX_MULTIPLIER_CHANGE, _multiplier_jump
+
+    # growing by 30 % a step, as an unstable gait's multiplier does: 10 -> 13 -> 16.5 is on trend
+    point = _point_with([13.0, 0.2], previous=[10.0, 0.2])
+    assert _multiplier_jump(point, _point_with([16.5, 0.2]), 1.0) == pytest.approx(0.5 / 13)
+    assert _multiplier_jump(point, _point_with([18.0, 0.2]), 1.0) > MAX_MULTIPLIER_CHANGE  # off it
+    # a half step: half the trend (16.5 would then be far off it)
+    assert _multiplier_jump(point, _point_with([14.5, 0.2]), 0.5) == pytest.approx(0.0)
+    assert _multiplier_jump(point, _point_with([16.5, 0.2]), 0.5) > MAX_MULTIPLIER_CHANGE
+    # without the point before (a branch's first step, or one resumed from a file): plainly
+    alone = _point_with([13.0, 0.2])
+    assert _multiplier_jump(alone, _point_with([16.5, 0.2]), 1.0) == pytest.approx(3.5 / 13)
+    # near the unit circle the plain test holds, trend or not: the two branches of a pitchfork
+    # near its fold have multipliers 1 -+ delta, and a trend would let the corrector jump
+    near = _point_with([0.99, 0.2], previous=[0.9, 0.2])
+    assert _multiplier_jump(near, _point_with([1.08, 0.2]), 1.0) == pytest.approx(0.09)
+    # the second multiplier is compared too
+    assert _multiplier_jump(point, _point_with([16.5, 0.3]), 1.0) == pytest.approx(0.1)
+
+
+def exponential(p: float) -> PeriodicSystem:
+    """x' = p x beside a forced y' = -y + cos t: the orbit x = 0 has the multiplier exp(2 pi p)."""
+
+    def rhs(t, y):
+        return np.array([p * y[0], -y[1] + np.cos(t)])
+
+    def jac(t, y):
+        return np.array([[p, 0.0], [0.0, -1.0]])
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def test_an_exponentially_growing_multiplier_is_followed_in_few_steps(monkeypatch):
+    """From mu = exp(2 pi 0.12) = 2.1 to the spectral radius 100 a 5 % step needs more than
+    ln(47) / ln(1.05) = 79 points; measured from its trend, far fewer. The multipliers stay
+    exact (exp(2 pi p)) either way."""
+    import magfil.orbit.continuation as continuation
+
+    counts = {}
+    for kind, trend_from in (("trend", continuation.TREND_FROM), ("plain", np.inf)):
+        monkeypatch.setattr(continuation, "TREND_FROM", trend_from)
+        cont = Continuation(
+            Family(exponential, "p"), step=0.01, max_step=0.5, options=SolverOptions(rtol=1e-10, atol=1e-10)
+        )
+        branch = cont.run(cont.start(np.array([0.0, 0.5]), 0.12, +1), (0.0, 2.0), max_points=300)
+        assert branch.stop_reason.startswith("spectral radius")
+        mu = np.array([p.multipliers[0].real for p in branch.points])
+        assert np.allclose(mu, np.exp(2 * np.pi * branch.parameter), rtol=1e-6)
+        counts[kind] = len(branch.points)
+    assert counts["plain"] > 79 and counts["trend"] <= 30, counts

@@ -61,6 +61,11 @@ LOOSEN_AFTER = 20
 LOOSEN_WAIT_MAX = 4
 MAX_MULTIPLIER_CHANGE = 0.05  # largest change of a leading multiplier over one step (relative beyond 1)
 LEADING = 2  # multipliers compared by that test
+# A leading multiplier of at least this modulus is compared with its trend instead, where the
+# point has one (the linear extrapolation from the two points before): no bifurcation involves
+# it (they need |mu| = 1), and on an unstable gait it grows exponentially along the branch
+# (N = 20, past the pitchfork: x70 per unit Sp), which a 5 % step would follow in ~100 points.
+TREND_FROM = 2.0
 # Newton-Picard corrector (matrix-free, difference products): multipliers of at least this
 # modulus at the previous point span the subspace that is solved exactly; on the rest
 # M ~ 0, which a strongly damped filament's monodromy nearly is
@@ -121,6 +126,8 @@ class BranchPoint:
     # "newton" (bordered Newton, dense or GMRES) or "newton-picard" (chords, linear rate)
     corrector: str = "newton"
     rtol: float = float("nan")  # the integration's rtol it was corrected at (Continuation.tightened)
+    # the multipliers of the point before it on the branch (their trend; not stored on disk)
+    previous_multipliers: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def stable(self) -> bool:
@@ -257,6 +264,21 @@ class _Linear:
             mu = mu**2
         order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]
         return mu[order], vec[:, order]
+
+
+def _multiplier_jump(point: BranchPoint, new: BranchPoint, h: float) -> float:
+    """The largest change of the ``LEADING`` multipliers from ``point`` to ``new`` (a step
+    ``h``), relative beyond 1; one of modulus ``TREND_FROM`` or more is measured from its
+    trend (``point``'s change over its own step, scaled to ``h``) where ``point`` has one."""
+    lead = min(LEADING, new.multipliers.size, point.multipliers.size)
+    old, now = point.multipliers[:lead], new.multipliers[:lead]
+    scale = np.maximum(1.0, np.abs(old))
+    jump = np.abs(now - old) / scale
+    before = point.previous_multipliers
+    if before is not None and before.size >= lead and point.step != 0.0:
+        trend = old + (old - before[:lead]) * (h / point.step)
+        jump = np.where(np.abs(old) >= TREND_FROM, np.minimum(jump, np.abs(now - trend) / scale), jump)
+    return float(np.max(jump)) if lead else 0.0
 
 
 @dataclass
@@ -558,12 +580,14 @@ class Continuation(BifurcationLocator):
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
                     if self._tighten(float(np.max(np.abs(lin.F))), float(Xn[-1])):
                         continue  # the same step, at the tighter integration
-                    new = replace(self._point(Xn, lin, tau, it, h), corrector=corrector)
+                    new = replace(
+                        self._point(Xn, lin, tau, it, h),
+                        corrector=corrector,
+                        previous_multipliers=point.multipliers,
+                    )
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
                     # both tests above; the leading multipliers still tell them apart.
-                    lead = min(LEADING, new.multipliers.size, point.multipliers.size)
-                    old = point.multipliers[:lead]
-                    jump = np.max(np.abs(new.multipliers[:lead] - old) / np.maximum(1.0, np.abs(old)))
+                    jump = _multiplier_jump(point, new, h)
                     same_kind = self._invariant(new) == self._invariant(point)
                     if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
                         self._calm, self._trying = self._calm + 1, False
