@@ -4,10 +4,13 @@ Examples::
 
     magfil orbit --sp 3 --m0 0.05 --polarity opposite --links 20 --json
     magfil continue --m0 0.05 --polarity opposite --sp 1:6 --links 10 --out branch.nc
+    magfil continue --m0 0.05 --polarity opposite --sp 1:6 --switch --figure branch.png
 
 ``continue`` continues in the one parameter given as a range ``start:stop`` (``--sp``,
 ``--m0`` or ``--mn``) and rewrites ``--out`` after every point; run the same command again
-to resume an interrupted branch from its last point.
+to resume an interrupted branch from its last point. ``--switch`` also continues the
+branches born at its branch points and period doublings (``NAME_switch1.nc``, ...);
+``--figure`` draws them with an up-and-down time-stepping sweep (``NAME_sweep.json``).
 """
 
 from __future__ import annotations
