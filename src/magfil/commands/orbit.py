@@ -307,7 +307,7 @@ def _cmd_continue(args) -> int:
     )
     run = _BranchRun(args, name, (start, stop), max_points, n_multipliers, figure, base, out)
     label = f"from {SYMBOLS[name]} = {start:g}"
-    main = run.branch(label, out, meta, cont, lambda: cont.start(orbit.theta, start, stop - start))
+    main = run.branch(label, out, meta, cont, lambda: (cont, cont.start(orbit.theta, start, stop - start)))
     if args.switch:
         switchable = [b for b in main.bifurcations if b.kind in SWITCHABLE]
         for k, bif in enumerate(switchable, start=1):
@@ -354,8 +354,8 @@ class _BranchRun:
         self.drawn = []  # (label, Branch) of every branch so far
 
     def branch(self, label, out, meta, cont, first_point):
-        """Continue (or resume, if ``out`` exists) one branch; ``first_point()`` gives
-        ``(continuation, first point)`` or, for the main branch, the first point."""
+        """Continue (or resume, if ``out`` exists) one branch with ``cont``; a new one starts
+        from ``first_point()``, which gives ``(continuation, first point)``."""
         import numpy as np
         from tqdm import tqdm
 
@@ -371,8 +371,7 @@ class _BranchRun:
             first = points[-1]
             h = first.step if first.step else cont.step
         else:
-            made = first_point()
-            cont, first = made if isinstance(made, tuple) else (cont, made)
+            cont, first = first_point()
             h = None
         if points and np.isfinite(points[-1].rtol):  # resumed at the integration it had reached
             cont.options = cont.options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)

@@ -67,11 +67,11 @@ def draw_branches(ax, branches, sweep=(), colours=None) -> None:
 
 def plot_branch_figure(path, branches, sweep=(), parameter: str = "sperm_number", title: str = "") -> Path:
     """Write the figure of :func:`draw_branches` to ``path`` (PNG, PDF, SVG by its suffix)."""
+    from ..orbit.gait import SYMBOLS
+
     plt = use_agg()
     fig, ax = plt.subplots(figsize=(6.0, 4.6), constrained_layout=True)
     draw_branches(ax, branches, sweep)
-    from ..orbit.gait import SYMBOLS
-
     ax.set_xlabel(SYMBOLS.get(parameter, parameter))
     ax.set_ylabel("D per field period")
     if title:

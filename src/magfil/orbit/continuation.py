@@ -350,10 +350,11 @@ class Continuation(BifurcationLocator):
         else:
             Pu, M = pmap(u), None
         dp = PARAM_FD * max(1.0, abs(p))
-        ahead, behind = self._shifted_map(p + dp), self._shifted_map(p - dp)
         # One-sided where the other side is not a parameter (M0 = 0, M0 = 1); forward with
         # difference products: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two.
-        if ahead is not None and behind is not None and not (fd and not central):
+        ahead = self._shifted_map(p + dp)
+        behind = self._shifted_map(p - dp) if ahead is None or not (fd and not central) else None
+        if ahead is not None and behind is not None:
             Fp = (ahead(u) - behind(u)) / (2 * dp)
         elif ahead is None and behind is None:
             raise ValueError(f"{self.family.name} = {p:g} has no neighbour on either side to difference.")
