@@ -830,7 +830,8 @@ def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_p
         p.residual = r
     assert noise_note(points[:1], 1e-8, 1e-11) is None
     note = noise_note(points, 1e-8, 1e-11)
-    assert note.startswith("note: 2 points") and "3.0e-08" in note and "--rtol (now 1e-11)" in note
+    assert note.startswith("note: 2 points were") and "3.0e-08" in note and "--rtol (now 1e-11)" in note
+    assert noise_note(points[:2], 1e-8, 1e-11).startswith("note: 1 point was accepted")
 
 
 def test_find_orbit_tightens_the_integration_where_newton_stalls_at_its_noise():

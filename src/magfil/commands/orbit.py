@@ -232,7 +232,8 @@ def noise_note(points, tol: float, rtol: float) -> str | None:
     if not noisy:
         return None
     return (
-        f"note: {len(noisy)} points were accepted at residuals up to {max(noisy):.1e}, above "
+        f"note: {len(noisy)} {'point was' if len(noisy) == 1 else 'points were'} accepted at "
+        f"residuals up to {max(noisy):.1e}, above "
         f"--tol {tol:g}: there the period map's integration noise is as large as the residual "
         f"asked for, and a fold or branch point found there may be noise; rerun that stretch "
         f"with a tighter --rtol (now {rtol:g})."
@@ -376,7 +377,14 @@ class _BranchRun:
         if points and np.isfinite(points[-1].rtol):  # resumed at the integration it had reached
             cont.options = cont.options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)
         records = len(cont.tightened), len(cont.loosened)  # a switched branch's start with the main's
-        bar = tqdm(total=abs(stop - start), unit=name, disable=args.no_progress, leave=False)
+        # the bar's fill is the distance covered in the parameter; its text the point reached
+        # (a rate in seconds per unit of Sp would read as noise)
+        bar = tqdm(
+            total=abs(stop - start),
+            disable=args.no_progress,
+            leave=False,
+            bar_format="{l_bar}{bar}| {postfix} [{elapsed}]",
+        )
 
         def on_point(point, found) -> None:
             if not (points and point is points[-1]):
@@ -384,7 +392,7 @@ class _BranchRun:
             bifurcations.extend(found)
             save_branch(out, points, bifurcations, meta, self.n_multipliers)
             bar.n = min(abs(point.parameter - start), abs(stop - start))
-            bar.refresh()
+            bar.set_postfix_str(f"{name} = {point.parameter:.6g}, {len(points)} points")
             for b in found:
                 bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
 

@@ -18,7 +18,9 @@ if TYPE_CHECKING:
     from .continuation import Bifurcation, BranchPoint  # noqa: F401 (annotations)
 
 LOCATE_MAXITER = 30  # Illinois steps to locate a bifurcation
-LOCATE_TOL = 1e-5  # ... until the bracket in the parameter is this narrow
+# ... until the bracket is this narrow: in the parameter, or for a fold in the arclength
+# (along which a fold's parameter is quadratic but its critical multiplier linear)
+LOCATE_TOL = 1e-5
 
 
 class BifurcationLocator:
@@ -56,14 +58,16 @@ class BifurcationLocator:
     def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
         """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
 
-        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``. The
+        bifurcation reported is the corrected point whose test function is nearest zero (not
+        merely the last: Illinois may end on the bracket's worse side).
         """
         from .continuation import Bifurcation  # the module that imports this one
 
         Xa = np.concatenate([a.u, [a.parameter]])
         lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
         f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
-        best, lin_best = b, None
+        best, lin_best, f_best = b, None, np.inf
         side = 0
         for _ in range(LOCATE_MAXITER):
             if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
@@ -75,8 +79,9 @@ class BifurcationLocator:
             X, lin, it = out
             tau = self.tangent(lin, a.tangent)
             point = self._point(X, lin, tau, it, s)
-            best, lin_best = point, lin
             f = self.test_function(kind, point)
+            if abs(f) < f_best or not np.isfinite(f_best):  # a finite f before any NaN
+                best, lin_best, f_best = point, lin, abs(f)
             if np.sign(f) == np.sign(f_lo):
                 lo, f_lo = s, f
                 if side == -1:
@@ -87,7 +92,7 @@ class BifurcationLocator:
                 if side == 1:
                     f_lo *= 0.5
                 side = 1
-            width = abs(hi - lo) * max(abs(a.tangent[-1]), 1e-3)
+            width = abs(hi - lo) * (1.0 if kind == "fold" else max(abs(a.tangent[-1]), 1e-3))
             if abs(f) < 1e-9 or width < LOCATE_TOL:
                 break
         multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
