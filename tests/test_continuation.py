@@ -36,8 +36,9 @@ def system(p: float) -> PeriodicSystem:
     return PeriodicSystem(rhs, jac, 2)
 
 
-def bend_branch(family=system, size: int = 2):
-    """The matrix-free continuation of ``family``'s branch from ``p = -0.5`` to ``0.5``."""
+def bend_branch(family=system, size: int = 2, with_continuation: bool = False):
+    """The matrix-free continuation of ``family``'s branch from ``p = -0.5`` to ``0.5``
+    (and the :class:`Continuation`, if ``with_continuation``)."""
     cont = Continuation(
         Family(family, "p"),
         options=SolverOptions(rtol=1e-10, atol=1e-10),
@@ -48,7 +49,8 @@ def bend_branch(family=system, size: int = 2):
     )
     p0 = -0.5
     g0 = np.sqrt(p0**2 + EPS**2)
-    return cont.run(cont.start(np.full(size, g0), p0, +1), (p0, 0.5), max_points=100)
+    branch = cont.run(cont.start(np.full(size, g0), p0, +1), (p0, 0.5), max_points=100)
+    return (branch, cont) if with_continuation else branch
 
 
 def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
@@ -59,6 +61,87 @@ def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
     assert err <= 1e-8
     # it went through the bend, not around it: points on both sides close to p = 0
     assert np.min(np.abs(branch.parameter)) <= 0.02
+
+
+def _bend_curvature(p):
+    """Curvature (radians per unit arclength) and speed ``ds/dp`` of the bend's branch
+    ``X(p) = (g, g + 0.05, p)`` (y's orbit at t = 0 is ``g + 0.05``): in the plane of
+    ``(1, 1, 0) / sqrt 2`` and ``p`` it is the graph ``q = sqrt(2) g(p)``."""
+    g = np.sqrt(p**2 + EPS**2)
+    q1, q2 = np.sqrt(2) * p / g, np.sqrt(2) * EPS**2 / g**3
+    return q2 / (1 + q1**2) ** 1.5, np.sqrt(1 + q1**2)
+
+
+def test_the_curvature_the_step_control_measures_is_the_branchs():
+    """Each point's curvature (its step's turn over the distance between where the two
+    tangents sit) against the hyperbola's. The turn between consecutive secants is the
+    turn between the mean directions of two steps, i.e. the curvature averaged with a
+    triangular weight over both steps (peak at the middle point), over half their summed
+    length; where the tangent before is a true one (the step control takes it once in the
+    bend), the weight falls linearly over the last step only, over half its length."""
+    branch = bend_branch()
+    grid = np.linspace(-0.6, 0.6, 400_001)
+    kappa, speed = _bend_curvature(grid)
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(grid))])
+    ds = np.gradient(s)
+    at = lambda p: np.interp(p, grid, s)  # noqa: E731 (arclength at p)
+
+    def mean(weight):  # of the curvature over the arclength, with a weight of s
+        w = weight(s)
+        return np.sum(kappa * w * ds) / np.sum(w * ds)
+
+    p = branch.parameter
+    both_secants = 0
+    for k in range(2, len(p)):
+        a, m, c = at(p[k - 2]), at(p[k - 1]), at(p[k])
+        triangle = np.clip(np.where(s <= m, (s - a) / (m - a), (c - s) / (c - m)), 0.0, None)
+        falling = np.where((s >= m) & (s <= c), (c - s) / (c - m), 0.0)
+        expected = {"secants": mean(lambda _: triangle), "true before": mean(lambda _: falling)}
+        measured = np.radians(branch.points[k].curvature)
+        close = [key for key, value in expected.items() if abs(measured - value) <= 0.02 * value + 1e-6]
+        assert close, (p[k], measured, expected)
+        both_secants += "secants" in close
+    assert both_secants >= len(p) - 4
+
+
+def test_the_next_step_is_cut_to_turn_by_the_target_at_the_measured_curvature():
+    """``next_step`` after an easy correction grows the step 1.5x, then caps it where it
+    would turn by more than TURN_TARGET_DEGREES (5) at the point's curvature: for true
+    tangents over the step itself, for secants over half of it plus the half step the point's
+    own secant lags. A curvature that grew is extrapolated (at most 2x), and a step is at
+    most halved by it."""
+    from magfil.orbit.continuation import TURN_TARGET_DEGREES, BranchPoint
+
+    assert TURN_TARGET_DEGREES == 5.0
+
+    def after(method, curvature, previous=float("nan"), step=0.2):
+        cont = Continuation(Family(system, "p"), method=method, step=0.05, max_step=1.0)
+        point = BranchPoint(0.0, np.zeros(2), np.ones(3) / np.sqrt(3), np.array([0.5 + 0j]), 0.0, 1,
+                            step, curvature=curvature, previous_curvature=previous)  # fmt: skip
+        return cont.next_step(point, step)
+
+    assert after("dense", float("nan")) == pytest.approx(0.3)  # no curvature known: grown
+    assert after("dense", 10.0) == pytest.approx(0.3)  # 5 / 10 = 0.5 allows it
+    assert after("dense", 20.0) == pytest.approx(0.25)  # 5 / 20
+    assert after("dense", 20.0, previous=16.0) == pytest.approx(0.2)  # 5 / (20 * 1.25)
+    assert after("dense", 10.0, previous=2.0) == pytest.approx(0.25)  # growth 5x taken as 2x
+    assert after("dense", 100.0) == pytest.approx(0.1)  # 5 / 100 = 0.05, but halved at most
+    # secants: (5 / 25 - 0.2 / 2) / 0.5 = 0.2
+    assert after("krylov", 25.0) == pytest.approx(0.2)
+
+
+def test_the_curvature_cap_spares_rejected_steps_in_the_bend(monkeypatch):
+    """Without the cap the step control learns of the bend only from steps it throws away
+    (turned by more than 10 degrees); with it, from the curvature of those it kept."""
+    import magfil.orbit.continuation as continuation
+
+    rejected = {}
+    for cap in (continuation.TURN_TARGET_DEGREES, np.inf):
+        monkeypatch.setattr(continuation, "TURN_TARGET_DEGREES", cap)
+        branch, cont = bend_branch(with_continuation=True)
+        assert branch.stop_reason == "left the parameter bounds"
+        rejected[cap] = cont.rejected
+    assert 2 * rejected[5.0] <= rejected[np.inf], rejected
 
 
 # ---------------------------------------------------------------- the Newton-Picard corrector

@@ -5,7 +5,7 @@ Split from :mod:`~magfil.orbit.continuation` (whose docstring gives the test fun
 :class:`~magfil.orbit.continuation.Continuation` that compares consecutive points
 (``detect``), evaluates a test function (``test_function``) and locates its zero on the
 secant's arclength (``locate``, Illinois). It uses the continuation's ``correct``,
-``tangent``, ``_point`` and ``n_multipliers``.
+``linearise``, ``tangent``, ``_point``, ``_secant`` and ``n_multipliers``.
 """
 
 from __future__ import annotations
@@ -55,29 +55,47 @@ class BifurcationLocator:
         nearest = real[np.argmin(np.abs(real - target))]
         return float(nearest - target) if target > 0 else float(-(nearest - target))
 
-    def locate(self, kind: str, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation:
+    def locate(
+        self, kind: str, a: BranchPoint, b: BranchPoint, index: int, before: BranchPoint | None = None
+    ) -> Bifurcation:
         """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
 
         Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``. The
         bifurcation reported is the corrected point whose test function is nearest zero (not
         merely the last: Illinois may end on the bracket's worse side).
+
+        A fold flagged by secant tangents (matrix-free continuation) is bracketed with the
+        true tangents at ``a`` and ``b`` instead: a secant is the direction of the step
+        before its point, so it turns up to a step late, and the fold may lie between
+        ``before`` (the point before ``a``) and ``a`` - where it is then located.
         """
         from .continuation import Bifurcation  # the module that imports this one
 
         Xa = np.concatenate([a.u, [a.parameter]])
-        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ a.tangent)
+        direction = a.tangent
         f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
+        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ direction)
+        if kind == "fold" and self._secant(b):
+            direction = self._true_tangent(a)
+            f_lo, f_hi = float(direction[-1]), float(self._true_tangent(b)[-1])
+            hi = float((np.concatenate([b.u, [b.parameter]]) - Xa) @ direction)
+            if np.sign(f_lo) == np.sign(f_hi) and before is not None:
+                f_before = float(self._true_tangent(before)[-1])
+                if np.sign(f_before) != np.sign(f_lo):  # behind a: the bracket [before, a]
+                    Xb = np.concatenate([before.u, [before.parameter]])
+                    lo, hi, f_lo, f_hi = float((Xb - Xa) @ direction), 0.0, f_before, f_lo
+                    index -= 1
         best, lin_best, f_best = b, None, np.inf
         side = 0
         for _ in range(LOCATE_MAXITER):
             if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
                 break
             s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-            out = self.correct(Xa + s * a.tangent, a.tangent)
+            out = self.correct(Xa + s * direction, direction)
             if out is None:
                 break
             X, lin, it = out
-            tau = self.tangent(lin, a.tangent)
+            tau = self.tangent(lin, direction)
             point = self._point(X, lin, tau, it, s)
             f = self.test_function(kind, point)
             if abs(f) < f_best or not np.isfinite(f_best):  # a finite f before any NaN
@@ -92,11 +110,20 @@ class BifurcationLocator:
                 if side == 1:
                     f_lo *= 0.5
                 side = 1
-            width = abs(hi - lo) * (1.0 if kind == "fold" else max(abs(a.tangent[-1]), 1e-3))
+            width = abs(hi - lo) * (1.0 if kind == "fold" else max(abs(direction[-1]), 1e-3))
             if abs(f) < 1e-9 or width < LOCATE_TOL:
                 break
         multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
         return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
+
+
+    def _true_tangent(self, point: BranchPoint) -> np.ndarray:
+        """``point``'s tangent: its own, or where that is a secant, the null vector of the
+        linearisation there (one bordered solve)."""
+        if not self._secant(point):
+            return point.tangent
+        lin = self.linearise(point.u, point.parameter, central=True)
+        return self.tangent(lin, point.tangent)
 
 
 def _crossings(mu) -> dict[str, int]:

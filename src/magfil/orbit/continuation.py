@@ -48,6 +48,11 @@ PARAM_FD = 1e-5  # relative step of the central difference F_p
 DIVERGENCE = 0.9  # a corrector step must shrink the residual at least by this factor
 NOISE_FACTOR = 100.0  # residuals below NOISE_FACTOR * tol are near the integration noise
 MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
+# The next step is cut so that it would turn by at most this at the branch's curvature
+# (degrees per unit arclength, from the last step's turn, extrapolated where it grows): a
+# step that turns by more than MAX_TURN_DEGREES is found out only after its corrector has
+# run (at N = 100, Sp = 3.4, such a rejected step cost ~60 periods, six accepted points).
+TURN_TARGET_DEGREES = 0.5 * MAX_TURN_DEGREES
 MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # Single shooting amplifies the integration error by the largest multiplier: beyond this the
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
@@ -128,6 +133,12 @@ class BranchPoint:
     rtol: float = float("nan")  # the integration's rtol it was corrected at (Continuation.tightened)
     # the multipliers of the point before it on the branch (their trend; not stored on disk)
     previous_multipliers: np.ndarray | None = field(default=None, repr=False, compare=False)
+    # the branch's curvature over the step that reached it (degrees per unit arclength: the
+    # turn from the tangent before, over the distance between where the two tangents sit -
+    # a secant's half a step behind its point), and the point's before it; NaN at a branch's
+    # first point and on disk
+    curvature: float = field(default=float("nan"), compare=False)
+    previous_curvature: float = field(default=float("nan"), repr=False, compare=False)
 
     @property
     def stable(self) -> bool:
@@ -314,6 +325,9 @@ class Continuation(BifurcationLocator):
     loosen_after: int | None = LOOSEN_AFTER
     loosest_rtol: float | None = None
     loosened: list = field(default_factory=list)
+    # corrected steps thrown away (turned too far, moved too far, multipliers jumped, or the
+    # invariant changed) and retried shorter: work the step control failed to foresee
+    rejected: int = field(default=0, init=False)
     _calm: int = field(default=0, init=False, repr=False)  # points in a row since the last change
     _wait: int = field(default=0, init=False, repr=False)  # points to wait before loosening
     _trying: bool = field(default=False, init=False, repr=False)  # the current step is a loosening's
@@ -577,6 +591,8 @@ class Continuation(BifurcationLocator):
                 # A sharp turn or a long correction means the corrector may have jumped to
                 # another branch (near a fold the branches come close): take a shorter step.
                 turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
+                lag = 0.0 if refreshed or not self._secant(point) else 0.5 * abs(point.step)
+                distance = abs(h) + lag - (0.5 * abs(h) if lin.jvp == "fd" else 0.0)
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
                     if self._tighten(float(np.max(np.abs(lin.F))), float(Xn[-1])):
@@ -585,6 +601,8 @@ class Continuation(BifurcationLocator):
                         self._point(Xn, lin, tau, it, h),
                         corrector=corrector,
                         previous_multipliers=point.multipliers,
+                        curvature=float(turn) / distance,
+                        previous_curvature=point.curvature,
                     )
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
                     # both tests above; the leading multipliers still tell them apart.
@@ -593,6 +611,7 @@ class Continuation(BifurcationLocator):
                     if (jump <= MAX_MULTIPLIER_CHANGE and same_kind) or abs(h) <= 4 * self.min_step:
                         self._calm, self._trying = self._calm + 1, False
                         return new, h
+                self.rejected += 1
             h *= 0.5
         # A collapsed step may be the period map's noise (correctors that neither converge
         # nor stall): before giving up, the same step at a tighter integration.
@@ -629,6 +648,16 @@ class Continuation(BifurcationLocator):
             h *= STEP_GROW
         elif point.iterations >= hard:
             h *= 0.5
+        kappa = point.curvature
+        if kappa > 0.0:  # NaN (not known) compares False
+            if point.previous_curvature > 0.0:  # a tightening bend tightens on (at most 2x)
+                kappa *= float(np.clip(kappa / point.previous_curvature, 1.0, 2.0))
+            # the next turn spans this point's tangent lag and the next step (half of it for
+            # the next point's secant)
+            secant = self._secant(point)
+            lag = 0.5 * abs(point.step) if secant else 0.0
+            longest = (TURN_TARGET_DEGREES / kappa - lag) / (0.5 if secant else 1.0)
+            h = min(h, max(longest, 0.5 * abs(point.step)))  # halved at most, as on a hard step
         return float(np.clip(h, self.min_step, self.max_step))
 
     def run(
@@ -677,7 +706,8 @@ class Continuation(BifurcationLocator):
             kinds = self.detect(point, new)
             if "branch_point" in kinds and self._secant(new) and self._fold_behind_the_secant(point, new):
                 kinds.remove("branch_point")
-            found = [self.locate(k, point, new, len(points)) for k in kinds]
+            before = points[-2] if len(points) >= 2 else None
+            found = [self.locate(k, point, new, len(points), before) for k in kinds]
             bifurcations.extend(found)
             points.append(new)
             if on_point:
