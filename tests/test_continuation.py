@@ -440,3 +440,42 @@ def test_an_exponentially_growing_multiplier_is_followed_in_few_steps(monkeypatc
         assert np.allclose(mu, np.exp(2 * np.pi * branch.parameter), rtol=1e-6)
         counts[kind] = len(branch.points)
     assert counts["plain"] > 79 and counts["trend"] <= 30, counts
+
+
+def saddle_node(p: float) -> PeriodicSystem:
+    """x' = p - x^2 beside a forced y' = -y + cos t: the branch p = x^2 (y(0) = 1/2) folds
+    at x = p = 0, where the multiplier exp(-4 pi x) of the period map passes 1."""
+
+    def rhs(t, y):
+        return np.array([p - y[0] ** 2, -y[1] + np.cos(t)])
+
+    def jac(t, y):
+        return np.array([[-2.0 * y[0], 0.0], [0.0, -1.0]])
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def test_a_fold_that_the_secants_flag_one_step_late_is_located_behind_the_point():
+    """Points at x = 0.2, -0.01, -0.3 on p = x^2 (x decreasing), each with the secant of its
+    step as its tangent: the secants' p-components change sign between the last two, but
+    the fold (x = 0) lies between the first two. ``locate`` brackets it with the true
+    tangents and finds it there, at the index of the step before. Its bracket closes in the
+    arclength, not in the parameter: the true tangent at x = -0.01 has tau_p ~ 0.02, with
+    which a parameter bracket of 1e-5 leaves x five times as far off."""
+    from magfil.orbit.continuation import BranchPoint
+
+    cont = Continuation(Family(saddle_node, "p"), method="krylov", options=SolverOptions(rtol=1e-11, atol=1e-11))
+    X = [np.array([x, 0.5, x**2]) for x in (0.5, 0.2, -0.01, -0.3)]
+    points = []
+    for k in range(1, 4):
+        secant = (X[k] - X[k - 1]) / np.linalg.norm(X[k] - X[k - 1])
+        mu = np.array([np.exp(-4 * np.pi * X[k][0]), np.exp(-2 * np.pi)], dtype=complex)
+        step = float(np.linalg.norm(X[k] - X[k - 1]))
+        points.append(BranchPoint(X[k][2], X[k][:2], secant, mu, 0.0, 1, step))
+    before, a, b = points
+    assert cont.detect(a, b) == ["fold"]  # flagged between a and b
+    fold = cont.locate("fold", a, b, 7, before)
+    assert fold.index == 6  # between `before` and `a`
+    # p is quadratic in x there; x the root of a tangent from difference products
+    assert abs(fold.parameter) <= 5e-10 and abs(fold.u[0]) <= 2.5e-5 and fold.u[1] == pytest.approx(0.5)
+    assert abs(fold.multiplier - 1.0) <= 1e-3  # exp(-4 pi x), to the Arnoldi's products

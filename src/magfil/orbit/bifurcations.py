@@ -60,9 +60,7 @@ class BifurcationLocator:
     ) -> Bifurcation:
         """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
 
-        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``. The
-        bifurcation reported is the corrected point whose test function is nearest zero (not
-        merely the last: Illinois may end on the bracket's worse side).
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
 
         A fold flagged by secant tangents (matrix-free continuation) is bracketed with the
         true tangents at ``a`` and ``b`` instead: a secant is the direction of the step
@@ -85,7 +83,7 @@ class BifurcationLocator:
                     Xb = np.concatenate([before.u, [before.parameter]])
                     lo, hi, f_lo, f_hi = float((Xb - Xa) @ direction), 0.0, f_before, f_lo
                     index -= 1
-        best, lin_best, f_best = b, None, np.inf
+        best, lin_best = b, None
         side = 0
         for _ in range(LOCATE_MAXITER):
             if not (np.isfinite(f_lo) and np.isfinite(f_hi)) or f_lo == f_hi:
@@ -97,9 +95,8 @@ class BifurcationLocator:
             X, lin, it = out
             tau = self.tangent(lin, direction)
             point = self._point(X, lin, tau, it, s)
+            best, lin_best = point, lin
             f = self.test_function(kind, point)
-            if abs(f) < f_best or not np.isfinite(f_best):  # a finite f before any NaN
-                best, lin_best, f_best = point, lin, abs(f)
             if np.sign(f) == np.sign(f_lo):
                 lo, f_lo = s, f
                 if side == -1:
