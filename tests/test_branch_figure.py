@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -149,6 +150,10 @@ def test_cli_continue_switch_follows_the_branch_born_at_the_pitchfork_and_resume
     (fold,) = [b for b in other_bifs if b.kind == "fold"]
     assert fold.parameter < bp.parameter - 1e-4  # ... and turns below it: subcritical
     assert first.stdout.count("(0 resumed)") == 2
+    # a real multiplier is printed as a real number, near 1 at both
+    printed = re.findall(r"^  (branch_point|fold) .* multiplier (\S+)$", first.stdout, re.M)
+    assert sorted(kind for kind, _ in printed) == ["branch_point", "fold"], first.stdout
+    assert all(abs(float(mu) - 1.0) <= 1e-2 for _, mu in printed), printed
     again = cli(*args, "--max-points", "13")
     assert again.returncode == 0 and again.stdout.count("(12 resumed)") == 2, again.stdout + again.stderr
     assert len(load_branch(tmp_path / "b_switch1.nc")[0]) == 13

@@ -86,8 +86,7 @@ def test_the_curvature_the_step_control_measures_is_the_branchs():
     ds = np.gradient(s)
     at = lambda p: np.interp(p, grid, s)  # noqa: E731 (arclength at p)
 
-    def mean(weight):  # of the curvature over the arclength, with a weight of s
-        w = weight(s)
+    def mean(w):  # of the curvature over the arclength, with the weight w(s)
         return np.sum(kappa * w * ds) / np.sum(w * ds)
 
     p = branch.parameter
@@ -96,7 +95,7 @@ def test_the_curvature_the_step_control_measures_is_the_branchs():
         a, m, c = at(p[k - 2]), at(p[k - 1]), at(p[k])
         triangle = np.clip(np.where(s <= m, (s - a) / (m - a), (c - s) / (c - m)), 0.0, None)
         falling = np.where((s >= m) & (s <= c), (c - s) / (c - m), 0.0)
-        expected = {"secants": mean(lambda _: triangle), "true before": mean(lambda _: falling)}
+        expected = {"secants": mean(triangle), "true before": mean(falling)}
         measured = np.radians(branch.points[k].curvature)
         close = [key for key, value in expected.items() if abs(measured - value) <= 0.02 * value + 1e-6]
         assert close, (p[k], measured, expected)
@@ -464,7 +463,9 @@ def test_a_fold_that_the_secants_flag_one_step_late_is_located_behind_the_point(
     which a parameter bracket of 1e-5 leaves x five times as far off."""
     from magfil.orbit.continuation import BranchPoint
 
-    cont = Continuation(Family(saddle_node, "p"), method="krylov", options=SolverOptions(rtol=1e-11, atol=1e-11))
+    cont = Continuation(
+        Family(saddle_node, "p"), method="krylov", options=SolverOptions(rtol=1e-11, atol=1e-11)
+    )
     X = [np.array([x, 0.5, x**2]) for x in (0.5, 0.2, -0.01, -0.3)]
     points = []
     for k in range(1, 4):

@@ -424,7 +424,8 @@ class _BranchRun:
         print(f"stopped: {branch.stop_reason}")
         for b in bifurcations:
             print(
-                f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  multiplier {b.multiplier:.6g}"
+                f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  "
+                f"multiplier {_format_multipliers([b.multiplier])}"
             )
         for where, rtol in cont.tightened[records[0] :]:
             print(

@@ -113,7 +113,6 @@ class BifurcationLocator:
         multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
         return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
 
-
     def _true_tangent(self, point: BranchPoint) -> np.ndarray:
         """``point``'s tangent: its own, or where that is a secant, the null vector of the
         linearisation there (one bordered solve)."""
