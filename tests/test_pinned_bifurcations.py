@@ -231,16 +231,22 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
     pitchfork with secant tangents, the fold located by Illinois on the tangent's Sp
     component. The fold lies only 1.6e-4 below the pitchfork, so the first step ends just
     past it: the multiplier through +1 is seen before the secant turns, and the true tangent
-    must tell the fold from a branch point (the page's whole-range run once listed both)."""
+    must tell the fold from a branch point (the page's whole-range run once listed both).
+    The fold is bracketed with true tangents and closed in the arclength: its D and its
+    multiplier are then the fold solver's (with a parameter bracket and the secants' signs,
+    D was 3.8e-3 off and the multiplier 0.977)."""
     from magfil.orbit.modemap import asymmetric_start, sp_continuation
 
-    fold_sp, pitchfork_sp, _ = _folds(100)[0.1]
+    fold_sp, pitchfork_sp, d_fold = _folds(100)[0.1]
     params = opposite(100, 0.1, pitchfork_sp)
     cont = sp_continuation(params, 0.05, 0.2, min_step=1e-5)  # as docs/scripts/bifurcations.py
     other, start = asymmetric_start(params, symmetric_gait(params), 1e-2, continuation=cont)
     branch = other.run(start, (1.0, 6.0), max_points=10)  # the fold: within the first steps
     assert [b.kind for b in branch.bifurcations] == ["fold"]
-    assert abs(branch.bifurcations[0].parameter - fold_sp) <= 2e-5  # Illinois stops at 1e-5 in Sp
+    (fold,) = branch.bifurcations
+    assert abs(fold.parameter - fold_sp) <= 2e-5  # Illinois stops at 1e-5 in Sp
+    # D is linear in the arclength there; the page prints it to 1e-5
+    assert abs(fold.observable - d_fold) <= 1e-3 and abs(fold.multiplier - 1.0) <= 1e-3
 
 
 @pytest.mark.slow
