@@ -105,13 +105,13 @@ def test_the_curvature_the_step_control_measures_is_the_branchs():
 
 def test_the_next_step_is_cut_to_turn_by_the_target_at_the_measured_curvature():
     """``next_step`` after an easy correction grows the step 1.5x, then caps it where it
-    would turn by more than TURN_TARGET_DEGREES (5) at the point's curvature: for true
-    tangents over the step itself, for secants over half of it plus the half step the point's
-    own secant lags. A curvature that grew is extrapolated (at most 2x), and a step is at
-    most halved by it."""
-    from magfil.orbit.continuation import TURN_TARGET_DEGREES, BranchPoint
+    would turn by more than its target at the point's curvature: 8 degrees with the dense
+    monodromy, over the step itself; 5 matrix-free (where a thrown-away step costs several
+    points), with secants over half the step plus the half step the point's own secant lags.
+    A curvature that grew is extrapolated (at most 2x), and a step is at most halved by it."""
+    from magfil.orbit.continuation import DENSE_TURN_TARGET_DEGREES, TURN_TARGET_DEGREES, BranchPoint
 
-    assert TURN_TARGET_DEGREES == 5.0
+    assert (DENSE_TURN_TARGET_DEGREES, TURN_TARGET_DEGREES) == (8.0, 5.0)
 
     def after(method, curvature, previous=float("nan"), step=0.2):
         cont = Continuation(Family(system, "p"), method=method, step=0.05, max_step=1.0)
@@ -120,11 +120,11 @@ def test_the_next_step_is_cut_to_turn_by_the_target_at_the_measured_curvature():
         return cont.next_step(point, step)
 
     assert after("dense", float("nan")) == pytest.approx(0.3)  # no curvature known: grown
-    assert after("dense", 10.0) == pytest.approx(0.3)  # 5 / 10 = 0.5 allows it
-    assert after("dense", 20.0) == pytest.approx(0.25)  # 5 / 20
-    assert after("dense", 20.0, previous=16.0) == pytest.approx(0.2)  # 5 / (20 * 1.25)
-    assert after("dense", 10.0, previous=2.0) == pytest.approx(0.25)  # growth 5x taken as 2x
-    assert after("dense", 100.0) == pytest.approx(0.1)  # 5 / 100 = 0.05, but halved at most
+    assert after("dense", 20.0) == pytest.approx(0.3)  # 8 / 20 = 0.4 allows it
+    assert after("dense", 32.0) == pytest.approx(0.25)  # 8 / 32
+    assert after("dense", 32.0, previous=25.6) == pytest.approx(0.2)  # 8 / (32 * 1.25)
+    assert after("dense", 16.0, previous=3.2) == pytest.approx(0.25)  # growth 5x taken as 2x
+    assert after("dense", 160.0) == pytest.approx(0.1)  # 8 / 160 = 0.05, but halved at most
     # secants: (5 / 25 - 0.2 / 2) / 0.5 = 0.2
     assert after("krylov", 25.0) == pytest.approx(0.2)
 

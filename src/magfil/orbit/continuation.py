@@ -51,8 +51,13 @@ MAX_TURN_DEGREES = 10.0  # largest angle between consecutive tangents
 # The next step is cut so that it would turn by at most this at the branch's curvature
 # (degrees per unit arclength, from the last step's turn, extrapolated where it grows): a
 # step that turns by more than MAX_TURN_DEGREES is found out only after its corrector has
-# run (at N = 100, Sp = 3.4, such a rejected step cost ~60 periods, six accepted points).
+# run. Matrix-free, such a step costs several accepted ones (at N = 100, Sp = 3.4: its chords
+# failed, then GMRES-Newton converged, ~60 periods, six points), so the target is half the
+# limit; with the dense monodromy it costs about one point, and aiming closer to the limit
+# takes fewer points (N = 20, Sp 1.7 -> 1.95: 5, 6, 7, 8 degrees and no cap took 1.09, 0.99,
+# 0.92, 0.88 and 1.21 million right-hand sides per unit Sp).
 TURN_TARGET_DEGREES = 0.5 * MAX_TURN_DEGREES
+DENSE_TURN_TARGET_DEGREES = 0.8 * MAX_TURN_DEGREES
 MAX_CORRECTION = 0.25  # largest corrector displacement, in units of the step
 # Single shooting amplifies the integration error by the largest multiplier: beyond this the
 # corrector stalls at the noise and the step collapses (multiple shooting would be needed).
@@ -649,6 +654,8 @@ class Continuation(BifurcationLocator):
         elif point.iterations >= hard:
             h *= 0.5
         kappa = point.curvature
+        dense = choose_method(self.method, point.u.size) == "dense"
+        target = DENSE_TURN_TARGET_DEGREES if dense else TURN_TARGET_DEGREES
         if kappa > 0.0:  # NaN (not known) compares False
             if point.previous_curvature > 0.0:  # a tightening bend tightens on (at most 2x)
                 kappa *= float(np.clip(kappa / point.previous_curvature, 1.0, 2.0))
@@ -656,7 +663,7 @@ class Continuation(BifurcationLocator):
             # the next point's secant)
             secant = self._secant(point)
             lag = 0.5 * abs(point.step) if secant else 0.0
-            longest = (TURN_TARGET_DEGREES / kappa - lag) / (0.5 if secant else 1.0)
+            longest = (target / kappa - lag) / (0.5 if secant else 1.0)
             h = min(h, max(longest, 0.5 * abs(point.step)))  # halved at most, as on a hard step
         return float(np.clip(h, self.min_step, self.max_step))
 
