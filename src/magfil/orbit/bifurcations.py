@@ -69,20 +69,18 @@ class BifurcationLocator:
         """
         from .continuation import Bifurcation  # the module that imports this one
 
-        Xa = np.concatenate([a.u, [a.parameter]])
+        Xa, Xb = (np.concatenate([pt.u, [pt.parameter]]) for pt in (a, b))
         direction = a.tangent
         f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
-        lo, hi = 0.0, float((np.concatenate([b.u, [b.parameter]]) - Xa) @ direction)
         if kind == "fold" and self._secant(b):
             direction = self._true_tangent(a)
             f_lo, f_hi = float(direction[-1]), float(self._true_tangent(b)[-1])
-            hi = float((np.concatenate([b.u, [b.parameter]]) - Xa) @ direction)
             if np.sign(f_lo) == np.sign(f_hi) and before is not None:
                 f_before = float(self._true_tangent(before)[-1])
-                if np.sign(f_before) != np.sign(f_lo):  # behind a: the bracket [before, a]
-                    Xb = np.concatenate([before.u, [before.parameter]])
-                    lo, hi, f_lo, f_hi = float((Xb - Xa) @ direction), 0.0, f_before, f_lo
+                if np.sign(f_before) != np.sign(f_lo):  # behind a: the bracket from a back to before
+                    Xb, f_hi = np.concatenate([before.u, [before.parameter]]), f_before
                     index -= 1
+        lo, hi = 0.0, float((Xb - Xa) @ direction)
         best, lin_best = b, None
         side = 0
         for _ in range(LOCATE_MAXITER):

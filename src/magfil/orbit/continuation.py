@@ -372,7 +372,7 @@ class Continuation(BifurcationLocator):
         # One-sided where the other side is not a parameter (M0 = 0, M0 = 1); forward with
         # difference products: error O(dp) + O(tol / dp) ~ 1e-6, one period instead of two.
         ahead = self._shifted_map(p + dp)
-        behind = self._shifted_map(p - dp) if ahead is None or not (fd and not central) else None
+        behind = self._shifted_map(p - dp) if ahead is None or central or not fd else None
         if ahead is not None and behind is not None:
             Fp = (ahead(u) - behind(u)) / (2 * dp)
         elif ahead is None and behind is None:
@@ -596,17 +596,18 @@ class Continuation(BifurcationLocator):
                 # A sharp turn or a long correction means the corrector may have jumped to
                 # another branch (near a fold the branches come close): take a shorter step.
                 turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
-                lag = 0.0 if refreshed or not self._secant(point) else 0.5 * abs(point.step)
-                distance = abs(h) + lag - (0.5 * abs(h) if lin.jvp == "fd" else 0.0)
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
                     if self._tighten(float(np.max(np.abs(lin.F))), float(Xn[-1])):
                         continue  # the same step, at the tighter integration
+                    new = self._point(Xn, lin, tau, it, h)
+                    # the distance between where the two tangents sit (a refreshed one: at its point)
+                    lag = 0.0 if refreshed else self._tangent_lag(point)
                     new = replace(
-                        self._point(Xn, lin, tau, it, h),
+                        new,
                         corrector=corrector,
                         previous_multipliers=point.multipliers,
-                        curvature=float(turn) / distance,
+                        curvature=float(turn) / (abs(h) + lag - self._tangent_lag(new)),
                         previous_curvature=point.curvature,
                     )
                     # Two nearly parallel branches (a pitchfork's, near its fold) can pass
@@ -638,12 +639,17 @@ class Continuation(BifurcationLocator):
         ``new`` and the next point, both past the turn, the bracket is short, where one from
         ``point`` can reach back to a pitchfork the branch was born at (``tau_p = 0`` there too).
         """
-        tau = self.tangent(self.linearise(new.u, new.parameter, central=True), new.tangent)
+        tau = self._true_tangent(new)
         return bool(np.sign(tau[-1]) != np.sign(point.tangent[-1]))
 
     def _secant(self, point: BranchPoint) -> bool:
         """Whether ``point``'s tangent is a secant (matrix-free difference products)."""
         return point.step != 0.0 and choose_method(self.method, point.u.size) == "krylov" and self.jvp == "fd"
+
+    def _tangent_lag(self, point: BranchPoint) -> float:
+        """How far behind ``point`` its tangent sits on the branch: a secant, the direction
+        of the step that reached it, half that step; a true tangent, nowhere."""
+        return 0.5 * abs(point.step) if self._secant(point) else 0.0
 
     def next_step(self, point: BranchPoint, h: float) -> float:
         chords = point.corrector == "newton-picard"
@@ -661,9 +667,7 @@ class Continuation(BifurcationLocator):
                 kappa *= float(np.clip(kappa / point.previous_curvature, 1.0, 2.0))
             # the next turn spans this point's tangent lag and the next step (half of it for
             # the next point's secant)
-            secant = self._secant(point)
-            lag = 0.5 * abs(point.step) if secant else 0.0
-            longest = (target / kappa - lag) / (0.5 if secant else 1.0)
+            longest = (target / kappa - self._tangent_lag(point)) / (0.5 if self._secant(point) else 1.0)
             h = min(h, max(longest, 0.5 * abs(point.step)))  # halved at most, as on a hard step
         return float(np.clip(h, self.min_step, self.max_step))
 
