@@ -477,6 +477,7 @@ def test_a_fold_that_the_secants_flag_one_step_late_is_located_behind_the_point(
     assert cont.detect(a, b) == ["fold"]  # flagged between a and b
     fold = cont.locate("fold", a, b, 7, before)
     assert fold.index == 6  # between `before` and `a`
-    # p is quadratic in x there; x the root of a tangent from difference products
-    assert abs(fold.parameter) <= 5e-10 and abs(fold.u[0]) <= 2.5e-5 and fold.u[1] == pytest.approx(0.5)
+    # Illinois's root of tau_p (difference products) leaves x 1.6e-5 off; the fold is then
+    # placed at the extremum of p along the branch (fold.locate_fold): measured 5e-10
+    assert abs(fold.parameter) <= 5e-10 and abs(fold.u[0]) <= 1e-7 and fold.u[1] == pytest.approx(0.5)
     assert abs(fold.multiplier - 1.0) <= 1e-3  # exp(-4 pi x), to the Arnoldi's products

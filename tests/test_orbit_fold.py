@@ -57,13 +57,34 @@ def test_locate_fold_finds_the_closed_form_fold_from_a_poor_guess():
     # samples 0.05 apart: a parabola through them alone misplaces p* by 1.4e-7 (the cubic term)
     fold = locate_fold(normal_form(lam), u0, 0.9 * mu_star, np.array([1.0, 0.6]), spacing=0.05)
     assert abs(fold.parameter - mu_star) <= 1e-8
-    assert abs(fold.u[0] - x_star) <= 2e-3  # a is found to sqrt(2 tol / p''), p to tol
+    # the reported orbit is the fold's along the branch too, not only in p (measured 3e-6)
+    assert abs(fold.u[0] - x_star) <= 2e-5
     assert fold.error <= 1e-7
     assert fold.curvature > 0  # the branch lies at mu > mu* (mu'' = 4 lambda along x)
     # the tangent at the fold is the null vector of M - I: along x, with y slaved (dy = 2 x dx
     # at equilibrium in the mean; the forced part does not move with x)
     assert abs(fold.tangent[1] / fold.tangent[0] - 2 * x_star) <= 1e-2
     assert fold.samples <= 10
+
+
+@pytest.mark.parametrize(("offset", "spacing"), [(2.5e-3, 1.5e-4), (3e-3, 2e-4)])
+def test_locate_fold_walks_to_a_fold_whose_p_is_within_tol_far_from_it(offset, spacing):
+    """A fold flat on the samples' scale: from a start ``offset`` before the fold along the
+    branch, with samples ``spacing`` apart, every step the parabolas allow (two spacings)
+    changes p by less than tol, so p looks converged long before the samples reach the
+    fold. The walk goes on to the fold and doubles its reach while the parabolas keep
+    pointing beyond it. (Bounding |p - p*| by the step instead of the vertex's distance
+    once reported the start's own sample: mu 5e-6 off with a bound of 2.5e-9, x 2.4e-3.)"""
+    lam = 0.4
+    x_star, mu_star = exact_fold(lam)
+    x0 = x_star - offset
+    u0 = np.array([x0, orbit_y(x0)])
+    fold = locate_fold(
+        normal_form(lam), u0, -lam * x0**2 + x0**4, np.array([1.0, 2 * x_star]), spacing=spacing
+    )
+    assert abs(fold.parameter - mu_star) <= 1e-9 and fold.error <= 1e-7
+    assert abs(fold.u[0] - x_star) <= 1e-5 and fold.offset <= 1e-5
+    assert fold.samples <= 14
 
 
 def test_trace_fold_follows_the_closed_form_curve_to_the_degenerate_pitchfork():
@@ -77,7 +98,7 @@ def test_trace_fold_follows_the_closed_form_curve_to_the_degenerate_pitchfork():
     for lam, fold in zip(curve.q, curve.folds, strict=True):
         x, mu = exact_fold(lam)
         assert abs(fold.parameter - mu) <= 1e-8
-        assert abs(fold.u[0] - x) <= 3e-3
+        assert abs(fold.u[0] - x) <= 2e-5  # measured 3e-6 at most
     # where the fold curve meets the pitchfork line mu = 0: lambda* = 0 from x*^2 ~ lambda
     amplitude = [abs(f.u[0]) for f in curve.folds]
     q_star, spread = degenerate_end(curve.q, amplitude)

@@ -108,8 +108,34 @@ class BifurcationLocator:
             width = abs(hi - lo) * (1.0 if kind == "fold" else max(abs(direction[-1]), 1e-3))
             if abs(f) < 1e-9 or width < LOCATE_TOL:
                 break
+        if kind == "fold" and self._secant(b):
+            polished = self._fold_extremum(best)
+            if polished is not None:
+                best, lin_best = polished
         multiplier, vector = _critical(kind, best, lin_best, self.n_multipliers)
         return Bifurcation(kind, best.parameter, best.u, best.observable, multiplier, index, vector)
+
+    def _fold_extremum(self, point: BranchPoint):
+        """``(point, linearisation)`` at the fold as the extremum of the parameter along the
+        branch (:func:`~magfil.orbit.fold.locate_fold`), from Illinois's ``point``; ``None``
+        where that fails or finds another extremum than ``point``'s.
+
+        With difference products Illinois's zero of ``tau_p`` is only as good as ``tau_p``
+        (~1e-6 in it, ~1e-4 in the arclength at the filament's folds): the parameter is
+        quadratic there and fine, but the orbit and its observable are off along the branch
+        (N = 20, M0 = 0.05: D 1.7e-4 off). The extremum needs converged orbits only.
+        """
+        from ..errors import ComputationError
+        from .fold import locate_fold
+
+        try:
+            fold = locate_fold(self, point.u, point.parameter, point.tangent[:-1])
+        except ComputationError:
+            return None
+        if abs(fold.parameter - point.parameter) > LOCATE_TOL * max(1.0, abs(point.parameter)):
+            return None
+        lin = self.linearise(fold.u, fold.parameter)
+        return self._point(fold.state, lin, self.tangent(lin, point.tangent), 0, point.step), lin
 
     def _true_tangent(self, point: BranchPoint) -> np.ndarray:
         """``point``'s tangent: its own, or where that is a secant, the null vector of the

@@ -49,6 +49,12 @@ FOLD_MAXITER = 14  # corrector solves per fold
 SPACING = 0.02  # first spacing of the samples in a, relative to max(1, |u|) / sqrt(n)
 REFINE = 1  # times the samples are redone closer once the vertex has settled
 REFINE_FACTOR = 4.0  # ... each time this much closer
+# The located fold's sample lies within this many refined spacings of the refined parabola's
+# vertex in a (so its orbit, D and asymmetry are the fold's, not only its p), after at most
+# PLACEMENTS samples placed at that vertex (on a very flat fold the vertex's position is
+# only as good as the samples' p over p'' h, and the placements stop there).
+POSITION = 1e-3
+PLACEMENTS = 3
 MAX_HALVINGS = 3  # a failed fold is retried this many times at half the q step
 
 
@@ -62,7 +68,8 @@ class FoldPoint:
     curvature: float  # d^2 p / da^2 along a = w . u (its sign: which side the branch lies on)
     samples: int  # corrector solves used
     spacing: float  # the first (coarse) spacing of the samples in a
-    error: float  # bound on |p - p*|: |curvature| (a - a*)^2 / 2 of the last step
+    error: float  # bound on |p - p*|: |curvature| (a - a*)^2 / 2 at the reported sample
+    offset: float = 0.0  # |a - a*|: the refined vertex's distance from the reported sample along w
 
     @property
     def state(self) -> np.ndarray:
@@ -125,11 +132,14 @@ def locate_fold(
     corrected (the predictor extrapolates the samples already found; ``guess_slope``,
     ``dX/da (n + 1,)`` at ``u0``, seeds the first one), then each next sample is the vertex
     of the parabola through the three samples nearest the latest one, moved at most two
-    spacings (a fold is a single extremum; the step is kept local). Once that vertex is
-    within ``sqrt(2 tol / |p''|)`` of the latest sample (its ``p`` within ``tol`` of the
-    parabola's), two samples ``REFINE_FACTOR`` times closer are added and the iteration goes
-    on (``REFINE`` times): the cubic term misplaces the vertex of a parabola through samples
-    ``h`` apart by ``O(h^2)``, hence ``p`` by ``O(h^4)``.
+    (first) spacings (a fold is a single extremum; the step is kept local). Once that vertex
+    is within two spacings and ``sqrt(2 tol / |p''|)`` of the latest sample (its ``p`` within
+    ``tol`` of the parabola's), two samples ``REFINE_FACTOR`` times closer are added and the
+    iteration goes on (``REFINE`` times): the cubic term misplaces the vertex of a parabola
+    through samples ``h`` apart by ``O(h^2)``, hence ``p`` by ``O(h^4)``. It stops once the
+    refined vertex is within ``POSITION`` refined spacings of the latest sample in ``a``
+    too: on a flat fold (small ``p''``) ``p`` is within ``tol`` of ``p*`` far from the fold
+    along the branch, where the orbit, its observables and its tangent are not the fold's.
 
     Raises
     ------
@@ -174,7 +184,8 @@ def locate_fold(
 
     for a in (0.0, spacing, -spacing):
         sample(a)
-    coarse, shrinks, placed = spacing, 0, False
+    coarse, shrinks, placements = spacing, 0, 0
+    reach, last_clipped = 2.0 * spacing, 0
     best_a, curvature, error = 0.0, 0.0, float("inf")
     for _ in range(maxiter - 3):
         a_arr = np.array(a_done)
@@ -183,13 +194,10 @@ def locate_fold(
         vertex, curvature = _vertex(a_arr[near] - best_a, p_arr[near])
         if not np.isfinite(vertex):
             raise ComputationError(f"p(a) shows no extremum near {cont.family.name} = {p_arr[near[0]]:.6g}.")
-        step = float(np.clip(vertex, -2.0 * spacing, 2.0 * spacing))
-        error = 0.5 * abs(curvature) * step**2
-        # done once the refined parabola puts the fold within tol of the best sample and
-        # that sample was placed by a refined parabola (or is already much closer)
-        if error <= tol and shrinks == REFINE and (placed or error <= 0.01 * tol):
-            break
-        if error <= tol and shrinks < REFINE:
+        # the best sample's p is this far from the parabola's extremum (the vertex, not the
+        # step towards it: on a flat fold p is within tol long before a is near a*)
+        error = 0.5 * abs(curvature) * vertex**2
+        if error <= tol and shrinks < REFINE and abs(vertex) <= 2.0 * coarse:
             # The parabola through samples `spacing` apart misplaces the vertex by
             # O(spacing^2) (the cubic term), hence p by O(spacing^4): resample closer.
             shrinks += 1
@@ -197,9 +205,22 @@ def locate_fold(
             for a in (best_a + spacing, best_a - spacing):
                 sample(a)
             continue
+        # done once a sample placed by the refined parabola (or already much closer in p) is
+        # the fold in a as well as in p - its orbit, D and asymmetry are the fold's - or the
+        # placements end at the samples' noise in a (|p - p*| is still bounded by tol)
+        placed = placements >= 1 or error <= 0.01 * tol
+        located = abs(vertex) <= POSITION * spacing or placements >= PLACEMENTS
+        if error <= tol and shrinks == REFINE and placed and located:
+            break
+        step = float(np.clip(vertex, -reach, reach))
+        # a walk towards a far vertex (a flat fold, a poor guess) doubles its reach while the
+        # parabolas keep pointing the same way beyond it; a step within reach resets it
+        clipped = 0 if step == vertex else int(np.sign(step))
+        reach = 2.0 * reach if clipped and clipped == last_clipped else 2.0 * coarse
+        last_clipped = clipped
         sample(best_a + step)
         best_a = a_done[-1]
-        placed = shrinks == REFINE
+        placements += shrinks == REFINE
     else:
         raise ComputationError(
             f"the fold near {cont.family.name} = {X_done[-1][-1]:.6g} was not located to {tol:g} "
@@ -213,7 +234,9 @@ def locate_fold(
     if tangent @ w < 0:
         tangent = -tangent
     X = X_done[k]
-    return FoldPoint(float(X[-1]), X[:n].copy(), tangent, float(curvature), len(a_done), coarse, error)
+    return FoldPoint(
+        float(X[-1]), X[:n].copy(), tangent, float(curvature), len(a_done), coarse, error, abs(vertex)
+    )
 
 
 @dataclass
