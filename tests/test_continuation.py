@@ -481,3 +481,19 @@ def test_a_fold_that_the_secants_flag_one_step_late_is_located_behind_the_point(
     # placed at the extremum of p along the branch (fold.locate_fold): measured 5e-10
     assert abs(fold.parameter) <= 5e-10 and abs(fold.u[0]) <= 1e-7 and fold.u[1] == pytest.approx(0.5)
     assert abs(fold.multiplier - 1.0) <= 1e-3  # exp(-4 pi x), to the Arnoldi's products
+
+
+def test_a_linearisation_computes_its_multipliers_once():
+    """A located bifurcation asks for the multipliers of its point and then for its critical
+    one: matrix-free, each request was an Arnoldi of several periods."""
+    cont = Continuation(
+        Family(saddle_node, "p"), method="krylov", options=SolverOptions(rtol=1e-11, atol=1e-11)
+    )
+    lin = cont.linearise(np.array([0.3, 0.5]), 0.09)
+    before = lin.pmap.work.periods
+    mu, _ = lin.multipliers(2)
+    first = lin.pmap.work.periods - before
+    again, _ = lin.multipliers(2)
+    assert first >= 1 and lin.pmap.work.periods - before == first
+    np.testing.assert_array_equal(mu, again)
+    assert abs(mu[0] - np.exp(-4 * np.pi * 0.3)) <= 1e-4  # x' = p - x^2 at x = 0.3

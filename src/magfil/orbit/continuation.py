@@ -198,6 +198,9 @@ class _Linear:
     pmap: PeriodMap
     M: np.ndarray | None  # (n, n) dense monodromy, or None (matrix-free)
     jvp: str = "variational"  # matrix-free products: "fd" (one period) or "variational"
+    # multipliers(count) once computed: a located bifurcation's point and its critical
+    # multiplier both ask for them (matrix-free: an Arnoldi of several periods each time)
+    _multipliers: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def squared(self) -> bool:
@@ -271,6 +274,11 @@ class _Linear:
 
     def multipliers(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Leading multipliers of ``P`` and their eigenvectors ``(n, k)`` (dense or Ritz)."""
+        if count not in self._multipliers:
+            self._multipliers[count] = self._eigen(count)
+        return self._multipliers[count]
+
+    def _eigen(self, count: int) -> tuple[np.ndarray, np.ndarray | None]:
         if self.M is not None:
             mu, vec = np.linalg.eig(self.M)
         else:

@@ -330,7 +330,7 @@ def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: flo
 
 
 def fold_off_pitchfork(
-    params: FilamentParams, gait: SymmetricGait, amplitude: float = 0.05, max_points: int = 80
+    params: FilamentParams, gait: SymmetricGait, amplitude: float = 0.05, max_points: int = 160
 ):
     """The fold of the asymmetric branch born at the pitchfork ``gait`` (``params``' Sp).
 
@@ -338,7 +338,10 @@ def fold_off_pitchfork(
     Sp component changes sign, and locates the fold between the last two points
     (:func:`~magfil.orbit.fold.locate_fold`, hyperplanes normal to their secant). A
     subcritical pitchfork's branch runs to lower Sp and folds back; a supercritical one
-    has no fold nearby. Returns ``(FoldPoint, continuation points used)``.
+    has no fold nearby. Returns ``(FoldPoint, continuation points used)``. Which member of
+    the mirror pair the switch lands on follows the sign of the Ritz vector; their paths in
+    the state at ``t = 0`` differ in length (N = 100, M0 = 0.05: the fold after 33 points on
+    one, after more than 80 on the other), hence the room in ``max_points``.
 
     Raises
     ------
