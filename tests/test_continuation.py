@@ -497,3 +497,27 @@ def test_a_linearisation_computes_its_multipliers_once():
     assert first >= 1 and lin.pmap.work.periods - before == first
     np.testing.assert_array_equal(mu, again)
     assert abs(mu[0] - np.exp(-4 * np.pi * 0.3)) <= 1e-4  # x' = p - x^2 at x = 0.3
+
+
+@pytest.mark.parametrize(("turn", "behind"), [(3.0, True), (30.0, False), (-0.5, False)])
+def test_a_true_tangent_turned_beyond_a_step_is_not_taken_for_a_fold_behind_the_secant(
+    monkeypatch, turn, behind
+):
+    """A multiplier through +1 with no turn of the secant is a fold behind it only if the
+    true tangent there has turned through tau_p = 0 by no more than a step may turn
+    (MAX_TURN_DEGREES): beyond that it is the other branch's direction, which the bordered
+    solve picks up just past a branch point (the N = 20, M0 = 0.1 pitchfork: 30 degrees)."""
+    from magfil.orbit.continuation import MAX_TURN_DEGREES, BranchPoint
+
+    assert 3.0 < MAX_TURN_DEGREES < 30.0
+    cont = Continuation(Family(saddle_node, "p"), method="krylov")
+
+    def direction(degrees):  # in the (x, p) plane; tau_p = sin
+        r = np.radians(degrees)
+        return np.array([np.cos(r), 0.0, np.sin(r)])
+
+    mu = np.array([1.01, 0.1], dtype=complex)
+    point = BranchPoint(0.0, np.array([0.1, 0.5]), direction(2.0), mu, 0.0, 1, 0.1)
+    new = BranchPoint(0.001, np.array([0.2, 0.5]), direction(1.0), mu, 0.0, 1, 0.1)  # a secant
+    monkeypatch.setattr(cont, "_true_tangent", lambda p: direction(1.0 - turn))
+    assert cont._fold_behind_the_secant(point, new) is behind

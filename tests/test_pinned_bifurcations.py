@@ -250,6 +250,34 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
 
 
 @pytest.mark.slow
+def test_n20_pitchfork_at_m0_01_by_the_whole_range_continuation():
+    """docs/scripts/bifurcations.py's branch from Sp = 1 at N = 20, M0 = 0.1 (its steps and
+    tolerances) meets the pitchfork that the page pins, 3.8e-6 above the asymmetric pair's
+    fold. Its step there ends just past the multiplier through +1, where the true tangent is
+    pulled 30 degrees towards the other branch; taken for a fold behind the secant, the
+    pitchfork went unreported (and the script then missed the asymmetric branch)."""
+    import numpy as np
+
+    from magfil.orbit import find_orbit
+    from magfil.orbit.continuation import Continuation
+    from magfil.orbit.gait import ORBIT_OPTIONS, gait_family
+
+    _, pitchfork_sp, _ = _folds(20)[0.1]
+    params = opposite(20, 0.1, 1.0)
+    scale = np.sqrt(20 / 10)
+    cont = Continuation(
+        gait_family(params, options=ORBIT_OPTIONS),
+        options=ORBIT_OPTIONS,
+        step=0.05 * scale,
+        max_step=0.2 * scale,
+        method="krylov",
+    )
+    branch = cont.run(cont.start(find_orbit(params).theta, 1.0, +1), (1.0, 1.912), max_points=300)
+    assert [b.kind for b in branch.bifurcations] == ["branch_point"]
+    assert abs(branch.bifurcations[0].parameter - pitchfork_sp) <= 1e-5  # the locator's 1e-5
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("row_start", "rtol", "tol"),
     [("| rtol = atol = 1e-13", 1e-13, 1e-9), ("| rtol = atol = 1e-11, 1e-08 (default) |", 1e-11, 1e-8)],

@@ -646,9 +646,19 @@ class Continuation(BifurcationLocator):
         these points only) decides. The fold is left to the next step to locate: between
         ``new`` and the next point, both past the turn, the bracket is short, where one from
         ``point`` can reach back to a pitchfork the branch was born at (``tau_p = 0`` there too).
+
+        A true tangent that has turned from ``new``'s secant by more than a step may turn
+        (``MAX_TURN_DEGREES``) is not the branch's: just past a branch point ``M - I`` is
+        nearly singular along the other branch, and the bordered solve with difference
+        products picks that direction up (N = 20, M0 = 0.1, the symmetric gait at its
+        pitchfork: 30 degrees, and the pitchfork went unreported; the N = 100, M0 = 0.1
+        fold behind a secant: 0.08 degrees).
         """
         tau = self._true_tangent(new)
-        return bool(np.sign(tau[-1]) != np.sign(point.tangent[-1]))
+        if np.sign(tau[-1]) == np.sign(point.tangent[-1]):
+            return False
+        cos = abs(float(tau @ new.tangent)) / (np.linalg.norm(tau) * np.linalg.norm(new.tangent))
+        return bool(np.degrees(np.arccos(min(cos, 1.0))) <= MAX_TURN_DEGREES)
 
     def _secant(self, point: BranchPoint) -> bool:
         """Whether ``point``'s tangent is a secant (matrix-free difference products)."""
