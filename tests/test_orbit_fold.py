@@ -17,7 +17,7 @@ from magfil import SolverOptions
 from magfil.errors import ComputationError
 from magfil.orbit import PeriodicSystem
 from magfil.orbit.continuation import Continuation, Family
-from magfil.orbit.fold import degenerate_end, locate_fold, trace_fold
+from magfil.orbit.fold import degenerate_end, locate_fold, slope_in_q, trace_fold
 
 TIGHT = SolverOptions(rtol=1e-11, atol=1e-11)
 
@@ -85,6 +85,18 @@ def test_locate_fold_walks_to_a_fold_whose_p_is_within_tol_far_from_it(offset, s
     assert abs(fold.parameter - mu_star) <= 1e-9 and fold.error <= 1e-7
     assert abs(fold.u[0] - x_star) <= 1e-5 and fold.offset <= 1e-5
     assert fold.samples <= 14
+
+
+def test_the_first_prediction_in_q_is_the_branch_moving_at_fixed_a():
+    """slope_in_q at the lambda = 0.4 fold: along the hyperplane a = w . u the shape stays
+    put (x is fixed to first order, y is slaved to x alone) and mu = -lambda x^2 + x^4
+    moves by -x*^2 = -lambda / 2 per unit lambda (closed form)."""
+    lam = 0.4
+    x_star, mu_star = exact_fold(lam)
+    fold = locate_fold(normal_form(lam), np.array([x_star, orbit_y(x_star)]), mu_star, np.array([1.0, 0.9]))
+    slope = slope_in_q(normal_form, lam, fold, towards=0.3)
+    assert abs(slope[-1] + lam / 2) <= 1e-4  # measured 2.9e-6
+    assert np.max(np.abs(slope[:-1])) <= 1e-4  # measured 9e-7
 
 
 def test_trace_fold_follows_the_closed_form_curve_to_the_degenerate_pitchfork():

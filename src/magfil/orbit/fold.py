@@ -56,6 +56,7 @@ REFINE_FACTOR = 4.0  # ... each time this much closer
 POSITION = 1e-3
 PLACEMENTS = 3
 MAX_HALVINGS = 3  # a failed fold is retried this many times at half the q step
+Q_FD = 1e-5  # relative step of the forward difference F_q of the first prediction in q
 
 
 @dataclass(frozen=True)
@@ -264,8 +265,8 @@ def trace_fold(
     """Continue the fold ``start`` (at ``q_values[0]``) along ``q_values``.
 
     ``continuation_at(q)`` is the one-parameter :class:`Continuation` in ``p`` at ``q``.
-    Each fold is predicted by the secant in ``q`` through the last two (the last one alone
-    at the second) and located by :func:`locate_fold` with the previous tangent as its
+    Each fold is predicted by the secant in ``q`` through the last two (the first one by
+    :func:`slope_in_q`, the branch's linear move in ``q`` at the start) and located by :func:`locate_fold` with the previous tangent as its
     hyperplane normal and the previous spacing. A fold that fails is retried at the midpoint
     in ``q``, at most ``max_halvings`` times in a row; then the trace stops
     (``stop_reason``; typically the fold curve's end, e.g. a degenerate pitchfork).
@@ -278,11 +279,15 @@ def trace_fold(
     curve = FoldCurve([q_values[0]], [start])
     if on_point:
         on_point(curve)
+    slope = None  # dX/dq at the start, for the first prediction (computed on first use)
 
     def attempt(q: float) -> str | None:
+        nonlocal slope
         last = curve.folds[-1]
         if len(curve.folds) == 1:
-            pred = last.state
+            if slope is None and len(q_values) > 1:
+                slope = slope_in_q(continuation_at, q_values[0], start, q_values[1])
+            pred = last.state + (q - curve.q[-1]) * slope
         else:
             q1, q0 = curve.q[-1], curve.q[-2]
             pred = last.state + (q - q1) / (q1 - q0) * (last.state - curve.folds[-2].state)
@@ -299,6 +304,25 @@ def trace_fold(
 
     curve.stop_reason = march(q_values[1:], lambda: curve.q[-1], attempt, max_halvings)
     return curve
+
+
+def slope_in_q(continuation_at: Callable[[float], Continuation], q0: float, fold: FoldPoint, towards: float):
+    """``dX/dq (n + 1,)`` at ``fold`` along the hyperplane ``a = w . u`` (``w`` its tangent).
+
+    The branch's first-order move in the second parameter at fixed ``a``: the bordered
+    system ``[[M - I, F_p], [w^T, 0]] dX = (-F_q, 0)`` (regular at the fold), with ``F_q``
+    by a forward difference of ``P - I`` towards ``towards`` (relative step ``Q_FD``; one
+    period, the linearisation two). It predicts a fold curve's first step, where no secant
+    in ``q`` exists yet: a constant prediction leaves the corrector out of reach where the
+    orbit's shape at ``t = 0`` is sensitive to the parameters (N = 100, M0 = 0.05, one twin
+    of the mirror pair: ``|dP/dSp| ~ 5e3``; residual 0.8 at the first iterate 6e-4 away).
+    """
+    dq = Q_FD * max(1.0, abs(q0)) * (1.0 if towards >= q0 else -1.0)
+    lin = continuation_at(q0).linearise(fold.u, fold.parameter)
+    shifted = continuation_at(q0 + dq).linearise(fold.u, fold.parameter)
+    Fq = (shifted.F - lin.F) / dq
+    row = np.concatenate([fold.tangent, [0.0]])
+    return lin.bordered_solve(row, -Fq, 0.0)
 
 
 def degenerate_end(q, amplitude, count: int = 3) -> tuple[float, float]:
