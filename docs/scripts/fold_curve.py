@@ -111,15 +111,6 @@ def main() -> None:
     m0s = [float(x) for x in args.m0_values.split(",")]
     t1 = time.perf_counter()
     curve = trace_fold(lambda q: sp_continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
-    if len(curve.q) == 1 and len(m0s) > 1:
-        # Which twin of the mirror pair the switch lands on follows the Ritz vector's sign. On
-        # one of them (N = 100, M0 = 0.05) the shape at t = 0 is so sensitive to the parameters
-        # (|dP/dSp| ~ 5e3) that the trace's first, constant prediction in M0 leaves the
-        # corrector's reach even 6e-4 away: the fold curve is traced from the other twin.
-        print(f"<!-- fold curve stopped at its first step ({curve.stop_reason}); from the mirror twin -->")
-        fold, count = fold_off_pitchfork(params.replace(sperm_number=sp_star), gait, -SWITCH_AMPLITUDE)
-        print(f"<!-- the twin's fold: Sp = {fold.parameter:.7f} after {count} continuation points -->")
-        curve = trace_fold(lambda q: sp_continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
     print(
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )
