@@ -290,6 +290,11 @@ class _Linear:
         return mu[order], vec[:, order]
 
 
+def _turn_degrees(a, b) -> float:
+    """The angle between two unit tangents, either orientation (0 to 90 degrees)."""
+    return float(np.degrees(np.arccos(np.clip(abs(a @ b), -1.0, 1.0))))
+
+
 def _multiplier_jump(point: BranchPoint, new: BranchPoint, h: float) -> float:
     """The largest change of the ``LEADING`` multipliers from ``point`` to ``new`` (a step
     ``h``), relative beyond 1; one of modulus ``TREND_FROM`` or more is measured from its
@@ -603,7 +608,7 @@ class Continuation(BifurcationLocator):
                     tau = self.tangent(lin, point.tangent)
                 # A sharp turn or a long correction means the corrector may have jumped to
                 # another branch (near a fold the branches come close): take a shorter step.
-                turn = np.degrees(np.arccos(np.clip(abs(tau @ point.tangent), -1.0, 1.0)))
+                turn = _turn_degrees(tau, point.tangent)
                 moved = np.linalg.norm(Xn - (X + h * point.tangent))
                 if turn <= MAX_TURN_DEGREES and moved <= MAX_CORRECTION * abs(h):
                     if self._tighten(float(np.max(np.abs(lin.F))), float(Xn[-1])):
@@ -657,8 +662,7 @@ class Continuation(BifurcationLocator):
         tau = self._true_tangent(new)
         if np.sign(tau[-1]) == np.sign(point.tangent[-1]):
             return False
-        cos = abs(float(tau @ new.tangent)) / (np.linalg.norm(tau) * np.linalg.norm(new.tangent))
-        return bool(np.degrees(np.arccos(min(cos, 1.0))) <= MAX_TURN_DEGREES)
+        return bool(_turn_degrees(tau, new.tangent) <= MAX_TURN_DEGREES)
 
     def _secant(self, point: BranchPoint) -> bool:
         """Whether ``point``'s tangent is a secant (matrix-free difference products)."""

@@ -285,8 +285,8 @@ def trace_fold(
         nonlocal slope
         last = curve.folds[-1]
         if len(curve.folds) == 1:
-            if slope is None and len(q_values) > 1:
-                slope = slope_in_q(continuation_at, q_values[0], start, q_values[1])
+            if slope is None:
+                slope = slope_in_q(continuation_at, q_values[0], start, q)
             pred = last.state + (q - curve.q[-1]) * slope
         else:
             q1, q0 = curve.q[-1], curve.q[-2]
