@@ -136,7 +136,10 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     Route 1: pseudo-arclength continuation off the pitchfork, the fold located by Illinois
     on the tangent's Sp component (Continuation.locate). Route 2: locate_fold, the extremum
     of Sp along a hyperplane coordinate. They share the corrector only. At the fold the
-    period map has a multiplier +1 (Arnoldi on difference products, as in find_orbit).
+    period map has a multiplier +1: to 2e-3 by Arnoldi on difference products (as in
+    find_orbit), to 3e-6 from the dense monodromy of the variational equation, and to as
+    much in the continuation's report, whose critical multiplier is from exact products
+    (it was 1e-5 off from difference products).
     """
     from magfil import FilamentParams
     from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
@@ -165,3 +168,8 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     Pu = pmap(fold.u)
     mu, _ = arnoldi_multipliers(lambda v: pmap.jvp_fd(fold.u, v, Pu), fold.u.size, 3)
     assert np.min(np.abs(mu - 1.0)) <= 2e-3
+    # the extremum of Sp along the branch is where M - I is singular (measured: 1.1e-6,
+    # the fold being placed to 2e-7 along the branch, where the multiplier moves linearly)
+    _, M = pmap.monodromy(fold.u)
+    assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) <= 3e-6
+    assert abs(by_continuation.multiplier - 1.0) <= 3e-6

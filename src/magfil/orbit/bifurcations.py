@@ -10,6 +10,7 @@ secant's arclength (``locate``, Illinois). It uses the continuation's ``correct`
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -159,7 +160,18 @@ def _crossings(mu) -> dict[str, int]:
 
 
 def _critical(kind, point: BranchPoint, lin, count):
-    """The critical multiplier at a located point and (dense) its eigenvector."""
+    """The critical multiplier at a located point and its eigenvector (dense or Ritz).
+
+    Matrix-free with difference products, the multipliers there are computed again from
+    exact (variational) products: at the located point the critical multiplier is the
+    bifurcation's own test, and difference products put it ~1e-5 to 2e-3 off (a fold at
+    N = 10: 1.5e-4 by Arnoldi on them, 3e-8 from the dense monodromy with exact ones;
+    near a degenerate pitchfork two multipliers near 1 turn an error e of the products
+    into ~sqrt(e) in them). Each exact product costs ~26 periods at N = 100, once per
+    bifurcation (a few seconds, against ~10 s to locate it).
+    """
+    if lin is not None and lin.M is None and lin.jvp == "fd":
+        lin = replace(lin, jvp="variational")
     mu, vecs = lin.multipliers(count) if lin is not None else (point.multipliers, None)
     if kind == "torus":
         k = int(np.argmin(np.abs(np.abs(mu) - 1.0) + 10.0 * (np.abs(mu.imag) < 1e-12)))
