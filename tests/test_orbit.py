@@ -418,7 +418,9 @@ def test_the_parameter_derivative_is_one_sided_at_the_ends_of_the_parameter_rang
         central = 0 < p < 1 and method == "dense"
         assert lin.Fp == pytest.approx([1 - np.exp(-2 * np.pi), 0.0], abs=1e-7 if central else 2e-5)
     branch = cont.run(cont.start(np.array([p, 0.5]), p, +1 if p < 1 else -1), (0.0, 1.0), max_points=5)
-    assert len(branch.points) == 5 and np.allclose([q.u[0] for q in branch.points], branch.parameter, atol=1e-7)
+    assert len(branch.points) == 5 and np.allclose(
+        [q.u[0] for q in branch.points], branch.parameter, atol=1e-7
+    )
 
 
 HENON_B = -0.3  # orientation-preserving Hénon map, so that it is the period map of an ODE
