@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from magfil.errors import ComputationError
 from magfil.orbit.marching import march
 
@@ -44,7 +42,7 @@ def test_after_a_failure_the_march_keeps_to_the_step_that_worked_and_regrows_it(
         done.append(q)
 
     assert march([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], lambda: done[-1], attempt, max_halvings=3) == "done"
-    steps = list(np.diff(done))
+    steps = [b - a for a, b in zip(done, done[1:])]
     assert done[-1] == 6.0 and max(steps) <= 0.3 + 1e-12
     # the old march tried each value 1, 2, ... from a quarter step short of it, failing
     # three times per unit (1.0, 0.5, then 1.0 again from 0.5): 18. Now: the first two,
@@ -64,6 +62,6 @@ def test_the_step_held_short_doubles_again_after_successes_in_a_row():
         hard[0] = q < 0.2 - 1e-12
 
     assert march([0.4, 10.0], lambda: done[-1], attempt, max_halvings=3, regrow_after=1) == "done"
-    steps = [round(float(s), 12) for s in np.diff(done)]
+    steps = [round(b - a, 12) for a, b in zip(done, done[1:])]
     # 0.4 -> 0.2 -> 0.1 held; then 0.1, and the step doubles after each success
     assert steps[:3] == [0.1, 0.1, 0.2] and steps[3] == 0.4 and done[-1] == 10.0
