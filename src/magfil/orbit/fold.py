@@ -268,8 +268,7 @@ def trace_fold(
     Each fold is predicted by the secant in ``q`` through the last two (the first one by
     :func:`slope_in_q`, the branch's linear move in ``q`` at the start) and located by :func:`locate_fold` with the previous tangent as its
     hyperplane normal and the previous spacing. A fold that fails is retried at the midpoint
-    in ``q``, at most ``max_halvings`` times in a row, and the trace then keeps to the step
-    that worked (regrown after successes; :func:`~magfil.orbit.marching.march`); then it stops
+    in ``q``, at most ``max_halvings`` times in a row; then the trace stops
     (``stop_reason``; typically the fold curve's end, e.g. a degenerate pitchfork).
     ``accept(q, fold)``, if given, vets each located fold; the first one it refuses ends the
     trace. Past a degenerate pitchfork the extremum of ``p`` that :func:`locate_fold` finds

@@ -169,8 +169,7 @@ def trace_zero(
     next one starts from the secant predictor through the last two points (the last one
     only, at the second), corrected by secant steps that keep a bracket (Illinois) once
     one is found. A point whose corrector fails is retried at the midpoint in ``q`` (at
-    most ``max_halvings`` times in a row, then keeping to the step that worked:
-    :func:`~magfil.orbit.marching.march`); then the trace stops (``stop_reason``).
+    most ``max_halvings`` times); then the trace stops (``stop_reason``).
     """
     curve = TracedCurve()
     q_values = [float(q) for q in q_values]
