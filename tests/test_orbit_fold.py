@@ -142,8 +142,8 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     (it was 1e-5 off from difference products).
     """
     from magfil import FilamentParams
-    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
-    from magfil.orbit.modemap import asymmetric_start, symmetric_test, trace_zero
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family
+    from magfil.orbit.modemap import asymmetric_start, mirror_twin, symmetric_test, trace_zero
     from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers
 
     params = FilamentParams(sperm_number=2.4, m0_fraction=0.05, polarity="opposite", n_links=10)
@@ -173,3 +173,11 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     _, M = pmap.monodromy(fold.u)
     assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) <= 3e-6
     assert abs(by_continuation.multiplier - 1.0) <= 3e-6
+    # the mirror twin (the same orbit half a period on, mirrored) folds at the same Sp with
+    # the same D (measured 6e-11 and 2.4e-5: D is linear along the branch, Sp quadratic)
+    twin = mirror_twin(other, fold)
+    family = gait_family(params)
+    assert abs(twin.parameter - fold.parameter) <= 1e-9
+    assert np.max(np.abs(twin.u - fold.u)) > 0.1  # another state at t = 0
+    D, D_twin = (family.observable(f.parameter, f.u, 1) for f in (fold, twin))
+    assert abs(D_twin - D) <= 1e-4 and abs(D) > 0.05

@@ -370,3 +370,41 @@ def fold_off_pitchfork(
     a, b = points[-2], points[-1]
     fold = locate_fold(other, 0.5 * (a.u + b.u), max(a.parameter, b.parameter), b.u - a.u)
     return fold, len(points)
+
+
+def mirror_twin(continuation, fold):
+    """The fold of the other member of an asymmetric gait's mirror pair, located afresh.
+
+    The filament's forcing has ``f(t + T/2, S y) = S f(t, y)``, so an asymmetric orbit
+    through ``u`` at ``t = 0`` has a twin through ``G(u) = S H(u)`` (half a period on, then
+    mirrored), with the same parameter and D; a fold of one is a fold of the other. The
+    twin's fold is located by :func:`~magfil.orbit.fold.locate_fold` from ``G(u*)``, along
+    ``dG . tangent`` (half a period, and half for the difference product), so that its
+    parameter and D are an independent measure of the first's (N = 20, M0 = 0.05: Sp
+    equal to 5e-11). ``continuation``: the :class:`~magfil.orbit.continuation.Continuation`
+    in ``p`` that ``fold`` was located with.
+    """
+    from .fold import locate_fold
+
+    G = MirroredMap(continuation.family.system(fold.parameter), continuation.options)
+    u = G(fold.u)
+    w = G.jvp_fd(fold.u, fold.tangent, u)
+    return locate_fold(continuation, u, fold.parameter, w / np.linalg.norm(w))
+
+
+def steadier_twin(continuation_at: Callable, q0: float, fold, towards: float):
+    """``(fold to trace in q, |dX/dq| of fold, of its twin)``: the member of the mirror pair
+    whose shape at ``t = 0`` moves the less with ``q``.
+
+    The two twins are one fold seen at two phases, but a trace in ``q``
+    (:func:`~magfil.orbit.fold.trace_fold`) follows the state at ``t = 0``, and on one of
+    them that state may move much faster (N = 20, M0 = 0.05: ``|dX/dq|`` 6 against 261);
+    there the trace needs steps many times shorter. Both speeds are measured by
+    :func:`~magfil.orbit.fold.slope_in_q` (one linearisation pair and bordered solve each),
+    the twin located by :func:`mirror_twin`.
+    """
+    from .fold import slope_in_q
+
+    twin = mirror_twin(continuation_at(q0), fold)
+    speeds = [float(np.linalg.norm(slope_in_q(continuation_at, q0, f, towards)[:-1])) for f in (fold, twin)]
+    return (twin if speeds[1] < speeds[0] else fold), speeds[0], speeds[1]
