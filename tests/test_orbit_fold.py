@@ -142,8 +142,16 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     (it was 1e-5 off from difference products).
     """
     from magfil import FilamentParams
+    from magfil.orbit.fold import slope_in_q
     from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family
-    from magfil.orbit.modemap import asymmetric_start, mirror_twin, symmetric_test, trace_zero
+    from magfil.orbit.modemap import (
+        asymmetric_start,
+        mirror_twin,
+        sp_continuation,
+        steadier_twin,
+        symmetric_test,
+        trace_zero,
+    )
     from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers
 
     params = FilamentParams(sperm_number=2.4, m0_fraction=0.05, polarity="opposite", n_links=10)
@@ -181,3 +189,12 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     assert np.max(np.abs(twin.u - fold.u)) > 0.1  # another state at t = 0
     D, D_twin = (family.observable(f.parameter, f.u, 1) for f in (fold, twin))
     assert abs(D_twin - D) <= 1e-4 and abs(D) > 0.05
+    # one fold curve: both twins give the same dSp*/dM0 (at fixed a, which at a fold is
+    # the fold's own move; to the forward difference's ~1e-2), and the trace starts on the
+    # twin whose state moves the less
+    at = lambda q: sp_continuation(params.replace(m0_fraction=q))  # noqa: E731
+    slopes = [slope_in_q(at, 0.05, f, 0.055) for f in (fold, twin)]
+    assert slopes[0][-1] < 0 and abs(slopes[1][-1] / slopes[0][-1] - 1.0) <= 0.05
+    chosen, twin_again, *speeds = steadier_twin(at, 0.05, fold, 0.055)
+    assert speeds == pytest.approx([np.linalg.norm(s[:-1]) for s in slopes], rel=1e-6)
+    assert chosen is (twin_again if speeds[1] < speeds[0] else fold)

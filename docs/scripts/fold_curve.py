@@ -45,7 +45,13 @@ import numpy as np  # noqa: E402
 from magfil import FilamentParams  # noqa: E402
 from magfil.orbit.fold import degenerate_end, trace_fold  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
-from magfil.orbit.modemap import fold_off_pitchfork, sp_continuation, symmetric_test, trace_zero  # noqa: E402
+from magfil.orbit.modemap import (  # noqa: E402
+    fold_off_pitchfork,
+    sp_continuation,
+    steadier_twin,
+    symmetric_test,
+    trace_zero,
+)
 from magfil.orbit.shooting import PeriodMap  # noqa: E402
 from magfil.simulation import PERIOD  # noqa: E402
 
@@ -109,6 +115,18 @@ def main() -> None:
         return A >= MIN_ASYMMETRY
 
     m0s = [float(x) for x in args.m0_values.split(",")]
+    # trace the twin of the mirror pair whose shape at t = 0 moves the less with M0
+    t1 = time.perf_counter()
+    chosen, twin, speed, speed_twin = steadier_twin(
+        lambda q: sp_continuation(base(n, q)), m0s[0], fold, m0s[1]
+    )
+    print(
+        f"<!-- the mirror twin's fold: Sp = {twin.parameter:.10f} against {fold.parameter:.10f}; "
+        f"|dX/dM0| {speed:.3g} on the branch switched to, {speed_twin:.3g} on its twin: tracing "
+        f"{'the twin' if chosen is not fold else 'the branch switched to'} ({time.perf_counter() - t1:.0f} s) -->",
+        flush=True,
+    )
+    fold = chosen
     t1 = time.perf_counter()
     curve = trace_fold(lambda q: sp_continuation(base(n, q)), m0s, fold, on_point=show, accept=asymmetric)
     print(

@@ -393,8 +393,8 @@ def mirror_twin(continuation, fold):
 
 
 def steadier_twin(continuation_at: Callable, q0: float, fold, towards: float):
-    """``(fold to trace in q, |dX/dq| of fold, of its twin)``: the member of the mirror pair
-    whose shape at ``t = 0`` moves the less with ``q``.
+    """``(fold to trace in q, fold's twin, |dX/dq| of fold, of its twin)``: the member of the
+    mirror pair whose shape at ``t = 0`` moves the less with ``q``.
 
     The two twins are one fold seen at two phases, but a trace in ``q``
     (:func:`~magfil.orbit.fold.trace_fold`) follows the state at ``t = 0``, and on one of
@@ -407,4 +407,4 @@ def steadier_twin(continuation_at: Callable, q0: float, fold, towards: float):
 
     twin = mirror_twin(continuation_at(q0), fold)
     speeds = [float(np.linalg.norm(slope_in_q(continuation_at, q0, f, towards)[:-1])) for f in (fold, twin)]
-    return (twin if speeds[1] < speeds[0] else fold), speeds[0], speeds[1]
+    return (twin if speeds[1] < speeds[0] else fold), twin, speeds[0], speeds[1]
