@@ -607,6 +607,29 @@ def test_symmetric_gait_is_the_orbit_and_its_half_map_multipliers_square_to_the_
     assert gait.multipliers[0].real < 0 and gait.flip > 0  # the flip multiplier of G, inside
 
 
+def test_difference_product_multipliers_carry_no_bias_at_a_pitchfork():
+    """N = 20, M0 = 0.05, at the pitchfork (Sp 2.38376): G's multiplier near -1 against the
+    dense monodromy of the variational equation. A forward difference's O(e) error is a
+    bias there (measured 2.6e-4, which moved the located pitchfork by 1e-5 in Sp); the
+    centred products of the multipliers leave ~1e-6. Both routes that locate
+    bifurcations: the symmetric gait's test function and the continuation's linearisation."""
+    from magfil.orbit.continuation import Continuation
+    from magfil.orbit.gait import ORBIT_OPTIONS, gait_family
+    from magfil.orbit.modemap import symmetric_gait
+    from magfil.orbit.shooting import MirroredMap
+
+    params = FilamentParams(sperm_number=2.38376, m0_fraction=0.05, polarity="opposite", n_links=20)
+    gait = symmetric_gait(params)
+    _, dG = MirroredMap(filament_system(params), ORBIT_OPTIONS).monodromy(gait.theta)
+    exact = np.linalg.eigvals(dG)
+    flip = exact[np.argmin(np.abs(exact + 1.0))]
+    assert abs(flip + 1.0) < 1e-3  # at the pitchfork
+    assert abs(gait.multipliers[np.argmin(np.abs(gait.multipliers + 1.0))] - flip) <= 2e-5
+    cont = Continuation(gait_family(params), method="krylov", jvp="fd", half_period=True)
+    mu, _ = cont.linearise(gait.theta, params.sperm_number).multipliers(4)  # P's: G's squared
+    assert np.min(np.abs(mu - flip**2)) <= 4e-5
+
+
 def test_pitchfork_test_function_zero_is_where_the_orbit_loses_stability():
     """The zero of mu_G + 1 (half-period map) against the period map's own multipliers."""
     from magfil.orbit.modemap import symmetric_test, trace_zero

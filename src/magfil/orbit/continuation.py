@@ -36,7 +36,14 @@ from ..errors import ComputationError
 from ..params import SolverOptions
 from .bifurcations import BifurcationLocator
 from .newton import TIGHTEN_FACTOR, TIGHTEST_RTOL, choose_method, tighter
-from .shooting import MirroredMap, PeriodicSystem, PeriodMap, Work, arnoldi_multipliers
+from .shooting import (
+    MirroredMap,
+    PeriodicSystem,
+    PeriodMap,
+    Work,
+    arnoldi_multipliers,
+    multiplier_product,
+)
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
 EASY_ITERATIONS = 2  # a correction in at most this many steps lets the step grow
@@ -283,7 +290,8 @@ class _Linear:
             mu, vec = np.linalg.eig(self.M)
         else:
             n = self.u.size
-            mu, _, vec = arnoldi_multipliers(self.product, n, min(count, n), vectors=True)
+            products = multiplier_product(self.pmap, self.u, self.jvp)
+            mu, _, vec = arnoldi_multipliers(products, n, min(count, n), vectors=True)
         if self.squared:  # G's eigenvectors are P's, for the squares of G's multipliers
             mu = mu**2
         order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]

@@ -49,6 +49,7 @@ from .shooting import (
     Work,
     WorkRecord,
     arnoldi_multipliers,
+    multiplier_product,
     sort_multipliers,
 )
 
@@ -445,7 +446,7 @@ class _Shot:
 
 
 def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> np.ndarray:
-    """The leading multipliers of the orbit ``fixed`` by Arnoldi on difference products.
+    """The leading multipliers of the orbit ``fixed`` by Arnoldi on (centred) difference products.
 
     On a mirror-symmetric orbit ``P = G o G`` (``G = S o H``, :class:`MirroredMap`), so the
     multipliers are the squares of ``G``'s, and each of ``G``'s products costs half a period:
@@ -460,9 +461,9 @@ def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> 
         if np.max(np.abs(Gu - u)) <= SYMMETRY_TOL:
             # P's floor on G's multipliers, whose squares they are
             floor = np.sqrt(ARNOLDI_FLOOR)
-            mu, _ = arnoldi_multipliers(lambda v: gmap.jvp_fd(u, v, Gu), n, count, floor=floor)
+            mu, _ = arnoldi_multipliers(multiplier_product(gmap, u), n, count, floor=floor)
             return sort_multipliers(np.asarray(mu) ** 2)
-    mu, _ = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, fixed.image), n, count)
+    mu, _ = arnoldi_multipliers(multiplier_product(pmap, u), n, count)
     return mu
 
 

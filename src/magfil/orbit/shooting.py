@@ -196,6 +196,28 @@ class PeriodMap:
         shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
         return (shifted - Pu) * (scale / eps)
 
+    def jvp_central(self, u, v) -> np.ndarray:
+        """``dP/du (u) . v`` by a central difference: two plain integrations.
+
+        ``|v| (P(u + e w) - P(u - e w)) / (2 e)``, ``w = v / |v|``, ``e = FD_STEP``: the
+        products from which multipliers are taken (:func:`multiplier_product`). A forward
+        difference's error ``e c2`` is a *bias* that Arnoldi carries into the multipliers,
+        and at a bifurcation ``c2`` is not small: on ``G`` at the pitchfork the multiplier
+        near -1 came out 1.5e-4 (N = 100, M0 = 0.05), 2.6e-4 (N = 20, M0 = 0.05) and 1.1e-3
+        (N = 20, M0 = 0.1) off the dense variational monodromy's, which moved the
+        pitchforks located on it by 5e-6 to 1e-5 in Sp. Centred, the bias is
+        ``O(e^2)``: the same multipliers agree with the dense ones to ~1e-6 (the noise
+        ``delta / e``), at twice the cost.
+        """
+        v = np.asarray(v, dtype=float)
+        scale = float(np.linalg.norm(v))
+        if scale == 0.0:
+            return np.zeros_like(v)
+        eps, k = FD_STEP, self.system.n_neutral
+        ahead = self.flow(self.system.full_state(u + (eps / scale) * v))[k:]
+        behind = self.flow(self.system.full_state(u - (eps / scale) * v))[k:]
+        return (ahead - behind) * (scale / (2.0 * eps))
+
     def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
         """``(y(t0 + duration), V(t0 + duration))`` for shape directions ``(n, k)``.
 
@@ -267,6 +289,9 @@ class MirroredMap(PeriodMap):
 
     def jvp_fd(self, u, v, Pu) -> np.ndarray:
         return -super().jvp_fd(u, v, -np.asarray(Pu))
+
+    def jvp_central(self, u, v) -> np.ndarray:
+        return -super().jvp_central(u, v)
 
     def jvp(self, u, v) -> np.ndarray:
         return -super().jvp(u, v)
@@ -344,6 +369,16 @@ def arnoldi_multipliers(
         Q[:, j + 1] = w / H[j + 1, j]
         previous = mu
     return done(max_dim)
+
+
+def multiplier_product(pmap: PeriodMap, u, jvp: str = "fd") -> Callable[[np.ndarray], np.ndarray]:
+    """``v -> M v`` at ``u`` for the multipliers: centred difference products (``"fd"``),
+    or exact ones (``"variational"``). Newton's and GMRES's directions keep the forward
+    difference (:meth:`PeriodMap.jvp_fd`, one period): its bias only slows them a little,
+    while in a multiplier it moves the bifurcation that the multiplier locates."""
+    if jvp == "variational":
+        return lambda v: pmap.jvp(u, v)
+    return lambda v: pmap.jvp_central(u, v)
 
 
 def sort_multipliers(mu) -> np.ndarray:
