@@ -133,7 +133,7 @@ def main() -> None:
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )
     # The pitchfork at every M0 of the fold curve (secant predictor in M0), to PITCHFORK_TOL in
-    # its test function; its accuracy is that of the multiplier from difference products (~1e-6).
+    # its test function; its accuracy is that of the multiplier from centred difference products (~1e-6).
     t1 = time.perf_counter()
     pf = trace_zero(symmetric_test("pitchfork", params), curve.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
     print(

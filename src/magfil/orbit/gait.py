@@ -331,9 +331,10 @@ def find_orbit(
         Arnoldi on monodromy-vector products) or ``"auto"`` (dense up to
         ``newton.DENSE_MAX`` links).
     jvp
-        ``"krylov"`` only: monodromy-vector products by a forward difference of the period
-        map (``"fd"``, one period each, multipliers to ~1e-5) or by the variational
-        equation (``"variational"``, exact to the integration, ~20x dearer at N = 100).
+        ``"krylov"`` only: monodromy-vector products by differences of the period map
+        (``"fd"``: forward for Newton, one period each; centred for the multipliers, two,
+        which are then good to ~1e-6) or by the variational equation (``"variational"``,
+        exact to the integration, ~20x dearer at N = 100).
 
     Examples
     --------

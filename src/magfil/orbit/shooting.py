@@ -184,9 +184,10 @@ class PeriodMap:
         the error accumulates over a period). Measured against the variational product
         at N = 10 and 100 (docs/bifurcations.md): ``e = 1e-4`` gives ``2e-7 .. 3e-6``,
         ``1e-3`` up to ``2e-5`` near a bifurcation, ``1e-5`` and below worse (noise).
-        Ample for a Newton direction and for the multipliers that decide stability, at a
-        twentieth of the variational integration's cost (whose right-hand side needs the
-        Jacobian at every call). ``Pu = P(u)`` is the caller's: each product is one period.
+        Ample for a Newton direction, at a twentieth of the variational integration's cost
+        (whose right-hand side needs the Jacobian at every call); not for multipliers,
+        whose products are centred (:meth:`jvp_central`): the ``e c2`` part is a bias that
+        Arnoldi carries into them. ``Pu = P(u)`` is the caller's: each product is one period.
         """
         v = np.asarray(v, dtype=float)
         scale = float(np.linalg.norm(v))
@@ -304,8 +305,8 @@ class MirroredMap(PeriodMap):
 ARNOLDI_TOL = 1e-5  # leading Ritz values this stable between Krylov dimensions are converged
 ARNOLDI_MIN = 3  # smallest Krylov dimension compared
 # Ritz values below this modulus need not settle: three orders inside the unit circle they
-# decide nothing (stability, a bifurcation), and below ~1e-5 they are the difference
-# products' own error (FD_STEP); they are still returned, as they are at that dimension.
+# decide nothing (stability, a bifurcation), and below ~1e-6 they are the difference
+# products' own noise (FD_STEP); they are still returned, as they are at that dimension.
 ARNOLDI_FLOOR = 1e-3
 
 
