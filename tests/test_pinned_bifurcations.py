@@ -252,7 +252,7 @@ def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
 @pytest.mark.slow
 def test_n20_pitchfork_at_m0_01_by_the_whole_range_continuation():
     """docs/scripts/bifurcations.py's branch from Sp = 1 at N = 20, M0 = 0.1 (its steps and
-    tolerances) meets the pitchfork that the page pins, 3.88e-6 above the asymmetric pair's
+    tolerances) meets the pitchfork that the page pins, 9.1e-6 above the asymmetric pair's
     fold. Its step there ends just past the multiplier through +1, where the true tangent is
     pulled 30 degrees towards the other branch; taken for a fold behind the secant, the
     pitchfork went unreported (and the script then missed the asymmetric branch)."""
