@@ -164,11 +164,11 @@ def _critical(kind, point: BranchPoint, lin, count):
 
     Matrix-free with difference products, the multipliers there are computed again from
     exact (variational) products: at the located point the critical multiplier is the
-    bifurcation's own test, and difference products put it ~1e-5 to 2e-3 off (a fold at
-    N = 10: 1.5e-4 by Arnoldi on them, 3e-8 from the dense monodromy with exact ones;
-    near a degenerate pitchfork two multipliers near 1 turn an error e of the products
-    into ~sqrt(e) in them). Each exact product costs ~26 periods at N = 100, once per
-    bifurcation (a few seconds, against ~10 s to locate it).
+    bifurcation's own test. Centred difference products leave ~1e-6 of noise in a simple
+    multiplier, but near a degenerate pitchfork two multipliers near 1 turn an error e of
+    the products into ~sqrt(e) in them (a fold at N = 10: 1.5e-4 off by Arnoldi on forward
+    products, 3e-8 from exact ones against the dense monodromy). Each exact product costs
+    ~26 periods at N = 100, once per bifurcation (a few seconds, against ~10 s to locate it).
     """
     if lin is not None and lin.M is None and lin.jvp == "fd":
         lin = replace(lin, jvp="variational")
