@@ -139,10 +139,15 @@ def _check_fold(n: int, m0: float):
     assert (fold.parameter < pitchfork_sp) == (pitchfork_sp - fold_sp > 0)
 
 
-# Where the page's width is negative (in brackets: below what the pitchfork's location
-# resolves) the wedge is closing and the fold is no longer reached from the pitchfork; the
-# page reached it along the fold curve (trace_fold), and so does the slow test below.
-SUBCRITICAL_N20 = [m0 for m0, (fold, pitchfork, _) in _folds(20).items() if pitchfork > fold]
+# Where the wedge is narrower than this the fold is no longer reached from the pitchfork:
+# the switch's first point (amplitude 0.05) already lies past it (N = 20, M0 = 0.1025: at
+# 2.6e-6 below the pitchfork with tau_p > 0, the fold at 2.7e-6; M0 = 0.1: at 7.2e-6, the
+# fold at 9.1e-6). The page reached those folds along the fold curve (trace_fold), and so
+# does the slow test below.
+FROM_PITCHFORK = 5e-6
+SUBCRITICAL_N20 = [
+    m0 for m0, (fold, pitchfork, _) in _folds(20).items() if pitchfork - fold >= FROM_PITCHFORK
+]
 
 
 @pytest.mark.parametrize("m0", SUBCRITICAL_N20)
