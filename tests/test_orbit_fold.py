@@ -136,10 +136,9 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     Route 1: pseudo-arclength continuation off the pitchfork, the fold located by Illinois
     on the tangent's Sp component (Continuation.locate). Route 2: locate_fold, the extremum
     of Sp along a hyperplane coordinate. They share the corrector only. At the fold the
-    period map has a multiplier +1: to 2e-3 by Arnoldi on difference products (as in
-    find_orbit), to 3e-6 from the dense monodromy of the variational equation, and to as
-    much in the continuation's report, whose critical multiplier is from exact products
-    (it was 1e-5 off from difference products).
+    period map has a multiplier +1 (to 2e-3 by Arnoldi on forward difference products, to
+    how well the fold is placed from the dense monodromy of the variational equation), and
+    the continuation reports it from exact products.
     """
     from magfil import FilamentParams
     from magfil.orbit.fold import slope_in_q
@@ -176,11 +175,20 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     Pu = pmap(fold.u)
     mu, _ = arnoldi_multipliers(lambda v: pmap.jvp_fd(fold.u, v, Pu), fold.u.size, 3)
     assert np.min(np.abs(mu - 1.0)) <= 2e-3
-    # the extremum of Sp along the branch is where M - I is singular (measured: 1.1e-6,
-    # the fold being placed to 2e-7 along the branch, where the multiplier moves linearly)
+    # The extremum of Sp along the branch is where M - I is singular: to how well the fold
+    # is placed along the branch, where the multiplier moves linearly (dmu/da ~ 3). That is
+    # fixed by the orbits' residual (1e-8), which leaves Sp(a) noisy at ~1e-9 and so the
+    # vertex uncertain by ~sqrt(2e-9 / Sp'') ~ 4e-5 in a: measured 1.1e-6 and 9.9e-5 in two
+    # runs whose continuation paths differed.
     _, M = pmap.monodromy(fold.u)
-    assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) <= 3e-6
-    assert abs(by_continuation.multiplier - 1.0) <= 3e-6
+    assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) <= 5e-4
+    # the continuation reports the critical multiplier at its fold from exact products: the
+    # dense monodromy's there (forward difference products were 1.5e-4 off it)
+    at_fold = PeriodMap(
+        filament_system(params.replace(sperm_number=by_continuation.parameter)), ORBIT_OPTIONS
+    )
+    exact = np.linalg.eigvals(at_fold.monodromy(by_continuation.u)[1])
+    assert abs(by_continuation.multiplier - exact[np.argmin(np.abs(exact - 1.0))]) <= 1e-6
     # the mirror twin (the same orbit half a period on, mirrored) folds at the same Sp with
     # the same D (measured 6e-11 and 2.4e-5: D is linear along the branch, Sp quadratic)
     twin = mirror_twin(other, fold)
