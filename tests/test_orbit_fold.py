@@ -183,12 +183,12 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     _, M = pmap.monodromy(fold.u)
     assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) <= 5e-4
     # the continuation reports the critical multiplier at its fold from exact products: the
-    # dense monodromy's there (forward difference products were 1.5e-4 off it)
+    # dense monodromy's there (measured 1.4e-10; centred difference products 2.2e-6 off it)
     at_fold = PeriodMap(
         filament_system(params.replace(sperm_number=by_continuation.parameter)), ORBIT_OPTIONS
     )
     exact = np.linalg.eigvals(at_fold.monodromy(by_continuation.u)[1])
-    assert abs(by_continuation.multiplier - exact[np.argmin(np.abs(exact - 1.0))]) <= 1e-6
+    assert abs(by_continuation.multiplier - exact[np.argmin(np.abs(exact - 1.0))]) <= 1e-8
     # the mirror twin (the same orbit half a period on, mirrored) folds at the same Sp with
     # the same D (measured 6e-11 and 2.4e-5: D is linear along the branch, Sp quadratic)
     twin = mirror_twin(other, fold)
