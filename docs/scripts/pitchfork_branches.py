@@ -41,7 +41,7 @@ from magfil.orbit.continuation import Bifurcation, Continuation  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
 from magfil.orbit.hysteresis import sweep_up_down  # noqa: E402
 from magfil.orbit.modemap import symmetric_gait, symmetric_test, trace_zero  # noqa: E402
-from magfil.orbit.shooting import PeriodMap, arnoldi_multipliers, multiplier_product  # noqa: E402
+from magfil.orbit.shooting import PeriodMap, floquet_multipliers  # noqa: E402
 
 # Where the pitchfork is looked for, by M0 (N = 10 to 100 all fall inside; docs/bifurcations.md).
 WINDOWS = {0.05: (2.30, 2.45), 0.1: (1.85, 1.98), 0.3: (1.22, 1.33)}
@@ -81,8 +81,9 @@ def asymmetric_branch(params, sp_star, gait):
     p = params.replace(sperm_number=sp_star)
     pmap = PeriodMap(filament_system(p), ORBIT_OPTIONS)
     u = gait.theta
-    # centred products: a forward difference's bias moves P's multiplier there by up to 1e-3
-    mu, _, vec = arnoldi_multipliers(multiplier_product(pmap, u), u.size, 4, vectors=True)
+    # centred products near the unit circle: a forward difference's bias moves P's
+    # multiplier there by up to 1e-3
+    mu, _, vec = floquet_multipliers(pmap, u, 4, vectors=True)
     k = int(np.argmin(np.abs(mu - 1.0)))
     bif = Bifurcation("branch_point", sp_star, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k]))
     scale = np.sqrt(p.n_links / 10)

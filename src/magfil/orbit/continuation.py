@@ -41,8 +41,7 @@ from .shooting import (
     PeriodicSystem,
     PeriodMap,
     Work,
-    arnoldi_multipliers,
-    multiplier_product,
+    floquet_multipliers,
 )
 
 CORRECTOR_MAXITER = 7  # Newton steps of one corrector before the step is halved
@@ -290,8 +289,8 @@ class _Linear:
             mu, vec = np.linalg.eig(self.M)
         else:
             n = self.u.size
-            products = multiplier_product(self.pmap, self.u, self.jvp)
-            mu, _, vec = arnoldi_multipliers(products, n, min(count, n), vectors=True)
+            Pu = self.u + self.F
+            mu, _, vec = floquet_multipliers(self.pmap, self.u, min(count, n), Pu, self.jvp, vectors=True)
         if self.squared:  # G's eigenvectors are P's, for the squares of G's multipliers
             mu = mu**2
         order = np.lexsort((-np.angle(mu), -np.abs(mu)))[:count]

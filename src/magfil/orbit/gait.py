@@ -48,8 +48,7 @@ from .shooting import (
     PeriodMap,
     Work,
     WorkRecord,
-    arnoldi_multipliers,
-    multiplier_product,
+    floquet_multipliers,
     sort_multipliers,
 )
 
@@ -447,7 +446,8 @@ class _Shot:
 
 
 def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> np.ndarray:
-    """The leading multipliers of the orbit ``fixed`` by Arnoldi on (centred) difference products.
+    """The leading multipliers of the orbit ``fixed`` by Arnoldi on difference products
+    (:func:`~magfil.orbit.shooting.floquet_multipliers`: centred near the unit circle).
 
     On a mirror-symmetric orbit ``P = G o G`` (``G = S o H``, :class:`MirroredMap`), so the
     multipliers are the squares of ``G``'s, and each of ``G``'s products costs half a period:
@@ -462,9 +462,9 @@ def _krylov_multipliers(pmap: PeriodMap, fixed, symmetric: bool, count: int) -> 
         if np.max(np.abs(Gu - u)) <= SYMMETRY_TOL:
             # P's floor on G's multipliers, whose squares they are
             floor = np.sqrt(ARNOLDI_FLOOR)
-            mu, _ = arnoldi_multipliers(multiplier_product(gmap, u), n, count, floor=floor)
+            mu, _ = floquet_multipliers(gmap, u, count, Gu, floor=floor)
             return sort_multipliers(np.asarray(mu) ** 2)
-    mu, _ = arnoldi_multipliers(multiplier_product(pmap, u), n, count)
+    mu, _ = floquet_multipliers(pmap, u, count, fixed.image)
     return mu
 
 

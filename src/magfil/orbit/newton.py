@@ -42,7 +42,7 @@ import numpy as np
 
 from ..errors import ComputationError
 from ..validation import require_choice
-from .shooting import PeriodMap, arnoldi_multipliers, multiplier_product, sort_multipliers
+from .shooting import PeriodMap, floquet_multipliers, sort_multipliers
 
 NEWTON_MAXITER = 25  # Newton steps before giving up
 BACKTRACK_MAX = 6  # step halvings in the line search
@@ -317,5 +317,5 @@ def _solve_krylov(
     Pu = u + F
     mu = np.zeros(0, dtype=complex)  # n_multipliers = 0: the caller's to compute
     if n_multipliers > 0:
-        mu, _ = arnoldi_multipliers(multiplier_product(pmap, u, jvp), n, min(n_multipliers, n))
+        mu, _ = floquet_multipliers(pmap, u, min(n_multipliers, n), Pu, jvp)
     return FixedPoint(u, float(np.max(np.abs(F))), mu, None, "krylov", image=Pu)

@@ -185,9 +185,10 @@ class PeriodMap:
         at N = 10 and 100 (docs/bifurcations.md): ``e = 1e-4`` gives ``2e-7 .. 3e-6``,
         ``1e-3`` up to ``2e-5`` near a bifurcation, ``1e-5`` and below worse (noise).
         Ample for a Newton direction, at a twentieth of the variational integration's cost
-        (whose right-hand side needs the Jacobian at every call); not for multipliers,
-        whose products are centred (:meth:`jvp_central`): the ``e c2`` part is a bias that
-        Arnoldi carries into them. ``Pu = P(u)`` is the caller's: each product is one period.
+        (whose right-hand side needs the Jacobian at every call); not for multipliers near
+        the unit circle, which are taken from centred products (:func:`floquet_multipliers`):
+        the ``e c2`` part is a bias that Arnoldi carries into them. ``Pu = P(u)`` is the
+        caller's: each product is one period.
         """
         v = np.asarray(v, dtype=float)
         scale = float(np.linalg.norm(v))
@@ -197,27 +198,17 @@ class PeriodMap:
         shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
         return (shifted - Pu) * (scale / eps)
 
-    def jvp_central(self, u, v) -> np.ndarray:
-        """``dP/du (u) . v`` by a central difference: two plain integrations.
-
-        ``|v| (P(u + e w) - P(u - e w)) / (2 e)``, ``w = v / |v|``, ``e = FD_STEP``: the
-        products from which multipliers are taken (:func:`multiplier_product`). A forward
-        difference's error ``e c2`` is a *bias* that Arnoldi carries into the multipliers,
-        and at a bifurcation ``c2`` is not small: on ``G`` at the pitchfork the multiplier
-        near -1 came out 1.5e-4 (N = 100, M0 = 0.05), 2.6e-4 (N = 20, M0 = 0.05) and 1.1e-3
-        (N = 20, M0 = 0.1) off the dense variational monodromy's, which moved the
-        pitchforks located on it by 5e-6 to 1e-5 in Sp. Centred, the bias is
-        ``O(e^2)``: the same multipliers agree with the dense ones to ~1e-6 (the noise
-        ``delta / e``), at twice the cost.
-        """
+    def jvp_back(self, u, v, Pu) -> np.ndarray:
+        """``dP/du (u) . v`` by a backward difference ``|v| (P(u) - P(u - e w)) / e``: one
+        plain integration. With :meth:`jvp_fd` along the same ``w``, their mean is the
+        centred difference, whose error is ``O(e^2)`` (:func:`floquet_multipliers`)."""
         v = np.asarray(v, dtype=float)
         scale = float(np.linalg.norm(v))
         if scale == 0.0:
             return np.zeros_like(v)
-        eps, k = FD_STEP, self.system.n_neutral
-        ahead = self.flow(self.system.full_state(u + (eps / scale) * v))[k:]
-        behind = self.flow(self.system.full_state(u - (eps / scale) * v))[k:]
-        return (ahead - behind) * (scale / (2.0 * eps))
+        eps = FD_STEP
+        shifted = self.flow(self.system.full_state(u - (eps / scale) * v))[self.system.n_neutral :]
+        return (Pu - shifted) * (scale / eps)
 
     def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
         """``(y(t0 + duration), V(t0 + duration))`` for shape directions ``(n, k)``.
@@ -291,8 +282,8 @@ class MirroredMap(PeriodMap):
     def jvp_fd(self, u, v, Pu) -> np.ndarray:
         return -super().jvp_fd(u, v, -np.asarray(Pu))
 
-    def jvp_central(self, u, v) -> np.ndarray:
-        return -super().jvp_central(u, v)
+    def jvp_back(self, u, v, Pu) -> np.ndarray:
+        return -super().jvp_back(u, v, -np.asarray(Pu))
 
     def jvp(self, u, v) -> np.ndarray:
         return -super().jvp(u, v)
@@ -372,14 +363,61 @@ def arnoldi_multipliers(
     return done(max_dim)
 
 
-def multiplier_product(pmap: PeriodMap, u, jvp: str = "fd") -> Callable[[np.ndarray], np.ndarray]:
-    """``v -> M v`` at ``u`` for the multipliers: centred difference products (``"fd"``),
-    or exact ones (``"variational"``). Newton's and GMRES's directions keep the forward
-    difference (:meth:`PeriodMap.jvp_fd`, one period): its bias only slows them a little,
-    while in a multiplier it moves the bifurcation that the multiplier locates."""
+# Multipliers whose modulus is within this of 1 are recomputed from centred products
+# (forward ones carry a bias of up to ~1e-3, measured at the pitchforks; far from the
+# unit circle it decides nothing, and the forward Arnoldi is kept)
+NEAR_UNIT = 0.02
+
+
+def floquet_multipliers(
+    pmap: PeriodMap,
+    u,
+    count: int,
+    Pu=None,
+    jvp: str = "fd",
+    floor: float = ARNOLDI_FLOOR,
+    vectors: bool = False,
+):
+    """Leading multipliers of ``dP/du`` at ``u``, as :func:`arnoldi_multipliers` returns them.
+
+    ``jvp="variational"``: Arnoldi on exact products. ``"fd"``: Arnoldi on forward
+    difference products around ``Pu = P(u)`` (one period each); if a Ritz value above
+    ``floor`` then lies within ``NEAR_UNIT`` of the unit circle, where it may decide
+    stability or a bifurcation, the Ritz values are taken again on the same Krylov basis
+    ``Q`` from *centred* products (``C = (F + B) / 2`` with the backward differences ``B``,
+    one more period each; eigenvalues of ``Q^T C``). A forward difference's error ``e c2``
+    is a bias that Arnoldi carries into the multipliers, and at a bifurcation ``c2`` is not
+    small: on ``G`` at the pitchfork the multiplier near -1 came out 1.5e-4 (N = 100,
+    M0 = 0.05), 2.6e-4 (N = 20, M0 = 0.05) and 1.1e-3 (N = 20, M0 = 0.1) off the dense
+    variational monodromy's, which moved the pitchforks located on it by 5e-6 to 1e-5
+    in Sp. Centred, the bias is ``O(e^2)`` and what is left is the noise ``delta / e``
+    (~1e-6).
+    """
+    n = u.size
     if jvp == "variational":
-        return lambda v: pmap.jvp(u, v)
-    return lambda v: pmap.jvp_central(u, v)
+        return arnoldi_multipliers(lambda v: pmap.jvp(u, v), n, count, floor=floor, vectors=vectors)
+    if Pu is None:
+        Pu = pmap(u)
+    basis, images = [], []
+
+    def forward(v):
+        basis.append(np.array(v, dtype=float))
+        images.append(pmap.jvp_fd(u, v, Pu))
+        return images[-1].copy()
+
+    out = arnoldi_multipliers(forward, n, count, floor=floor, vectors=vectors)
+    mu = out[0]
+    if not np.any((np.abs(mu) >= floor) & (np.abs(np.abs(mu) - 1.0) < NEAR_UNIT)):
+        return out
+    Q = np.column_stack(basis)
+    C = 0.5 * (np.column_stack(images) + np.column_stack([pmap.jvp_back(u, q, Pu) for q in basis]))
+    theta, y = np.linalg.eig(Q.T @ C)
+    order = np.lexsort((-np.angle(theta), -np.abs(theta)))[:count]
+    mu = np.asarray(theta[order], dtype=complex)
+    if not vectors:
+        return mu, Q.shape[1]
+    ritz = Q @ y[:, order]
+    return mu, Q.shape[1], ritz / np.linalg.norm(ritz, axis=0)
 
 
 def sort_multipliers(mu) -> np.ndarray:
