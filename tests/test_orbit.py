@@ -126,7 +126,7 @@ def test_a_mirror_symmetric_neighbour_is_shot_on_the_half_period_map():
     assert np.max(np.abs(half.multipliers[:3] - dense.multipliers[:3])) <= 2e-5
     assert half.residual <= 1e-8 and half.mirror_symmetric  # the residual of P = G o G
     # both take the multipliers on G (a symmetric orbit found on P too); the solve's own
-    # plain periods cost half on G: 2.5 periods fewer of ~5 (7 against 9.5 in all)
+    # plain periods cost half on G: 2.5 periods fewer (5 against 7.5 in all)
     assert half.work.periods <= full.work.periods - 2.0
 
 
