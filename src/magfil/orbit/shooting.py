@@ -389,7 +389,7 @@ def floquet_multipliers(
     is a bias that Arnoldi carries into the multipliers, and at a bifurcation ``c2`` is not
     small: on ``G`` at the pitchfork the multiplier near -1 came out 1.5e-4 (N = 100,
     M0 = 0.05), 2.6e-4 (N = 20, M0 = 0.05) and 1.1e-3 (N = 20, M0 = 0.1) off the dense
-    variational monodromy's, which moved the pitchforks located on it by 5e-6 to 1e-5
+    variational monodromy's, which moved the pitchforks located on it by 5e-6 to 2e-5
     in Sp. Centred, the bias is ``O(e^2)`` and what is left is the noise ``delta / e``
     (~1e-6).
     """
