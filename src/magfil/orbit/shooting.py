@@ -190,25 +190,23 @@ class PeriodMap:
         the ``e c2`` part is a bias that Arnoldi carries into them. ``Pu = P(u)`` is the
         caller's: each product is one period.
         """
-        v = np.asarray(v, dtype=float)
-        scale = float(np.linalg.norm(v))
-        if scale == 0.0:
-            return np.zeros_like(v)
-        eps = FD_STEP
-        shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
-        return (shifted - Pu) * (scale / eps)
+        return self._one_sided(u, v, Pu, 1.0)
 
     def jvp_back(self, u, v, Pu) -> np.ndarray:
         """``dP/du (u) . v`` by a backward difference ``|v| (P(u) - P(u - e w)) / e``: one
         plain integration. With :meth:`jvp_fd` along the same ``w``, their mean is the
         centred difference, whose error is ``O(e^2)`` (:func:`floquet_multipliers`)."""
+        return self._one_sided(u, v, Pu, -1.0)
+
+    def _one_sided(self, u, v, Pu, side: float) -> np.ndarray:
+        """``|v| (P(u + side e w) - P(u)) / (side e)``, ``w = v / |v|``, ``e = FD_STEP``."""
         v = np.asarray(v, dtype=float)
         scale = float(np.linalg.norm(v))
         if scale == 0.0:
             return np.zeros_like(v)
-        eps = FD_STEP
-        shifted = self.flow(self.system.full_state(u - (eps / scale) * v))[self.system.n_neutral :]
-        return (Pu - shifted) * (scale / eps)
+        eps = side * FD_STEP
+        shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
+        return (shifted - Pu) * (scale / eps)
 
     def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
         """``(y(t0 + duration), V(t0 + duration))`` for shape directions ``(n, k)``.
@@ -279,11 +277,8 @@ class MirroredMap(PeriodMap):
     def __call__(self, u) -> np.ndarray:
         return -super().__call__(u)
 
-    def jvp_fd(self, u, v, Pu) -> np.ndarray:
-        return -super().jvp_fd(u, v, -np.asarray(Pu))
-
-    def jvp_back(self, u, v, Pu) -> np.ndarray:
-        return -super().jvp_back(u, v, -np.asarray(Pu))
+    def _one_sided(self, u, v, Pu, side: float) -> np.ndarray:
+        return -super()._one_sided(u, v, -np.asarray(Pu), side)
 
     def jvp(self, u, v) -> np.ndarray:
         return -super().jvp(u, v)
@@ -335,10 +330,7 @@ def arnoldi_multipliers(
     def done(j: int):
         if not vectors:
             return mu[:count], j
-        theta, y = np.linalg.eig(H[:j, :j])
-        order = np.lexsort((-np.angle(theta), -np.abs(theta)))[:count]
-        ritz = Q[:, :j] @ y[:, order]
-        return mu[:count], j, ritz / np.linalg.norm(ritz, axis=0)
+        return mu[:count], j, _ritz_pairs(H[:j, :j], Q[:, :j], count)[1]
 
     for j in range(max_dim):
         w = matvec(Q[:, j])
@@ -411,13 +403,17 @@ def floquet_multipliers(
         return out
     Q = np.column_stack(basis)
     C = 0.5 * (np.column_stack(images) + np.column_stack([pmap.jvp_back(u, q, Pu) for q in basis]))
-    theta, y = np.linalg.eig(Q.T @ C)
+    mu, ritz = _ritz_pairs(Q.T @ C, Q, count)
+    return (mu, Q.shape[1], ritz) if vectors else (mu, Q.shape[1])
+
+
+def _ritz_pairs(H, Q, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``count`` leading Ritz values of the projection ``H = Q^T A Q`` (by decreasing
+    modulus, ties by argument, as :func:`sort_multipliers`) and their unit Ritz vectors."""
+    theta, y = np.linalg.eig(H)
     order = np.lexsort((-np.angle(theta), -np.abs(theta)))[:count]
-    mu = np.asarray(theta[order], dtype=complex)
-    if not vectors:
-        return mu, Q.shape[1]
     ritz = Q @ y[:, order]
-    return mu, Q.shape[1], ritz / np.linalg.norm(ritz, axis=0)
+    return np.asarray(theta[order], dtype=complex), ritz / np.linalg.norm(ritz, axis=0)
 
 
 def sort_multipliers(mu) -> np.ndarray:
