@@ -10,7 +10,8 @@ sweep (docs/scripts/bifurcations.py) and then solved as an orbit:
 * **horseshoe (asymmetric)**: come from higher Sp - ``simulate`` at ``--sp + 0.02`` from
   straight (only the asymmetric pair is stable there), then ``find_orbit`` from that state.
 
-Prints D, the spectral radius, the mirror symmetry and the residual of both, and draws
+Prints D, the spectral radius (from the dense monodromy at N <= 40; Arnoldi on difference
+products above), the mirror symmetry and the residual of both, and draws
 the shapes at eight phases of one period to ``docs/bistable_shapes.png``.
 
 Run: ``python docs/scripts/bistable_shapes.py [--links 20] [--sp 2.382]`` (a minute).
@@ -41,7 +42,7 @@ def reach(params: FilamentParams, sp_from: float):
     run = simulate(params.replace(sperm_number=sp_from), periods=PREPARE_PERIODS, samples_per_period=4)
     state = run.states[-1].copy()
     state[:2] = 0.0
-    return find_orbit(params, guess=state, method="krylov")
+    return find_orbit(params, guess=state)  # dense at N <= 40: the exact monodromy
 
 
 def main() -> None:
