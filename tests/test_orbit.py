@@ -632,6 +632,33 @@ def test_difference_product_multipliers_carry_no_bias_at_a_pitchfork():
     assert np.min(np.abs(mu - flip**2)) <= 4e-5
 
 
+@pytest.mark.parametrize(
+    "case",
+    [
+        dict(sperm_number=5.0, m0_fraction=0.0, polarity="same"),
+        dict(sperm_number=2.3, m0_fraction=0.05, polarity="opposite"),
+    ],
+    ids=["same-Sp5-on-G", "opposite-Sp2.3-on-G"],
+)
+def test_difference_product_multipliers_away_from_the_unit_circle_at_n100(case):
+    """docs/bifurcations.md (*At large N*, docs/scripts/multiplier_accuracy.py): where no
+    multiplier is near the unit circle, Arnoldi on forward difference products gives the
+    leading multipliers of a N = 100 gait to ~1e-5 (measured 8e-6 and 1.1e-5), against
+    Arnoldi on exact variational products at the same state; find_orbit's own multipliers,
+    P's, are their squares (the gait is mirror-symmetric, shot on G)."""
+    from magfil.orbit.shooting import MirroredMap, floquet_multipliers
+
+    params = FilamentParams(n_links=100, **case)
+    orbit = find_orbit(params)
+    assert orbit.mirror_symmetric and orbit.method == "krylov-half-period"
+    gmap = MirroredMap(filament_system(params), orbit.options)
+    exact = np.asarray(floquet_multipliers(gmap, orbit.theta, 2, jvp="variational")[0])
+    fd = np.asarray(floquet_multipliers(gmap, orbit.theta, 2)[0])
+    assert 0.02 < abs(exact[0]) < 0.98  # away from the circle: the forward products are kept
+    assert abs(fd[0] - exact[0]) <= 3e-5
+    assert abs(orbit.multipliers[0] - exact[0] ** 2) <= 6e-5
+
+
 def test_pitchfork_test_function_zero_is_where_the_orbit_loses_stability():
     """The zero of mu_G + 1 (half-period map) against the period map's own multipliers."""
     from magfil.orbit.modemap import symmetric_test, trace_zero

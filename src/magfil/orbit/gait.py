@@ -331,9 +331,12 @@ def find_orbit(
         ``newton.DENSE_MAX`` links).
     jvp
         ``"krylov"`` only: monodromy-vector products by differences of the period map
-        (``"fd"``: forward for Newton, one period each; centred for the multipliers, two,
-        which are then good to ~1e-6) or by the variational equation (``"variational"``,
-        exact to the integration, ~20x dearer at N = 100).
+        (``"fd"``: forward, one period each, for Newton and Arnoldi; where a multiplier lies
+        within ``shooting.NEAR_UNIT`` of the unit circle, centred, two, which leaves ~1e-6
+        there at N = 100; elsewhere the multipliers are good to ~1e-5 at N = 100 and worse
+        where the period map is noisier, 1.5e-4 at N = 20 near its pitchfork:
+        docs/scripts/multiplier_accuracy.py) or by the variational equation
+        (``"variational"``, exact to the integration, ~20x dearer at N = 100).
 
     Examples
     --------
