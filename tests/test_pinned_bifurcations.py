@@ -190,6 +190,21 @@ def test_the_pages_other_tables_quote_the_pinned_transitions():
     for case, transition, sp, *_ in doc_table("| case | transition | Sp | D | kind |"):
         if sp:
             assert _rounded_to(float(sp), n100), (case, transition, sp)
+    # the page's summary: its pitchforks and reversal from the tables pinned above, its folds
+    # from the N = 100 fold table; each row's kind as the pitchfork table says
+    kinds = {float(r[0]): r[5].split()[0] for r in doc_table("| M0 | pitchfork Sp (N = 100)")}
+    reversal = [r[1] for r in AGAINST_N if r[0] == 100]
+    brief = doc_table("| transition (seed Figs. 4-5) | kind | Sp |")
+    assert len(brief) == 4
+    for transition, kind, sp, D, fold, _ in brief:
+        m0 = float(transition.split("M0 = ")[1])
+        if kind.startswith("none"):
+            assert _rounded_to(float(sp), reversal) and float(D) == 0.0, transition
+            continue
+        assert _rounded_to(float(sp), n100) and kind.split(", ")[1].startswith(kinds[m0]), transition
+        assert bool(fold) == (kinds[m0] == "subcritical"), transition
+        if fold:
+            assert _rounded_to(float(fold), [f for f, _, _ in _folds(100).values()]), transition
     n20 = [x for fold, pitchfork, _ in _folds(20).values() for x in (fold, pitchfork)]
     rows = doc_table("| branch | kind | Sp | D |")
     assert len(rows) == 2
