@@ -58,7 +58,10 @@ from magfil.simulation import PERIOD  # noqa: E402
 HERE = Path(__file__).resolve().parent
 SWITCH_AMPLITUDE = 0.05  # along the unit Ritz vector (pitchfork_branches.py)
 PITCHFORK_TOL = 1e-7  # the pitchfork's zero located to this in Sp (the wedge is < 1e-4 wide near its end)
-MIN_ASYMMETRY = 0.02  # max |H(theta) + theta| (rad) below which an extremum is the pitchfork
+# max |H(theta) + theta| (rad) below which an extremum is the pitchfork (--min-asymmetry): past
+# the end the extremum found is the symmetric gait itself, A = 5e-4 at N = 20, while a fold's A
+# falls as (M0* - M0)^(1/2) towards it; at N = 100 folds with A = 0.015 lie 8e-4 before the end
+MIN_ASYMMETRY = 0.02
 
 
 def base(n: int, m0: float) -> FilamentParams:
@@ -87,6 +90,12 @@ def main() -> None:
         default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.095,0.1,0.1025,0.105,0.1075,0.11",
     )
     ap.add_argument("--pitchfork-window", default="2.25:2.5")
+    ap.add_argument(
+        "--min-asymmetry",
+        type=float,
+        default=MIN_ASYMMETRY,
+        help="A below which an extremum is taken for the pitchfork and the trace stops",
+    )
     ap.add_argument("--figure", default=str(HERE.parent / "fold_curve.png"))
     args = ap.parse_args()
     n = args.links
@@ -112,7 +121,7 @@ def main() -> None:
         # past the degenerate pitchfork locate_fold lands on the pitchfork (A ~ 0): not a fold
         A = asymmetry(base(n, q).replace(sperm_number=f.parameter), f.u)
         print(f"<!-- M0 = {q:.5g}: extremum Sp = {f.parameter:.7f}, asymmetry {A:.2e} -->", flush=True)
-        return A >= MIN_ASYMMETRY
+        return A >= args.min_asymmetry
 
     m0s = [float(x) for x in args.m0_values.split(",")]
     # trace the twin of the mirror pair whose shape at t = 0 moves the less with M0
