@@ -13,8 +13,8 @@ Each curve is continued in M0 by its test function (trace_zero); every point is 
 * ``--links 10,20,40,100`` - both transitions at ``--m0`` (default 0.05) against N, with a
   first-order extrapolation in 1/N from the two largest N;
 * ``--map-links 20`` - both curves over M0 in ``--m0-range`` (default 0.02:0.45) at that N,
-  drawn to ``docs/mode_map.png`` with, if ``docs/scripts/fold_curve.py`` has written
-  ``output/fold_curve_n{N}.json``, the fold curve of the asymmetric gait (the bistable wedge
+  drawn to ``--figure`` (default ``docs/mode_map.png``) with, if
+  ``docs/scripts/fold_curve.py`` has written ``output/fold_curve_n{N}.json``, the fold curve of the asymmetric gait (the bistable wedge
   between it and the pitchfork) and its end, the degenerate pitchfork.
 
 Run: ``python docs/scripts/mode_map.py [--links 10,20,40,100] [--map-links 20] [--skip-map]``
@@ -126,7 +126,7 @@ def trace_map(n: int, m0_range: tuple[float, float], m0: float, step: float):
     return curves
 
 
-def draw(curves, n: int) -> None:
+def draw(curves, n: int, figure: Path = FIGURE) -> None:
     fig, ax = plt.subplots(figsize=(6.0, 4.2), constrained_layout=True)
     q_r, p_r, _ = curves["reversal"]
     q_p, p_p, _ = curves["pitchfork"]
@@ -171,8 +171,8 @@ def draw(curves, n: int) -> None:
         )
     ax.set_title(f"Mode map from orbits, N = {n}")
     ax.legend(loc="upper right", fontsize=8)
-    fig.savefig(FIGURE, dpi=130)
-    print(f"\nfigure -> {FIGURE}")
+    fig.savefig(figure, dpi=130)
+    print(f"\nfigure -> {figure}")
 
 
 def main() -> None:
@@ -183,13 +183,16 @@ def main() -> None:
     ap.add_argument("--m0-range", default="0.02:0.45")
     ap.add_argument("--m0-step", type=float, default=0.025)
     ap.add_argument("--skip-map", action="store_true")
+    ap.add_argument(
+        "--figure", type=Path, default=FIGURE, help="the map's figure (default docs/mode_map.png)"
+    )
     args = ap.parse_args()
     links = [int(x) for x in args.links.split(",") if x]
     if links:
         against_n(links, args.m0)
     if not args.skip_map:
         lo, hi = (float(x) for x in args.m0_range.split(":"))
-        draw(trace_map(args.map_links, (lo, hi), args.m0, args.m0_step), args.map_links)
+        draw(trace_map(args.map_links, (lo, hi), args.m0, args.m0_step), args.map_links, args.figure)
 
 
 if __name__ == "__main__":
