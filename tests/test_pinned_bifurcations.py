@@ -32,11 +32,13 @@ LOCATED = 1.5e-5  # |interpolated zero - published|: the 1e-5 location plus roun
 FOLD_LOCATED = 1e-6  # the folds are published to 7 decimals, located to 1e-7 (docs/bifurcations.md)
 
 
-def doc_table(header_start: str) -> list[list[str]]:
-    """The body rows of the first table of the page whose header row starts with ``header_start``."""
+def doc_table(header_start: str, after: str = "") -> list[list[str]]:
+    """The body rows of the first table of the page whose header row starts with
+    ``header_start`` (and, given ``after``, that follows the first line starting with it)."""
     lines = PAGE.read_text(encoding="utf-8").splitlines()
+    begin = next((i for i, line in enumerate(lines) if line.startswith(after)), len(lines)) if after else 0
     for i, line in enumerate(lines):
-        if line.startswith(header_start):
+        if i >= begin and line.startswith(header_start):
             rows = []
             for row in lines[i + 2 :]:
                 if not row.startswith("|"):
@@ -55,6 +57,8 @@ def test_the_tables_are_found_and_hold_what_is_pinned():
     mode_map = doc_table("| M0 | reversal Sp")
     assert [r[0] for r in against_n] == ["10", "20", "40", "100"]
     assert len(mode_map) == 11 and mode_map[1][0] == "0.05"
+    assert len(MAP_N100) == 11 and {r[0] for r in MAP_N100} >= set(MAP_N100_QUICK)
+    assert MAP_N100[1][2] == AGAINST_N[-1][2]  # M0 = 0.05: the map's pitchfork is the table's
     with pytest.raises(AssertionError):
         doc_table("| no such table")
 
@@ -101,6 +105,24 @@ def test_reversal_and_pitchfork_against_n_at_m0_005(n, reversal, pitchfork, d_st
 def test_mode_map_from_orbits_at_n20(m0, reversal, pitchfork, d_star):
     _check_zero("reversal", 20, m0, reversal)
     below, above, _ = _check_zero("pitchfork", 20, m0, pitchfork)
+    assert abs(0.5 * (below.drift + above.drift) - d_star) <= 1e-5
+
+
+MAP_N100 = [
+    (float(r[0]), float(r[1]), float(r[2]), float(r[3]))
+    for r in doc_table("| M0 | reversal Sp", after="### Mode map from orbits at N = 100")
+]
+MAP_N100_QUICK = (0.15, 0.3, 0.45)  # in the default suite; the other rows are -m slow
+
+
+@pytest.mark.parametrize(
+    ("m0", "reversal", "pitchfork", "d_star"),
+    [r if r[0] in MAP_N100_QUICK else pytest.param(*r, marks=pytest.mark.slow) for r in MAP_N100],
+    ids=[f"M0{r[0]}" for r in MAP_N100],
+)
+def test_mode_map_from_orbits_at_n100(m0, reversal, pitchfork, d_star):
+    _check_zero("reversal", 100, m0, reversal)
+    below, above, _ = _check_zero("pitchfork", 100, m0, pitchfork)
     assert abs(0.5 * (below.drift + above.drift) - d_star) <= 1e-5
 
 
@@ -171,10 +193,56 @@ def test_folds_at_n20_where_the_wedge_closes_by_the_fold_curve():
         assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
 
 
+# At N = 100 the rows from the pitchfork are those of the earlier table (to M0 = 0.12, wedge
+# 1.7e-5); the closing rows (0.1225 to 0.1305, wedges 1e-5 down to below the pitchfork's
+# location) are reached along the fold curve, as the page's run reached them.
+FROM_PITCHFORK_N100 = 1e-5
+SUBCRITICAL_N100 = [
+    m0 for m0, (fold, pitchfork, _) in _folds(100).items() if pitchfork - fold >= FROM_PITCHFORK_N100
+]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("m0", list(_folds(100)))
+@pytest.mark.parametrize("m0", SUBCRITICAL_N100)
 def test_fold_of_the_asymmetric_branch_at_n100(m0):
     _check_fold(100, m0)
+
+
+@pytest.mark.slow
+def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
+    """docs/bifurcations.md: the N = 100 fold curve from M0 = 0.12 to 0.1305, each fold's Sp
+    to 1e-6 of the page's, and the fold orbit's asymmetry A falling towards the end as
+    A^2 ~ (M0* - M0): its zero through the last two folds within 2e-4 of the page's 0.1304."""
+    import numpy as np
+
+    from magfil.orbit.fold import trace_fold
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+    from magfil.orbit.modemap import sp_continuation
+    from magfil.orbit.shooting import PeriodMap
+    from magfil.simulation import PERIOD
+
+    def fold_asymmetry(params, u):  # max |H(theta) + theta|, as docs/scripts/fold_curve.py
+        half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
+        return float(np.max(np.abs(half(u) + u)))
+
+    published = re.search(
+        r"The wedge closes at M0\* = ([0-9.]+) at N = 100", PAGE.read_text(encoding="utf-8")
+    )
+    folds = _folds(100)
+    closing = [m0 for m0 in folds if m0 not in SUBCRITICAL_N100]
+    assert closing and min(closing) > max(SUBCRITICAL_N100)
+    start_m0 = max(SUBCRITICAL_N100)
+    params = opposite(100, start_m0, folds[start_m0][1])
+    start, _ = fold_off_pitchfork(params, symmetric_gait(params))
+    curve = trace_fold(lambda q: sp_continuation(params.replace(m0_fraction=q)), [start_m0, *closing], start)
+    assert curve.q[1:] == closing, curve.stop_reason
+    for q, fold in zip(curve.q[1:], curve.folds[1:], strict=True):
+        assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
+    (qa, fa), (qb, fb) = [(q, f) for q, f in zip(curve.q, curve.folds, strict=True)][-2:]
+    a2 = [fold_asymmetry(opposite(100, q, f.parameter), f.u) ** 2 for q, f in ((qa, fa), (qb, fb))]
+    assert a2[0] > a2[1] > 0
+    end = qb + a2[1] * (qb - qa) / (a2[0] - a2[1])
+    assert abs(end - float(published.group(1))) <= 2e-4, (end, published.group(1))
 
 
 def _rounded_to(value: float, pinned: list[float], digits: int = 5) -> bool:
