@@ -120,6 +120,29 @@ def test_trace_fold_follows_the_closed_form_curve_to_the_degenerate_pitchfork():
     np.testing.assert_allclose(ratio, -0.25, atol=1e-5)
 
 
+def test_a_refused_fold_is_retried_closer_and_the_refusals_end_the_trace():
+    """``accept`` refusing a fold: the step is halved as for a failure, and the trace goes
+    on from the fold found closer (here a refusal at 0.2, once); refused ``max_halvings + 1``
+    times in a row, the trace stops with the refusal as its reason."""
+    lams = [0.4, 0.3, 0.2, 0.1]
+    x_star, mu_star = exact_fold(lams[0])
+    start = locate_fold(
+        normal_form(lams[0]), np.array([x_star, orbit_y(x_star)]), mu_star, np.array([1.0, 0.9])
+    )
+    seen = []
+
+    def once(q, fold):
+        seen.append(q)
+        return not (q == 0.2 and seen.count(0.2) == 1)
+
+    curve = trace_fold(normal_form, lams, start, accept=once)
+    assert curve.q == [0.4, 0.3, 0.25, 0.2, 0.1], curve.stop_reason
+    assert abs(curve.folds[2].parameter - exact_fold(0.25)[1]) <= 1e-8
+    stopped = trace_fold(normal_form, lams, start, max_halvings=2, accept=lambda q, f: q >= 0.3)
+    assert stopped.q == [0.4, 0.3] and "was refused" in stopped.stop_reason
+    assert stopped.stop_reason.startswith("at q = 0.275")  # 0.2, then 0.25 and 0.275
+
+
 def test_locate_fold_on_a_branch_without_a_fold_is_a_computation_error():
     # lambda < 0: supercritical, x^2 = ... has no fold; p(a) = -lam x^2 + x^4 is monotone for x > 0
     cont = normal_form(-0.2)

@@ -22,7 +22,8 @@ wedge). This script
 6. writes ``docs/scripts/output/fold_curve_n{N}.json`` (read by mode_map.py for the bistable
    wedge) and the figure ``docs/fold_curve.png``.
 
-Run: ``python docs/scripts/fold_curve.py [--links 20] [--m0 0.05] [--m0-values 0.05,0.075,...]``
+Run: ``python docs/scripts/fold_curve.py [--links 20] [--m0 0.05] [--m0-values 0.05,0.075,...]
+[--m0-below 0.045,0.04,...]``
 (minutes on one core). Prints Markdown tables.
 """
 
@@ -89,6 +90,11 @@ def main() -> None:
         "--m0-values",
         default="0.05,0.055,0.06,0.065,0.07,0.0725,0.075,0.0775,0.08,0.085,0.09,0.095,0.1,0.1025,0.105,0.1075,0.11",
     )
+    ap.add_argument(
+        "--m0-below",
+        default="",
+        help="M0 values below --m0-values' first, traced downwards from it (descending, comma-separated)",
+    )
     ap.add_argument("--pitchfork-window", default="2.25:2.5")
     ap.add_argument(
         "--min-asymmetry",
@@ -141,12 +147,31 @@ def main() -> None:
     print(
         f"<!-- fold curve: {len(curve.q)} points in {time.perf_counter() - t1:.0f} s; {curve.stop_reason} -->"
     )
+    below = [float(x) for x in args.m0_below.split(",") if x]
+    down = None
+    if below:  # the same fold traced the other way, to smaller M0
+        t1 = time.perf_counter()
+        down = trace_fold(
+            lambda q: sp_continuation(base(n, q)), [m0s[0], *below], fold, on_point=show, accept=asymmetric
+        )
+        print(
+            f"<!-- fold curve below M0 = {m0s[0]:g}: {len(down.q) - 1} points in "
+            f"{time.perf_counter() - t1:.0f} s; {down.stop_reason} -->"
+        )
     # The pitchfork at every M0 of the fold curve (secant predictor in M0), to PITCHFORK_TOL in
     # its test function; its accuracy is that of the multiplier from centred difference products (~1e-6).
     t1 = time.perf_counter()
     pf = trace_zero(symmetric_test("pitchfork", params), curve.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
+    pitchforks = dict(zip(pf.q, pf.p, strict=True))
+    if down is not None:
+        pf_down = trace_zero(
+            symmetric_test("pitchfork", params), down.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01
+        )
+        pitchforks.update(zip(pf_down.q, pf_down.p, strict=True))
     print(
-        f"<!-- pitchfork curve: {len(pf.q)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason} -->"
+        f"<!-- pitchfork curve: {len(pitchforks)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason}"
+        + (f"; below: {pf_down.stop_reason}" if down is not None else "")
+        + " -->"
     )
     print()
     rows = []
@@ -154,12 +179,14 @@ def main() -> None:
         "| M0 | fold Sp | pitchfork Sp | width (pitchfork - fold) | asymmetry A at the fold | D at the fold | solves |"
     )
     print("|---|---|---|---|---|---|---|")
-    for q, f in zip(curve.q, curve.folds, strict=True):
+    traced = list(zip(curve.q, curve.folds, strict=True))
+    if down is not None:  # ascending in M0: the downward trace reversed, without its start
+        traced = list(zip(down.q[:0:-1], down.folds[:0:-1], strict=True)) + traced
+    for q, f in traced:
         p_q = base(n, q).replace(sperm_number=f.parameter)
         A = asymmetry(p_q, f.u)
         D = gait_family(base(n, q)).observable(f.parameter, f.u, 1)
-        hit = [i for i, x in enumerate(pf.q) if abs(x - q) < 1e-12]
-        sp_pf = pf.p[hit[0]] if hit else float("nan")
+        sp_pf = next((p for x, p in pitchforks.items() if abs(x - q) < 1e-12), float("nan"))
         rows.append(dict(m0=q, fold=f.parameter, pitchfork=sp_pf, asymmetry=A, drift=D, solves=f.samples))
         print(
             f"| {q:.5g} | {f.parameter:.7f} | {sp_pf:.7f} | {sp_pf - f.parameter:.2e} | {A:.4f} | {D:+.5f} | {f.samples} |",
@@ -194,6 +221,7 @@ def main() -> None:
         spread=spread,
         degenerate_m0_width=end_w,
         stop_reason=curve.stop_reason,
+        stop_reason_below=None if down is None else down.stop_reason,
     )
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"table -> {out}")

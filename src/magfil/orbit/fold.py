@@ -270,10 +270,14 @@ def trace_fold(
     hyperplane normal and the previous spacing. A fold that fails is retried at the midpoint
     in ``q``, at most ``max_halvings`` times in a row; then the trace stops
     (``stop_reason``; typically the fold curve's end, e.g. a degenerate pitchfork).
-    ``accept(q, fold)``, if given, vets each located fold; the first one it refuses ends the
-    trace. Past a degenerate pitchfork the extremum of ``p`` that :func:`locate_fold` finds
-    is the pitchfork itself (``p`` is even in the asymmetry there), not a fold: a test of the
-    orbit's asymmetry tells them apart.
+    ``accept(q, fold)``, if given, vets each located fold; one it refuses is retried at the
+    midpoint like a failed one, and after ``max_halvings`` refusals or failures in a row the
+    trace stops with the last reason. Past a degenerate pitchfork the extremum of ``p`` that
+    :func:`locate_fold` finds is the pitchfork itself (``p`` is even in the asymmetry
+    there), not a fold: a test of the orbit's asymmetry tells them apart. Before the end the
+    corrector can also land there from a prediction too far off (N = 40, M0 0.0975 -> 0.1,
+    wedge 1.2e-4 wide): the shorter step finds the fold again, and near the end the halvings
+    bracket it more closely.
     """
     q_values = [float(q) for q in q_values]
     curve = FoldCurve([q_values[0]], [start])
@@ -281,7 +285,7 @@ def trace_fold(
         on_point(curve)
     slope = None  # dX/dq at the start, for the first prediction (computed on first use)
 
-    def attempt(q: float) -> str | None:
+    def attempt(q: float) -> None:
         nonlocal slope
         last = curve.folds[-1]
         if len(curve.folds) == 1:
@@ -295,12 +299,11 @@ def trace_fold(
             continuation_at(q), pred[:-1], pred[-1], last.tangent, spacing=last.spacing, tol=tol
         )
         if accept is not None and not accept(q, fold):
-            return f"the extremum found (p = {fold.parameter:.7g}) was refused"
+            raise ComputationError(f"the extremum found (p = {fold.parameter:.7g}) was refused")
         curve.q.append(q)
         curve.folds.append(fold)
         if on_point:
             on_point(curve)
-        return None
 
     curve.stop_reason = march(q_values[1:], lambda: curve.q[-1], attempt, max_halvings)
     return curve
