@@ -201,6 +201,10 @@ def main() -> None:
         f"\ndegenerate pitchfork (the fold curve's end, A^2 linear in M0 through the last 3 folds): "
         f"M0* = {end:.4f} (last-2 fit differs by {spread:.4f})"
     )
+    # A^2 is convex in M0 until close to the end, so a chord through three folds undershoots;
+    # through the last two it is closest to the normal form's straight line
+    end2 = degenerate_end(q_arr, A_arr, count=2)[0] if len(rows) >= 2 else float("nan")
+    print(f"... A^2 linear through the last 2 folds: M0* = {end2:.5f}")
     print(f"the fold curve's own end: the last fold at M0 = {curve.q[-1]:g}; {curve.stop_reason}")
     # a second estimate from the wedge's width w ~ (M0* - M0)^2 (the folds where w is well
     # above the pitchfork's tolerance): w^(1/2) linear, i.e. amplitude w^(1/4)
@@ -219,6 +223,7 @@ def main() -> None:
         rows=rows,
         degenerate_m0=end,
         spread=spread,
+        degenerate_m0_last2=end2,
         degenerate_m0_width=end_w,
         stop_reason=curve.stop_reason,
         stop_reason_below=None if down is None else down.stop_reason,
