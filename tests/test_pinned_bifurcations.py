@@ -210,9 +210,10 @@ def test_fold_of_the_asymmetric_branch_at_n100(m0):
 
 @pytest.mark.slow
 def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
-    """docs/bifurcations.md: the N = 100 fold curve from M0 = 0.12 to 0.1305, each fold's Sp
-    to 1e-6 of the page's, and the fold orbit's asymmetry A falling towards the end as
-    A^2 ~ (M0* - M0): its zero through the last two folds within 2e-4 of the page's 0.1304."""
+    """docs/bifurcations.md: the N = 100 fold curve from M0 = 0.12 through the closing rows
+    of its table (the last two at the run's halvings), each fold's Sp to 1e-6 of the page's,
+    the last fold still asymmetric (A >= 0.005, the run's cut), and A^2 ~ (M0* - M0) through
+    the last two folds zero within 1e-4 of the page's M0* (its *against N* table)."""
     import numpy as np
 
     from magfil.orbit.fold import trace_fold
@@ -225,9 +226,9 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
         half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
         return float(np.max(np.abs(half(u) + u)))
 
-    published = re.search(
-        r"The wedge closes at M0\* = ([0-9.]+) at N = 100", PAGE.read_text(encoding="utf-8")
-    )
+    published = next(end for n, _, end in _degenerate_rows() if n == 100)
+    closes = re.search(r"The wedge closes at M0\* = ([0-9.]+) at N = 100", PAGE.read_text(encoding="utf-8"))
+    assert abs(float(closes.group(1)) - published) <= 1e-4  # the text says what the table does
     folds = _folds(100)
     closing = [m0 for m0 in folds if m0 not in SUBCRITICAL_N100]
     assert closing and min(closing) > max(SUBCRITICAL_N100)
@@ -235,14 +236,74 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     params = opposite(100, start_m0, folds[start_m0][1])
     start, _ = fold_off_pitchfork(params, symmetric_gait(params))
     curve = trace_fold(lambda q: sp_continuation(params.replace(m0_fraction=q)), [start_m0, *closing], start)
-    assert curve.q[1:] == closing, curve.stop_reason
-    for q, fold in zip(curve.q[1:], curve.folds[1:], strict=True):
-        assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
+    assert curve.q[-1] == closing[-1] and set(closing) <= set(curve.q), curve.stop_reason
+    for q, fold in zip(curve.q, curve.folds, strict=True):
+        if q in folds:
+            assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
     (qa, fa), (qb, fb) = [(q, f) for q, f in zip(curve.q, curve.folds, strict=True)][-2:]
-    a2 = [fold_asymmetry(opposite(100, q, f.parameter), f.u) ** 2 for q, f in ((qa, fa), (qb, fb))]
-    assert a2[0] > a2[1] > 0
-    end = qb + a2[1] * (qb - qa) / (a2[0] - a2[1])
-    assert abs(end - float(published.group(1))) <= 2e-4, (end, published.group(1))
+    A = [fold_asymmetry(opposite(100, q, f.parameter), f.u) for q, f in ((qa, fa), (qb, fb))]
+    assert A[0] > A[1] >= 0.005, A
+    end = qb + A[1] ** 2 * (qb - qa) / (A[0] ** 2 - A[1] ** 2)
+    assert abs(end - published) <= 1e-4, (end, published)
+
+
+def _degenerate_rows():
+    """``(N, last fold M0, M0* through the last two folds)`` of the page's table of the
+    degenerate pitchfork against N."""
+    rows = doc_table("| N | last fold: M0 (A)")
+    return [(int(r[0]), float(r[1].split()[0]), float(r[2])) for r in rows]
+
+
+# where each trace below starts: a wedge wide enough to reach its fold from the pitchfork
+DEGENERATE_FROM = {10: 0.07, 20: 0.0975, 40: 0.11}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("n", "last", "published"), [r for r in _degenerate_rows() if r[0] != 100])
+def test_the_degenerate_pitchfork_against_n(n, last, published):
+    """The page's table (N = 100: the test above): the fold curve from
+    ``DEGENERATE_FROM[n]`` on the 0.0025 grid of its runs to the last fold found (the one
+    beyond the grid placed where the runs' halving put it), each fold's Sp to 1e-6 of the
+    committed run's (``output/fold_curve_end_n{N}.json``), the last still asymmetric
+    (A >= 0.005, the runs' cut), and the end extrapolated by A^2 through the last two
+    folds within 1e-4 of the page's."""
+    import json
+
+    import numpy as np
+
+    from magfil.orbit.fold import degenerate_end, trace_fold
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+    from magfil.orbit.modemap import sp_continuation, symmetric_test, trace_zero
+    from magfil.orbit.shooting import PeriodMap
+    from magfil.simulation import PERIOD
+
+    def asymmetry(params, u):  # max |H(theta) + theta|, as docs/scripts/fold_curve.py
+        half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
+        return float(np.max(np.abs(half(u) + u)))
+
+    start_m0 = DEGENERATE_FROM[n]
+    grid = [round(start_m0 + 0.0025 * k, 6) for k in range(int((last - start_m0) / 0.0025 + 1e-9) + 1)]
+    qs = grid + ([last] if last > grid[-1] + 1e-12 else [])
+    pf = trace_zero(
+        symmetric_test("pitchfork", opposite(n, start_m0, 2.0)), [start_m0], (1.6, 2.3), scan_step=0.01
+    )
+    params = opposite(n, start_m0, pf.p[0])
+    start, _ = fold_off_pitchfork(params, symmetric_gait(params))
+    curve = trace_fold(lambda q: sp_continuation(params.replace(m0_fraction=q)), qs, start)
+    assert curve.q[-1] == last and set(qs) <= set(curve.q), curve.stop_reason  # halvings may add
+    run = json.loads((PAGE.parent / "scripts" / "output" / f"fold_curve_end_n{n}.json").read_text())
+    committed = {r["m0"]: r["fold"] for r in run["rows"]}
+    for q, fold in zip(curve.q, curve.folds, strict=True):
+        if q in committed:
+            assert abs(fold.parameter - committed[q]) <= FOLD_LOCATED, (q, fold.parameter, committed[q])
+    assert abs(run["degenerate_m0_last2"] - published) <= 5e-6  # the page prints the run's value
+    A = [
+        asymmetry(opposite(n, q, f.parameter), f.u)
+        for q, f in zip(curve.q[-2:], curve.folds[-2:], strict=True)
+    ]
+    assert A[0] > A[1] >= 0.005, A
+    end = degenerate_end(curve.q[-2:], A, count=2)[0]
+    assert abs(end - published) <= 1e-4, (end, published)
 
 
 def _rounded_to(value: float, pinned: list[float], digits: int = 5) -> bool:
