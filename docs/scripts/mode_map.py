@@ -138,28 +138,31 @@ def draw(curves, n: int, figure: Path = FIGURE) -> None:
     ax.set_xlabel("Sp")
     ax.set_ylabel("M0 (opposite polarity)")
     ax.text(1.1, 0.03, "forward\n(symmetric)", fontsize=9)
-    if q_r.size:
-        k = q_r.size // 2
-        ax.text(p_r[k] + 0.02, q_r[k], "backward\n(symmetric)", fontsize=9, va="top")
+    if q_r.size:  # between the curves, above the wedge's end
+        k = int(np.argmin(np.abs(q_r - 0.2)))
+        ax.text(p_r[k] + 0.02, q_r[k], "backward\n(symmetric)", fontsize=9, va="bottom")
     ax.text(3.0, 0.3, "asymmetric pair\n(horseshoe)", fontsize=9)
     folds = FIGURE.parent / "scripts" / "output" / f"fold_curve_n{n}.json"
     if folds.exists():  # written by fold_curve.py: the other edge of the bistable wedge
         record = json.loads(folds.read_text())
         q_f = np.array([r["m0"] for r in record["rows"]])
         p_f = np.array([r["fold"] for r in record["rows"]])
-        p_pf = np.interp(q_f, q_p, p_p)
+        # the wedge's other edge: the fold run's own pitchforks (to 1e-7), not this map's
+        p_pf = np.array([r["pitchfork"] for r in record["rows"]])
+        p_pf = np.where(np.isfinite(p_pf), p_pf, np.interp(q_f, q_p, p_p))
         ax.fill_betweenx(q_f, p_f, p_pf, color="tab:purple", alpha=0.6, lw=0)
         ax.plot(
             p_f, q_f, "-", color="tab:purple", lw=0.8, label="fold of the asymmetric gait (bistable wedge)"
         )
-        q_star = record["degenerate_m0"]
+        # the end through the last two folds where the run has it (fold_curve.py)
+        q_star = record.get("degenerate_m0_last2", record["degenerate_m0"])
         ax.plot(
             np.interp(q_star, q_p, p_p),
             q_star,
             "*",
             color="k",
             ms=9,
-            label=f"degenerate pitchfork, M0 = {q_star:.3f}",
+            label=f"degenerate pitchfork, M0 = {q_star:.4f}",
         )
         width = float(np.max(p_pf - p_f))
         ax.annotate(
