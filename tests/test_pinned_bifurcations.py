@@ -254,19 +254,16 @@ def _degenerate_rows():
     return [(int(r[0]), float(r[1].split()[0]), float(r[2])) for r in rows]
 
 
-# where each trace below starts: a wedge wide enough to reach its fold from the pitchfork
-DEGENERATE_FROM = {10: 0.07, 20: 0.0975, 40: 0.11}
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(("n", "last", "published"), [r for r in _degenerate_rows() if r[0] != 100])
 def test_the_degenerate_pitchfork_against_n(n, last, published):
-    """The page's table (N = 100: the test above): the fold curve from
-    ``DEGENERATE_FROM[n]`` on the 0.0025 grid of its runs to the last fold found (the one
-    beyond the grid placed where the runs' halving put it), each fold's Sp to 1e-6 of the
-    committed run's (``output/fold_curve_end_n{N}.json``), the last still asymmetric
-    (A >= 0.005, the runs' cut), and the end extrapolated by A^2 through the last two
-    folds within 1e-4 of the page's."""
+    """The page's table (N = 100: the test above), by the committed run's own path
+    (``output/fold_curve_end_n{N}.json``): the pitchfork at M0 = 0.05, the switch to its
+    asymmetric branch and its fold, then the fold traced through the run's accepted M0
+    (halvings included) with its cut on A (>= 0.005; near the end the fold and the
+    pitchfork lie 1e-7 apart in Sp, and a trace from elsewhere lands on the pitchfork at
+    N = 10). Each fold's Sp within 1e-6 of the run's, the last at the page's M0, and the
+    end extrapolated by A^2 through the last two folds within 1e-4 of the page's."""
     import json
 
     import numpy as np
@@ -281,22 +278,26 @@ def test_the_degenerate_pitchfork_against_n(n, last, published):
         half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
         return float(np.max(np.abs(half(u) + u)))
 
-    start_m0 = DEGENERATE_FROM[n]
-    grid = [round(start_m0 + 0.0025 * k, 6) for k in range(int((last - start_m0) / 0.0025 + 1e-9) + 1)]
-    qs = grid + ([last] if last > grid[-1] + 1e-12 else [])
-    pf = trace_zero(
-        symmetric_test("pitchfork", opposite(n, start_m0, 2.0)), [start_m0], (1.6, 2.3), scan_step=0.01
-    )
-    params = opposite(n, start_m0, pf.p[0])
-    start, _ = fold_off_pitchfork(params, symmetric_gait(params))
-    curve = trace_fold(lambda q: sp_continuation(params.replace(m0_fraction=q)), qs, start)
-    assert curve.q[-1] == last and set(qs) <= set(curve.q), curve.stop_reason  # halvings may add
     run = json.loads((PAGE.parent / "scripts" / "output" / f"fold_curve_end_n{n}.json").read_text())
-    committed = {r["m0"]: r["fold"] for r in run["rows"]}
-    for q, fold in zip(curve.q, curve.folds, strict=True):
-        if q in committed:
-            assert abs(fold.parameter - committed[q]) <= FOLD_LOCATED, (q, fold.parameter, committed[q])
+    committed = [(r["m0"], r["fold"]) for r in run["rows"]]
+    assert committed[0][0] == 0.05 and committed[-1][0] == last
     assert abs(run["degenerate_m0_last2"] - published) <= 5e-6  # the page prints the run's value
+    pf = trace_zero(symmetric_test("pitchfork", opposite(n, 0.05, 2.0)), [0.05], (2.25, 2.5), scan_step=0.01)
+    params = opposite(n, 0.05, pf.p[0])
+    start, _ = fold_off_pitchfork(params, pf.states[0], 0.05)  # the script's switch amplitude
+
+    def fold_not_pitchfork(q, fold):  # the run's cut
+        return asymmetry(opposite(n, q, fold.parameter), fold.u) >= 0.005
+
+    curve = trace_fold(
+        lambda q: sp_continuation(opposite(n, q, 2.0)),  # as the script's base(n, q)
+        [q for q, _ in committed],
+        start,
+        accept=fold_not_pitchfork,
+    )
+    assert curve.q == [q for q, _ in committed], curve.stop_reason
+    for (q, sp), fold in zip(committed, curve.folds, strict=True):
+        assert abs(fold.parameter - sp) <= FOLD_LOCATED, (q, fold.parameter, sp)
     A = [
         asymmetry(opposite(n, q, f.parameter), f.u)
         for q, f in zip(curve.q[-2:], curve.folds[-2:], strict=True)
