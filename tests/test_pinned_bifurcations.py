@@ -214,17 +214,8 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     of its table (the last two at the run's halvings), each fold's Sp to 1e-6 of the page's,
     the last fold still asymmetric (A >= 0.005, the run's cut), and A^2 ~ (M0* - M0) through
     the last two folds zero within 1e-4 of the page's M0* (its *against N* table)."""
-    import numpy as np
-
     from magfil.orbit.fold import trace_fold
-    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
     from magfil.orbit.modemap import sp_continuation
-    from magfil.orbit.shooting import PeriodMap
-    from magfil.simulation import PERIOD
-
-    def fold_asymmetry(params, u):  # max |H(theta) + theta|, as docs/scripts/fold_curve.py
-        half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
-        return float(np.max(np.abs(half(u) + u)))
 
     published = next(end for n, _, end in _degenerate_rows() if n == 100)
     closes = re.search(r"The wedge closes at M0\* = ([0-9.]+) at N = 100", PAGE.read_text(encoding="utf-8"))
@@ -241,7 +232,7 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
         if q in folds:
             assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
     (qa, fa), (qb, fb) = [(q, f) for q, f in zip(curve.q, curve.folds, strict=True)][-2:]
-    A = [fold_asymmetry(opposite(100, q, f.parameter), f.u) for q, f in ((qa, fa), (qb, fb))]
+    A = [_asymmetry(opposite(100, q, f.parameter), f.u) for q, f in ((qa, fa), (qb, fb))]
     assert A[0] > A[1] >= 0.005, A
     end = qb + A[1] ** 2 * (qb - qa) / (A[0] ** 2 - A[1] ** 2)
     assert abs(end - published) <= 1e-4, (end, published)
@@ -266,17 +257,8 @@ def test_the_degenerate_pitchfork_against_n(n, last, published):
     end extrapolated by A^2 through the last two folds within 1e-4 of the page's."""
     import json
 
-    import numpy as np
-
     from magfil.orbit.fold import degenerate_end, trace_fold
-    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
     from magfil.orbit.modemap import sp_continuation, symmetric_test, trace_zero
-    from magfil.orbit.shooting import PeriodMap
-    from magfil.simulation import PERIOD
-
-    def asymmetry(params, u):  # max |H(theta) + theta|, as docs/scripts/fold_curve.py
-        half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
-        return float(np.max(np.abs(half(u) + u)))
 
     run = json.loads((PAGE.parent / "scripts" / "output" / f"fold_curve_end_n{n}.json").read_text())
     committed = [(r["m0"], r["fold"]) for r in run["rows"]]
@@ -287,7 +269,7 @@ def test_the_degenerate_pitchfork_against_n(n, last, published):
     start, _ = fold_off_pitchfork(params, pf.states[0], 0.05)  # the script's switch amplitude
 
     def fold_not_pitchfork(q, fold):  # the run's cut
-        return asymmetry(opposite(n, q, fold.parameter), fold.u) >= 0.005
+        return _asymmetry(opposite(n, q, fold.parameter), fold.u) >= 0.005
 
     curve = trace_fold(
         lambda q: sp_continuation(opposite(n, q, 2.0)),  # as the script's base(n, q)
@@ -299,12 +281,25 @@ def test_the_degenerate_pitchfork_against_n(n, last, published):
     for (q, sp), fold in zip(committed, curve.folds, strict=True):
         assert abs(fold.parameter - sp) <= FOLD_LOCATED, (q, fold.parameter, sp)
     A = [
-        asymmetry(opposite(n, q, f.parameter), f.u)
+        _asymmetry(opposite(n, q, f.parameter), f.u)
         for q, f in zip(curve.q[-2:], curve.folds[-2:], strict=True)
     ]
     assert A[0] > A[1] >= 0.005, A
     end = degenerate_end(curve.q[-2:], A, count=2)[0]
     assert abs(end - published) <= 1e-4, (end, published)
+
+
+def _asymmetry(params: FilamentParams, u) -> float:
+    """``max |H(theta) + theta|`` (``H`` the half-period map): 0 on a mirror-symmetric gait,
+    as docs/scripts/fold_curve.py measures a fold orbit's distance from it."""
+    import numpy as np
+
+    from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+    from magfil.orbit.shooting import PeriodMap
+    from magfil.simulation import PERIOD
+
+    half = PeriodMap(filament_system(params), ORBIT_OPTIONS, duration=PERIOD / 2)
+    return float(np.max(np.abs(half(u) + u)))
 
 
 def _rounded_to(value: float, pinned: list[float], digits: int = 5) -> bool:
