@@ -51,6 +51,11 @@ def leading(pmap, u, Pu, near_unit: float):
     return np.asarray(mu)
 
 
+def error(mu, exact, k: int) -> float:
+    """Largest difference of the ``k`` leading multipliers from the exact ones."""
+    return float(np.max(np.abs(mu[:k] - exact[:k])))
+
+
 def noise(pmap, u, Pu) -> float:
     w = np.random.default_rng(1).standard_normal(u.size)
     w /= np.linalg.norm(w)
@@ -59,27 +64,26 @@ def noise(pmap, u, Pu) -> float:
 
 
 def main() -> None:
-    print("| N | gait | map | leading multiplier (exact) | forward: error | centred: error | period map's noise |")
+    print(
+        "| N | gait | map | leading multiplier (exact) | forward: error | centred: error | period map's noise |"
+    )
     print("|---|---|---|---|---|---|---|")
     for case in CASES:
         params = FilamentParams(**case)
         orbit = find_orbit(params, method="krylov")
         system = filament_system(params)
-        pmap = MirroredMap(system, orbit.options) if orbit.mirror_symmetric else PeriodMap(system, orbit.options)
+        pmap = (
+            MirroredMap(system, orbit.options) if orbit.mirror_symmetric else PeriodMap(system, orbit.options)
+        )
         u = orbit.theta
         Pu = pmap(u)
         exact = np.asarray(floquet_multipliers(pmap, u, COUNT, jvp="variational")[0])
-        k = int(np.sum(np.abs(exact) >= shooting.ARNOLDI_FLOOR))  # the ones that matter
-        k = max(k, 1)
-
-        def error(mu):
-            return float(np.max(np.abs(mu[:k] - exact[:k])))
-
+        k = max(1, int(np.sum(np.abs(exact) >= shooting.ARNOLDI_FLOOR)))  # the ones that matter
         forward, centred = leading(pmap, u, Pu, 0.0), leading(pmap, u, Pu, np.inf)
         gait = f"{case['polarity']} M0 = {case['m0_fraction']:g}, Sp = {case['sperm_number']:g}"
         print(
             f"| {params.n_links} | {gait} | {'G' if orbit.mirror_symmetric else 'P'} | {exact[0].real:+.6f} "
-            f"| {error(forward):.1e} | {error(centred):.1e} | {noise(pmap, u, Pu):.1e} |"
+            f"| {error(forward, exact, k):.1e} | {error(centred, exact, k):.1e} | {noise(pmap, u, Pu):.1e} |"
         )
 
 
