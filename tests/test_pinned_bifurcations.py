@@ -193,9 +193,9 @@ def test_folds_at_n20_where_the_wedge_closes_by_the_fold_curve():
         assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
 
 
-# At N = 100 the rows from the pitchfork are those of the earlier table (to M0 = 0.12, wedge
-# 1.7e-5); the closing rows (0.1225 to 0.1305, wedges 1e-5 down to below the pitchfork's
-# location) are reached along the fold curve, as the page's run reached them.
+# At N = 100 the rows reached from the pitchfork are those with wedges of 1e-5 or more (M0
+# 0.02 to 0.12); the closing rows (0.1225 to the last fold, 0.13046875: wedges from 1e-5 down
+# to below the pitchfork's location) are reached along the fold curve, as the page's run was.
 FROM_PITCHFORK_N100 = 1e-5
 SUBCRITICAL_N100 = [
     m0 for m0, (fold, pitchfork, _) in _folds(100).items() if pitchfork - fold >= FROM_PITCHFORK_N100
