@@ -214,7 +214,7 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     of its table (the last two at the run's halvings), each fold's Sp to 1e-6 of the page's,
     the last fold still asymmetric (A >= 0.005, the run's cut), and A^2 ~ (M0* - M0) through
     the last two folds zero within 1e-4 of the page's M0* (its *against N* table)."""
-    from magfil.orbit.fold import trace_fold
+    from magfil.orbit.fold import degenerate_end, trace_fold
     from magfil.orbit.modemap import sp_continuation
 
     published = next(end for n, _, end in _degenerate_rows() if n == 100)
@@ -231,10 +231,12 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     for q, fold in zip(curve.q, curve.folds, strict=True):
         if q in folds:
             assert abs(fold.parameter - folds[q][0]) <= FOLD_LOCATED, (q, fold.parameter, folds[q][0])
-    (qa, fa), (qb, fb) = [(q, f) for q, f in zip(curve.q, curve.folds, strict=True)][-2:]
-    A = [_asymmetry(opposite(100, q, f.parameter), f.u) for q, f in ((qa, fa), (qb, fb))]
+    A = [
+        _asymmetry(opposite(100, q, f.parameter), f.u)
+        for q, f in zip(curve.q[-2:], curve.folds[-2:], strict=True)
+    ]
     assert A[0] > A[1] >= 0.005, A
-    end = qb + A[1] ** 2 * (qb - qa) / (A[0] ** 2 - A[1] ** 2)
+    end = degenerate_end(curve.q[-2:], A, count=2)[0]
     assert abs(end - published) <= 1e-4, (end, published)
 
 

@@ -161,16 +161,16 @@ def main() -> None:
     # The pitchfork at every M0 of the fold curve (secant predictor in M0), to PITCHFORK_TOL in
     # its test function; its accuracy is that of the multiplier from centred difference products (~1e-6).
     t1 = time.perf_counter()
-    pf = trace_zero(symmetric_test("pitchfork", params), curve.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01)
-    pitchforks = dict(zip(pf.q, pf.p, strict=True))
-    if down is not None:
-        pf_down = trace_zero(
-            symmetric_test("pitchfork", params), down.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01
+    pitchforks, reasons = {}, []
+    for traced in (curve,) if down is None else (curve, down):
+        pf = trace_zero(
+            symmetric_test("pitchfork", params), traced.q, (lo, hi), tol=PITCHFORK_TOL, scan_step=0.01
         )
-        pitchforks.update(zip(pf_down.q, pf_down.p, strict=True))
+        pitchforks.update(zip(pf.q, pf.p, strict=True))
+        reasons.append(pf.stop_reason)
     print(
-        f"<!-- pitchfork curve: {len(pitchforks)} points in {time.perf_counter() - t1:.0f} s; {pf.stop_reason}"
-        + (f"; below: {pf_down.stop_reason}" if down is not None else "")
+        f"<!-- pitchfork curve: {len(pitchforks)} points in {time.perf_counter() - t1:.0f} s; "
+        + "; below: ".join(reasons)
         + " -->"
     )
     print()
@@ -186,7 +186,7 @@ def main() -> None:
         p_q = base(n, q).replace(sperm_number=f.parameter)
         A = asymmetry(p_q, f.u)
         D = gait_family(base(n, q)).observable(f.parameter, f.u, 1)
-        sp_pf = next((p for x, p in pitchforks.items() if abs(x - q) < 1e-12), float("nan"))
+        sp_pf = pitchforks.get(q, float("nan"))  # traced at the same q values
         rows.append(dict(m0=q, fold=f.parameter, pitchfork=sp_pf, asymmetry=A, drift=D, solves=f.samples))
         print(
             f"| {q:.5g} | {f.parameter:.7f} | {sp_pf:.7f} | {sp_pf - f.parameter:.2e} | {A:.4f} | {D:+.5f} | {f.samples} |",
