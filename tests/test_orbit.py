@@ -534,6 +534,30 @@ def test_cli_bad_input_exits_2_with_one_line(args, words):
     assert out.returncode == 2 and words in out.stderr and out.stderr.count("\n") == 1
 
 
+def test_cli_output_folders_are_made_or_refused_before_any_work(tmp_path):
+    # a missing folder is made, as magfil animate and reproduce do
+    nested = tmp_path / "new" / "deeper" / "b.nc"
+    args = ("continue", "--sp", "3:3.3", "--links", "6", "--no-progress", "--max-points", "2")
+    out = cli(*args, "--rtol", "1e-9", "--tol", "1e-7", "--out", str(nested))
+    assert out.returncode == 0, out.stderr
+    assert nested.is_file()
+    saved = tmp_path / "gaits" / "g.json"
+    out = cli("orbit", "--sp", "3", "--links", "6", "--save", str(saved))
+    assert out.returncode == 0 and saved.is_file(), out.stderr
+    # a folder that cannot be made (a file is in its way), or a folder named as the file:
+    # one sentence, exit 2, and before the orbit is shot (nothing is lost to it)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for flag, value in (("--save", blocker / "g.json"), ("--save", tmp_path)):
+        out = cli("orbit", "--sp", "3", "--links", "6", flag, str(value))
+        assert out.returncode == 2 and out.stderr.count("\n") == 1, out.stderr
+        assert f"--save {value}" in out.stderr and "Traceback" not in out.stderr
+    out = cli(*args, "--out", str(blocker / "b.nc"))
+    assert out.returncode == 2 and "cannot make its folder" in out.stderr, out.stderr
+    out = cli(*args, "--out", str(tmp_path / "b.nc"), "--figure", str(blocker / "f.png"))
+    assert out.returncode == 2 and "--figure" in out.stderr and not (tmp_path / "b.nc").exists()
+
+
 def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
     import xarray as xr
 

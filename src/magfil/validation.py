@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 from typing import Any
 
 from .errors import InputError
@@ -40,6 +41,22 @@ def require_real(name: str, value: Any) -> float:
     if not math.isfinite(value):
         raise InputError(f"{name} must be finite, got {show(value)}.")
     return value
+
+
+def require_output_file(name: str, value: Any) -> Path:
+    """``value`` as a Path whose folder exists, made (with its parents) if it does not, so a
+    run writes its result where the user asked or is refused before it computes anything."""
+    path = Path(value)
+    folder = path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"{name} {value}: cannot make its folder {folder} ({exc.strerror or exc})."
+        ) from None
+    if path.is_dir():
+        raise InputError(f"{name} {value} is a folder; give a file name.")
+    return path
 
 
 def require_positive(name: str, value: Any) -> float:

@@ -156,9 +156,10 @@ def _start_text() -> dict:
 
 def _cmd_orbit(args) -> int:
     from ..orbit import find_orbit
-    from ..validation import require_positive
+    from ..validation import require_output_file, require_positive
 
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
+    save = None if args.save is None else require_output_file("--save", args.save)
     guess = None
     if args.guess is not None:
         from ..orbit import OrbitResult
@@ -177,8 +178,8 @@ def _cmd_orbit(args) -> int:
         tol=require_positive("--tol", args.tol),
         method=_method(args),
     )
-    if args.save is not None:
-        orbit.save(args.save)
+    if save is not None:
+        orbit.save(save)
     if args.json:
         print(json.dumps(orbit.to_dict()))
         return 0
@@ -241,13 +242,11 @@ def noise_note(points, tol: float, rtol: float) -> str | None:
 
 
 def _cmd_continue(args) -> int:
-    from pathlib import Path
-
     from ..orbit.continuation import Continuation
     from ..orbit.gait import SYMBOLS, find_orbit, gait_family
     from ..orbit.newton import choose_method
     from ..orbit.storage import load_branch, require_same_run
-    from ..validation import require_int, require_positive
+    from ..validation import require_int, require_output_file, require_positive
 
     if args.sp is None:
         raise InputError("--sp is required (a number, or a range a:b to continue in).")
@@ -284,7 +283,7 @@ def _cmd_continue(args) -> int:
         "n_multipliers": n_multipliers,
         "method": method,
     }
-    out = Path(args.out)
+    out = require_output_file("--out", args.out)
     points, orbit = [], None
     if out.exists():
         points, _, stored = load_branch(out)
@@ -451,7 +450,7 @@ def _figure_path(args):
     """``--figure`` as a Path (None if not given), its sweep options checked first."""
     from pathlib import Path
 
-    from ..validation import require_int
+    from ..validation import require_int, require_output_file
 
     if args.figure is None:
         return None
@@ -460,6 +459,7 @@ def _figure_path(args):
         raise InputError(
             f"--figure {args.figure} must end in one of {', '.join(FIGURE_SUFFIXES)}, got {path.suffix or 'none'}."
         )
+    require_output_file("--figure", path)
     require_int("--sweep-points", args.sweep_points, 0)
     require_int("--sweep-periods", args.sweep_periods, 2)
     return path
