@@ -558,6 +558,31 @@ def test_cli_output_folders_are_made_or_refused_before_any_work(tmp_path):
     assert out.returncode == 2 and "--figure" in out.stderr and not (tmp_path / "b.nc").exists()
 
 
+def test_cli_continue_interrupted_keeps_its_points_and_says_so(tmp_path):
+    import signal
+    import time
+
+    import xarray as xr
+
+    path = tmp_path / "branch.nc"
+    args = ("continue", "--sp", "3:6", "--links", "6", "--out", str(path), "--no-progress")
+    args += ("--rtol", "1e-9", "--tol", "1e-7", "--step", "0.02", "--max-step", "0.02")
+    cmd = [MAGFIL] if MAGFIL else [sys.executable, "-m", "magfil.cli"]
+    proc = subprocess.Popen([*cmd, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not path.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)  # a few more points
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        kept = ds.sizes["point"]
+    assert kept >= 1 and f"interrupted after {kept} points, kept in {path}" in err
+    out = cli(*args, "--max-points", str(kept + 1))
+    assert out.returncode == 0 and f"({kept} resumed)" in out.stdout, out.stderr
+
+
 def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
     import xarray as xr
 

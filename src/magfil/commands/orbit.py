@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 from ..errors import InputError, MagfilError
 
@@ -367,6 +368,7 @@ class _BranchRun:
         if out.exists():
             points, bifurcations, _ = load_branch(out, meta)
         resumed = len(points)
+        kept = [resumed]  # points in the file: an interrupt inside save_branch leaves it whole
         if points:
             first = points[-1]
             h = first.step if first.step else cont.step
@@ -390,6 +392,7 @@ class _BranchRun:
                 points.append(point)
             bifurcations.extend(found)
             save_branch(out, points, bifurcations, meta, self.n_multipliers)
+            kept[0] = len(points)
             bar.n = min(abs(point.parameter - start), abs(stop - start))
             bar.set_postfix_str(f"{name} = {point.parameter:.6g}, {len(points)} points")
             for b in found:
@@ -412,6 +415,14 @@ class _BranchRun:
                     _branch_figure(args, self.figure, self.base, name, self.bounds, self.out, self.drawn)
                 except MagfilError as exc:  # the continuation's error is the one to report
                     print(f"figure not drawn: {exc}")
+            raise
+        except KeyboardInterrupt:
+            bar.close()
+            print(
+                f"{label}: interrupted after {kept[0]} points, kept in {out}; "
+                "the same command resumes from them.",
+                file=sys.stderr,
+            )
             raise
         finally:
             bar.close()
