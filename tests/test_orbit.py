@@ -600,9 +600,10 @@ def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
     with xr.open_dataset(path, engine="h5netcdf") as ds:
         assert ds.sizes["point"] == 4 and np.array_equal(ds["parameter"].values[:2], first)
         assert np.all(np.diff(ds["parameter"].values) > 0) and ds["stable"].values.all()
+        assert json.loads(ds.attrs["half_period"]) is True  # mirror-symmetric: on G, dense too
     other = cli(*common[:2], "3:3.4", *common[3:], "--max-points", "4")
     assert other.returncode == 2 and "different continuation" in other.stderr
-    # matrix-free: the symmetric gait is continued on the half-period map, and resumed so
+    # matrix-free: the same, on the half-period map, and resumed so
     krylov = tmp_path / "krylov.nc"
     args = (*common[:6], str(krylov), *common[7:], "--method", "krylov")
     assert cli(*args, "--max-points", "2").returncode == 0
@@ -913,8 +914,12 @@ def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_p
     assert tightened == (float(tol) < 1e-9)
     # each point records the integration it was corrected at: the given one, then the tighter
     assert rtols[0] == float(rtol) and np.all(np.diff(rtols) <= 0)
-    if tightened:  # 100x at a time, perhaps twice, down to 1e-13
-        assert {float(rtol), 1e-12} <= set(rtols) <= {float(rtol), 1e-12, 1e-13}
+    if tightened:  # 100x at a time, perhaps twice at one point, down to 1e-13
+        assert (
+            float(rtol) in set(rtols)
+            and set(rtols) - {float(rtol)}
+            and set(rtols) <= {float(rtol), 1e-12, 1e-13}
+        )
     else:
         assert set(rtols) == {float(rtol)}
     if float(tol) >= 1e-7:

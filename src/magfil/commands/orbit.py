@@ -245,7 +245,6 @@ def noise_note(points, tol: float, rtol: float) -> str | None:
 def _cmd_continue(args) -> int:
     from ..orbit.continuation import Continuation
     from ..orbit.gait import SYMBOLS, find_orbit, gait_family
-    from ..orbit.newton import choose_method
     from ..orbit.storage import load_branch, require_same_run
     from ..validation import require_int, require_output_file, require_positive
 
@@ -294,7 +293,8 @@ def _cmd_continue(args) -> int:
     else:
         orbit = find_orbit(base, options=options, tol=tol, method=method)
         # a mirror-symmetric gait is continued on G = S o H: half a period per evaluation
-        meta["half_period"] = orbit.mirror_symmetric and choose_method(method, base.n_links) == "krylov"
+        # and per column of the dense monodromy alike (docs/bifurcations.md, *Method*)
+        meta["half_period"] = orbit.mirror_symmetric
     cont = Continuation(
         gait_family(base, name, options),
         options=options,
