@@ -724,21 +724,24 @@ def test_pitchfork_test_function_zero_is_where_the_orbit_loses_stability():
 
 
 # ---------------------------------------------------------------- continuation on G
-def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_periods():
+@pytest.mark.parametrize("method", ["krylov", "dense"])
+def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_periods(method):
     """A mirror-symmetric branch continued on G = S o H: every point is an orbit of P
     (its residual under the full period map, D and multipliers against dense Newton on P),
-    for at most 0.6 of the periods that the same continuation on P takes."""
+    for at most 0.6 of the periods that the same continuation on P takes (matrix-free: the
+    plain periods; dense: the monodromy's variational ones, half a period per column)."""
     from magfil.orbit.gait import gait_family
 
     params = small(sperm_number=2.5)
-    start = find_orbit(params, method="krylov")
+    start = find_orbit(params, method=method)
     assert start.mirror_symmetric
     branches = {}
     for half in (False, True):
-        cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method="krylov", half_period=half)
+        cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method=method, half_period=half)
         branches[half] = cont.run(cont.start(start.theta, 2.5, +1), (2.5, 3.5), max_points=30)
     half, full = branches[True], branches[False]
-    assert half.parameter.max() > 3.5 and half.work.periods <= 0.6 * full.work.periods
+    cost = (lambda b: b.work.periods) if method == "krylov" else (lambda b: b.work.variational_periods)
+    assert half.parameter.max() > 3.5 and cost(half) <= 0.6 * cost(full)
     for point in half.points[::3]:
         p = params.replace(sperm_number=point.parameter)
         dense = find_orbit(p, guess=point.u, method="dense")
@@ -748,7 +751,8 @@ def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_peri
         assert np.max(np.abs(point.multipliers[:2] - dense.multipliers[:2])) <= 2e-5
 
 
-def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one():
+@pytest.mark.parametrize("method", ["krylov", "dense"])
+def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one(method):
     """On G the symmetry-breaking pitchfork is regular (G - I is invertible, G has -1); the
     branch point reported (a multiplier of P through +1) is where the symmetric gait's
     smallest real multiplier of G passes -1."""
@@ -756,8 +760,8 @@ def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one():
     from magfil.orbit.modemap import symmetric_gait
 
     params = small(sperm_number=2.36, m0_fraction=0.05, polarity="opposite")
-    start = find_orbit(params, method="krylov")
-    cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method="krylov", half_period=True)
+    start = find_orbit(params, method=method)
+    cont = Continuation(gait_family(params), step=0.05, max_step=0.2, method=method, half_period=True)
     branch = cont.run(cont.start(start.theta, 2.36, +1), (2.36, 2.42), max_points=60)
     (bp,) = branch.bifurcations
     assert bp.kind == "branch_point"
