@@ -775,6 +775,29 @@ def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one(me
     assert not other.half_period and first.invariant is False
 
 
+def test_a_point_accepted_at_a_stalled_update_records_the_residual_at_its_own_state():
+    """N = 10, Sp = 2.5, the symmetric gait continued in M0 towards its pitchfork, where the
+    branch turns nearly vertical in M0: a Newton update of ~1e-12 removes a residual of
+    ~1e-8, and the corrector ends on it (STALL_STEP). Each point's recorded residual is
+    G's at the point itself (an evaluation there, within the period map's noise), so none
+    reads above tol and nothing is tightened. Recording the residual before that update
+    had put three of these points at 1.5e-8 to 4.3e-8 (2e-12 at their state) and tightened
+    the run to 1e-13 at M0 = 0.04136."""
+    from magfil.orbit.gait import gait_family
+    from magfil.orbit.shooting import MirroredMap
+
+    params = small(sperm_number=2.5, m0_fraction=0.04, polarity="opposite")
+    start = find_orbit(params)
+    cont = Continuation(gait_family(params, "m0_fraction"), half_period=True)
+    branch = cont.run(cont.start(start.theta, 0.04, +1), (0.04, 0.3), max_points=12)
+    assert branch.parameter[-1] > 0.0433 and cont.tightened == []
+    for point in branch.points:
+        options = cont.options.replace(rtol=point.rtol, atol=point.rtol)
+        gmap = MirroredMap(filament_system(params.replace(m0_fraction=point.parameter)), options)
+        fresh = np.max(np.abs(gmap(point.u) - point.u))
+        assert point.residual <= cont.tol and point.residual <= 10 * fresh + 1e-9
+
+
 # ---------------------------------------------------------------- the slow-sweep protocol
 def test_sweep_up_down_chains_the_runs_and_agrees_where_the_gait_is_unique():
     from magfil.orbit.hysteresis import disagreements, sweep_up_down

@@ -443,9 +443,20 @@ class Continuation(BifurcationLocator):
             step = lin.bordered_solve(row, -lin.F, -g)
             X = X + step
             # Stalled at the integration noise with a negligible update: converged as far as
-            # this tolerance of the integrator allows (the point records its residual).
+            # this tolerance of the integrator allows. The point records the residual at
+            # its own state, from one plain evaluation there, which also observes its D (the
+            # point needs that period anyway); the linearisation is the last one, a
+            # negligible update away. Until 2026-12-21 it recorded the residual before the
+            # update: where the branch is nearly vertical in p (F_p large), an update of
+            # 1e-12 removes a residual of 1e-8, so points that P fixed to 1e-10 were
+            # reported above tol, and the run tightened its integration for nothing.
             if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
-                return X, lin, it + 1
+                try:
+                    pmap = self._pmap(X[n], observe=True)
+                    F = pmap(X[:n]) - X[:n]
+                except (ComputationError, ValueError):
+                    return None
+                return X, replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap), it + 1
         return None
 
     def _tighten(self, residual: float, p: float) -> bool:
