@@ -224,6 +224,35 @@ def test_multipliers_match_a_finite_difference_monodromy_and_trivial_ones_sit_at
     assert abs(orbit.multipliers[0]) > 0.1  # a multiplier that matters is being compared
 
 
+def test_block_solved_variational_monodromy_equals_the_dense_one_and_central_differences(monkeypatch):
+    """N = 16: the variational system (18 x 17 = 306 unknowns) is past BANDED_FROM_SIZE, so
+    CVODE's Newton systems go to shooting.BlockNewton, one 18 x 18 LU for the 17 blocks.
+    Its monodromy equals the dense LU's of the whole matrix (linear_solver = "dense") to
+    the integration's error and the central differences of plain periods to theirs."""
+    from magfil.orbit import shooting
+
+    params = small(n_links=16, sperm_number=5.0)  # leading multiplier ~0.6: a matrix to compare
+    orbit = find_orbit(params)
+    setups = []
+    original = shooting.BlockNewton.setup
+    monkeypatch.setattr(
+        shooting.BlockNewton, "setup", lambda self, t, z: setups.append(t) or original(self, t, z)
+    )
+    monodromy = {}
+    for solver in ("auto", "dense"):
+        before = len(setups)
+        pmap = PeriodMap(filament_system(params), TIGHT.replace(linear_solver=solver))
+        monodromy[solver] = pmap.monodromy(orbit.theta)[1]
+        assert (len(setups) > before) == (solver == "auto")  # which path ran
+    # the same matrix, but CVODE's iterative-interface conduit takes other steps: the two
+    # agree to the integration's own error (measured 9e-10 at rtol 1e-11), not to the bit
+    assert np.max(np.abs(monodromy["auto"] - monodromy["dense"])) <= 1e-8
+    n_neutral = filament_system(params).n_neutral
+    fd = finite_difference_monodromy(params, orbit.state)[n_neutral:, n_neutral:]
+    assert np.max(np.abs(monodromy["auto"] - fd)) <= 1e-6
+    assert np.max(np.abs(monodromy["auto"])) > 0.05  # not a vanishing matrix compared (0.085)
+
+
 def test_mirror_symmetric_gait_multipliers_are_squares_of_the_half_period_map():
     orbit = find_orbit(small(sperm_number=5.0))
     assert orbit.mirror_symmetric

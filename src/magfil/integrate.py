@@ -104,9 +104,11 @@ def integrate(
         ``rhs_into(t, y, out)`` writes ``f`` into ``out`` and returns ``False`` if it is not
         finite; ``jac_into(t, y, J)`` fills ``J``. They save an allocation and a copy per call.
     newton
-        Optional ``O(M)`` solver of CVODE's Newton systems (:class:`NewtonSystems`), used
-        when ``options.linear_solver`` is ``"banded"``, or ``"auto"`` with ``M >=
-        BANDED_FROM_SIZE``; ``jac`` is then not called.
+        Optional structured solver of CVODE's Newton systems (:class:`NewtonSystems`: the
+        filament's banded one, the variational equation's block-diagonal one), used when
+        ``options.linear_solver`` is ``"banded"``, or ``"auto"`` with ``M >=
+        BANDED_FROM_SIZE`` (where either overtakes the dense LU: docs/performance.md);
+        ``jac`` is then not called by CVODE (the scipy engines still use it).
 
     Raises
     ------

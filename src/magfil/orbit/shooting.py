@@ -28,7 +28,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg.lapack import dgetrf as _GETRF
+from scipy.linalg.lapack import dgetrs as _GETRS
 
+from ..errors import SolverError
 from ..integrate import integrate
 from ..params import SolverOptions
 from ..validation import require_int
@@ -104,6 +107,38 @@ class WorkRecord:
     gmres_iterations: int
     picard_iterations: int = 0
     anderson_iterations: int = 0
+
+
+class BlockNewton:
+    """CVODE's Newton systems ``(I - gamma diag(J, ..., J)) x = r`` of a variational
+    integration with ``blocks`` copies of the ``M x M`` Jacobian ``J`` of the state on the
+    diagonal (:class:`~magfil.integrate.NewtonSystems`): one LU of ``I - gamma J`` serves
+    every block, ``O(M^3 + blocks M^2)`` per factorisation and solve instead of the dense
+    path's ``O((blocks M)^3)``. The same matrix, so the same Newton corrections to round-off.
+    """
+
+    def __init__(self, jacobian: Callable[[float, np.ndarray], np.ndarray], size: int, blocks: int):
+        self.jacobian, self.size, self.blocks = jacobian, size, blocks
+        self.setups = 0
+        self._J: np.ndarray | None = None
+        self._lu = None
+
+    def setup(self, t: float, z: np.ndarray) -> None:
+        self._J = np.asarray(self.jacobian(t, z[: self.size]), dtype=float)
+        self.setups += 1
+
+    def factor(self, gamma: float) -> None:
+        # LAPACK directly: scipy.linalg.lu_factor / lu_solve's checks cost more than the
+        # solve itself at these sizes (called once per Newton iteration)
+        lu, piv, info = _GETRF(np.eye(self.size) - gamma * self._J)
+        if info > 0:
+            raise SolverError(f"the variational Newton matrix is singular (LAPACK getrf info {info}).")
+        self._lu = (lu, piv)
+
+    def solve_factored(self, r: np.ndarray, out: np.ndarray) -> None:
+        lu, piv = self._lu
+        x, _ = _GETRS(lu, piv, r.reshape(self.blocks, self.size).T)  # column b: block b
+        out[:] = x.T.ravel()
 
 
 @dataclass
@@ -216,6 +251,13 @@ class PeriodMap:
         ``diag(J, ..., J)`` as its Newton matrix: exact for ``y``, and it omits only the
         coupling ``d(J V)/dy`` of the ``V`` rows, which slows its Newton iteration a little
         but does not touch the accuracy (the error test is on the full augmented state).
+        From ``M (k + 1) = BANDED_FROM_SIZE`` its systems are solved block by block
+        (:class:`BlockNewton`: one ``M x M`` LU for all ``k + 1`` blocks) rather than by the
+        dense LU of the whole ``(M (k + 1))^2`` matrix, which had been 83 % of a dense
+        monodromy's time at N = 20: 0.29 s instead of 1.16 at N = 20, 0.28 s instead of 6.3
+        at N = 30 (docs/performance.md). Below it the dense LU is as fast (N = 12: 0.14 s
+        against 0.16), and ``jac`` (the same matrix) serves it, ``linear_solver = "dense"``
+        and the scipy engines.
         """
         sys_ = self.system
         m, k = sys_.size, directions.shape[1]
@@ -236,7 +278,8 @@ class PeriodMap:
         def jac(t, z):
             return np.kron(np.eye(k + 1), sys_.jacobian(t, z[:m]))
 
-        out = integrate(rhs, z0, self._times(), self.options, jac=jac)
+        newton = BlockNewton(sys_.jacobian, m, k + 1)
+        out = integrate(rhs, z0, self._times(), self.options, jac=jac, newton=newton)
         self.work.variational_periods += k * self._periods
         self.work.nfev += out.nfev
         self.work.njev += out.njev
