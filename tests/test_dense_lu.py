@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from magfil import FilamentModel, FilamentParams, native
-from magfil.dense_lu import lu_factor, lu_solve
+from magfil.dense_lu import lu_factor, lu_solve, lu_solve_blocks
 from magfil.model import HeavingEnd, batched, geometry, kernels, mobility
 from magfil.model.fields import OscillatingField, uniform_values
 
@@ -76,6 +76,23 @@ def test_blocked_lu_and_solve_are_sundials_bit_for_bit(n, make):
 
 
 @needs_sundials
+@pytest.mark.parametrize("n, blocks", [(1, 3), (6, 1), (22, 21)])
+def test_block_solves_are_each_blocks_own_solve_bit_for_bit(n, blocks):
+    """lu_solve_blocks (orbit.shooting.BlockNewton): every block of the right-hand side
+    solved with the one factorisation, exactly as lu_solve solves it alone."""
+    a = np.array(_pivoting(n, 7).T, order="C").ravel()
+    piv = np.zeros(n, dtype=np.int32)
+    assert lu_factor(a, n, piv) == 0
+    rhs = np.random.default_rng(3).standard_normal(n * blocks)
+    together = rhs.copy()
+    lu_solve_blocks(a, n, piv, together, blocks)
+    for j in range(blocks):
+        alone = rhs[j * n : (j + 1) * n].copy()
+        lu_solve(a, n, piv, alone)
+        assert np.array_equal(together[j * n : (j + 1) * n], alone)
+    assert not np.array_equal(together, rhs)
+
+
 def test_zero_multipliers_and_singular_columns_follow_sundials():
     n = 23
     matrix = _newton_like(n, 1)

@@ -244,8 +244,9 @@ def test_block_solved_variational_monodromy_equals_the_dense_one_and_central_dif
         pmap = PeriodMap(filament_system(params), TIGHT.replace(linear_solver=solver))
         monodromy[solver] = pmap.monodromy(orbit.theta)[1]
         assert (len(setups) > before) == (solver == "auto")  # which path ran
-    # the same matrix, but CVODE's iterative-interface conduit takes other steps: the two
-    # agree to the integration's own error (measured 9e-10 at rtol 1e-11), not to the bit
+    # the same matrix, but through CVODE's iterative interface (integrate._krylov_options),
+    # whose Newton iteration is tuned apart from the direct one's: other steps, and the two
+    # agree to the integration's own error (measured 9.5e-10 at rtol 1e-11), not to the bit
     assert np.max(np.abs(monodromy["auto"] - monodromy["dense"])) <= 1e-8
     n_neutral = filament_system(params).n_neutral
     fd = finite_difference_monodromy(params, orbit.state)[n_neutral:, n_neutral:]

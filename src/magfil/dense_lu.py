@@ -178,3 +178,12 @@ def lu_solve(a, n, piv, b):
         _axpy(b, ck, 0, k, b[k])
         k -= 1
     b[0] = b[0] / a[0]
+
+
+@njit(boundscheck=False, cache=True)
+def lu_solve_blocks(a, n, piv, b, blocks):
+    """:func:`lu_solve` for each of ``blocks`` right-hand sides stored one after another in
+    ``b`` (``blocks * n``, in place): a block-diagonal system with the same ``n x n`` block,
+    such as the Newton systems of a variational integration (``orbit.shooting.BlockNewton``)."""
+    for j in range(blocks):
+        lu_solve(a, n, piv, b[j * n : (j + 1) * n])

@@ -28,9 +28,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf as _GETRF
-from scipy.linalg.lapack import dgetrs as _GETRS
 
+from ..dense_lu import lu_factor, lu_solve_blocks
 from ..errors import SolverError
 from ..integrate import integrate
 from ..params import SolverOptions
@@ -114,31 +113,36 @@ class BlockNewton:
     integration with ``blocks`` copies of the ``M x M`` Jacobian ``J`` of the state on the
     diagonal (:class:`~magfil.integrate.NewtonSystems`): one LU of ``I - gamma J`` serves
     every block, ``O(M^3 + blocks M^2)`` per factorisation and solve instead of the dense
-    path's ``O((blocks M)^3)``. The same matrix, so the same Newton corrections to round-off.
+    path's ``O((blocks M)^3)``: the same matrix (CVODE reaches it through its iterative
+    interface, whose Newton iteration takes other steps: the result agrees to the integration's
+    error, 1e-9 at rtol 1e-11, not to the bit).
+    The LU is :mod:`magfil.dense_lu`'s (compiled, SUNDIALS' own elimination), not LAPACK's:
+    with several right-hand sides LAPACK calls a threaded BLAS, whose threads, spinning on
+    cores that other jobs hold, had made a solve of 22 x 22 with 21 blocks cost 1 ms
+    instead of 10 us.
     """
 
     def __init__(self, jacobian: Callable[[float, np.ndarray], np.ndarray], size: int, blocks: int):
         self.jacobian, self.size, self.blocks = jacobian, size, blocks
         self.setups = 0
         self._J: np.ndarray | None = None
-        self._lu = None
+        self._lu = np.empty(size * size)  # column-major, as dense_lu keeps it
+        self._piv = np.empty(size, dtype=np.int32)
 
     def setup(self, t: float, z: np.ndarray) -> None:
         self._J = np.asarray(self.jacobian(t, z[: self.size]), dtype=float)
         self.setups += 1
 
     def factor(self, gamma: float) -> None:
-        # LAPACK directly: scipy.linalg.lu_factor / lu_solve's checks cost more than the
-        # solve itself at these sizes (called once per Newton iteration)
-        lu, piv, info = _GETRF(np.eye(self.size) - gamma * self._J)
-        if info > 0:
-            raise SolverError(f"the variational Newton matrix is singular (LAPACK getrf info {info}).")
-        self._lu = (lu, piv)
+        # column-major storage of I - gamma J: the rows of its transpose
+        self._lu[:] = (np.eye(self.size) - gamma * self._J).T.ravel()
+        failed = lu_factor(self._lu, self.size, self._piv)
+        if failed:
+            raise SolverError(f"the variational Newton matrix is singular (no pivot in column {failed - 1}).")
 
     def solve_factored(self, r: np.ndarray, out: np.ndarray) -> None:
-        lu, piv = self._lu
-        x, _ = _GETRS(lu, piv, r.reshape(self.blocks, self.size).T)  # column b: block b
-        out[:] = x.T.ravel()
+        out[:] = r
+        lu_solve_blocks(self._lu, self.size, self._piv, out, self.blocks)
 
 
 @dataclass
