@@ -258,10 +258,10 @@ class PeriodMap:
         From ``M (k + 1) = BANDED_FROM_SIZE`` its systems are solved block by block
         (:class:`BlockNewton`: one ``M x M`` LU for all ``k + 1`` blocks) rather than by the
         dense LU of the whole ``(M (k + 1))^2`` matrix, which had been 83 % of a dense
-        monodromy's time at N = 20: 0.29 s instead of 1.16 at N = 20, 0.28 s instead of 6.3
-        at N = 30 (docs/performance.md). Below it the dense LU is as fast (N = 12: 0.14 s
-        against 0.16), and ``jac`` (the same matrix) serves it, ``linear_solver = "dense"``
-        and the scipy engines.
+        monodromy's time at N = 20: 0.22 s instead of 1.06 at N = 20, 0.32 s instead of 6.9
+        at N = 30 (``benchmarks/bench_monodromy.py``, docs/performance.md). Below it the
+        dense LU is as fast, and ``jac`` (the same matrix) serves it, ``linear_solver =
+        "dense"`` and the scipy engines.
         """
         sys_ = self.system
         m, k = sys_.size, directions.shape[1]
