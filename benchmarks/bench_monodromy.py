@@ -20,24 +20,15 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import platform  # noqa: E402
-import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from bench_orbit import best  # noqa: E402  (benchmarks/ is the script's own folder)
 from magfil import FilamentParams  # noqa: E402
 from magfil.integrate import BANDED_FROM_SIZE  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system  # noqa: E402
 from magfil.orbit.shooting import PeriodMap  # noqa: E402
-
-
-def best(fn, repeats: int):
-    times, value = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        value = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), value
 
 
 def row(n_links: int, repeats: int) -> str:
