@@ -598,7 +598,15 @@ def test_cli_continue_interrupted_keeps_its_points_and_says_so(tmp_path):
     args = ("continue", "--sp", "3:6", "--links", "6", "--out", str(path), "--no-progress")
     args += ("--rtol", "1e-9", "--tol", "1e-7", "--step", "0.02", "--max-step", "0.02")
     cmd = [MAGFIL] if MAGFIL else [sys.executable, "-m", "magfil.cli"]
-    proc = subprocess.Popen([*cmd, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT as a terminal delivers it: a suite started in the background by a shell (as
+    # .ci/run starts the lowest-bounds one) passes SIGINT on ignored, and Python then keeps it so
+    proc = subprocess.Popen(
+        [*cmd, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while not path.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)

@@ -16,8 +16,10 @@ branches born at its branch points and period doublings (``NAME_switch1.nc``, ..
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import signal
 import sys
 
 from ..errors import InputError, MagfilError
@@ -393,20 +395,23 @@ class _BranchRun:
             bifurcations.extend(found)
             save_branch(out, points, bifurcations, meta, self.n_multipliers)
             kept[0] = len(points)
+            if interrupted[0]:  # a Ctrl-C that Python dropped on its way (see _sigint_flag)
+                raise KeyboardInterrupt
             bar.n = min(abs(point.parameter - start), abs(stop - start))
             bar.set_postfix_str(f"{name} = {point.parameter:.6g}, {len(points)} points")
             for b in found:
                 bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
 
         try:
-            branch = cont.run(
-                first,
-                (start, stop),
-                max_points=self.max_points,
-                on_point=on_point,
-                previous=tuple(points),
-                h=h,
-            )
+            with _sigint_flag() as interrupted:
+                branch = cont.run(
+                    first,
+                    (start, stop),
+                    max_points=self.max_points,
+                    on_point=on_point,
+                    previous=tuple(points),
+                    h=h,
+                )
         except MagfilError:
             bar.close()
             if self.figure is not None and points:  # what was continued is drawn all the same
@@ -450,6 +455,37 @@ class _BranchRun:
         done = Branch(name, 1, tuple(points), tuple(bifurcations), None, branch.stop_reason)
         self.drawn.append((label, done))
         return done
+
+
+@contextlib.contextmanager
+def _sigint_flag():
+    """While a branch runs, SIGINT also sets a flag that its next point checks.
+
+    Python drops an exception raised where it cannot propagate (a weakref callback of the
+    garbage collector, a finaliser): a Ctrl-C landing there was printed as "Exception ignored"
+    and the branch ran on to its end (seen with a real SIGINT). With the flag it stops at its
+    next point all the same. Left alone where SIGINT is not Python's default (ignored, as in a
+    shell's background job, or a caller's own handler) and off the main thread.
+    """
+    flag = [False]
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        flag[0] = True
+        raise KeyboardInterrupt
+
+    installed = False
+    if previous is signal.default_int_handler:
+        try:
+            signal.signal(signal.SIGINT, handler)
+            installed = True
+        except ValueError:  # not the main thread
+            pass
+    try:
+        yield flag
+    finally:
+        if installed:
+            signal.signal(signal.SIGINT, previous)
 
 
 SWEEP_POINTS = 21  # values of the --figure's up-and-down sweep
