@@ -621,6 +621,31 @@ def test_cli_continue_interrupted_keeps_its_points_and_says_so(tmp_path):
     assert out.returncode == 0 and f"({kept} resumed)" in out.stdout, out.stderr
 
 
+def test_a_dropped_ctrl_c_is_still_recorded_for_the_next_point():
+    """magfil continue's SIGINT handler sets a flag as it raises, so an interrupt that Python
+    drops (here swallowed, as a weakref callback does) still stops the branch at its next
+    point; the handler is put back afterwards."""
+    import os
+    import signal
+    import time
+
+    from magfil.commands.orbit import _sigint_flag
+
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)  # a background run ignores it
+    try:
+        with _sigint_flag() as interrupted:
+            assert interrupted == [False]
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)  # delivered at the next bytecode
+            except KeyboardInterrupt:
+                pass  # dropped
+            assert interrupted == [True]
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, outer)
+
+
 def test_cli_continue_writes_a_branch_and_resumes(tmp_path):
     import xarray as xr
 
