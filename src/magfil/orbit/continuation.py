@@ -451,13 +451,20 @@ class Continuation(BifurcationLocator):
             # 1e-12 removes a residual of 1e-8, so points that P fixed to 1e-10 were
             # reported above tol, and the run tightened its integration for nothing.
             if np.max(np.abs(step)) <= STALL_STEP and size <= NOISE_FACTOR * self.tol:
-                try:
-                    pmap = self._pmap(X[n], observe=True)
-                    F = pmap(X[:n]) - X[:n]
-                except (ComputationError, ValueError):
-                    return None
-                return X, replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap), it + 1
+                moved = self._moved(lin, X)
+                return None if moved is None else (X, moved, it + 1)
         return None
+
+    def _moved(self, lin: _Linear, X) -> _Linear | None:
+        """``lin`` carried to ``X = (u, p)``: ``F`` from one plain (observed) evaluation there,
+        the derivatives kept from ``lin``; ``None`` where that run fails."""
+        n = X.size - 1
+        try:
+            pmap = self._pmap(X[n], observe=True)
+            F = pmap(X[:n]) - X[:n]
+        except (ComputationError, ValueError):
+            return None
+        return replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap)
 
     def _tighten(self, residual: float, p: float) -> bool:
         """If ``residual`` is above ``tol`` (a corrector stalled at the noise; ``inf``: it
@@ -524,12 +531,9 @@ class Continuation(BifurcationLocator):
             self.work.newton_iterations += 1
             step = lin.picard_solve(V, MV, row, -lin.F, -g)
             X = X + step
-            try:
-                pmap = self._pmap(X[n], observe=True)
-                F = pmap(X[:n]) - X[:n]
-            except (ComputationError, ValueError):
+            lin = self._moved(lin, X)
+            if lin is None:
                 return None
-            lin = replace(lin, u=X[:n].copy(), p=float(X[n]), F=F, pmap=pmap)
             # As in correct(): an update this small near the noise ends it. Where the branch
             # is nearly vertical in p, F_p is large (~8e3 at M0 = 0.3, N = 20, Sp = 1.2797)
             # and a residual of 5e-7 is a point off by 6e-11 in p; the period map's own
