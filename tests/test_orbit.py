@@ -22,6 +22,8 @@ from magfil.errors import InputError
 from magfil.model import geometry
 from magfil.orbit import PeriodicSystem, PeriodMap, filament_system, find_orbit, mirror_multipliers
 from magfil.orbit.continuation import Continuation, Family
+from magfil.orbit.gait import least_period_multiple
+from magfil.orbit.shooting import Work
 
 TIGHT = SolverOptions(rtol=1e-11, atol=1e-11)
 
@@ -194,6 +196,19 @@ def test_period_two_orbit_of_a_period_one_gait_is_the_same_gait():
     assert np.max(np.abs(two.theta - one.theta)) <= 1e-7 and abs(two.drift - one.drift) <= 1e-9
     # multipliers over two periods are the squares of those over one
     assert np.max(np.abs(two.multipliers[:2] - one.multipliers[:2] ** 2)) <= 1e-7
+    # and the result says it is the period-1 gait, for one more plain period
+    assert one.least_period_multiple == 1 and two.least_period_multiple == 1
+
+
+def test_least_period_multiple_tells_a_repeating_shape_from_one_that_does_not():
+    params = small(sperm_number=5.0)
+    one = find_orbit(params)
+    work = Work()
+    # a fixed point of P is one of P^4: it repeats after one period, found in one period
+    assert least_period_multiple(params, one.theta, 4, one.options, work) == 1 and work.periods == 1
+    # a shape that moves within a period (the straight start) does not repeat after 1 or 2
+    work = Work()
+    assert least_period_multiple(params, np.zeros(10), 4, one.options, work) == 4 and work.periods == 2
 
 
 # ---------------------------------------------------------------- (c) Floquet multipliers
@@ -301,6 +316,10 @@ def test_orbit_save_load_round_trip_is_exact(tmp_path):
     del older["start"]  # a file saved before the field existed
     (tmp_path / "older.json").write_text(json.dumps(older))
     assert type(orbit).load(tmp_path / "older.json").start == "unrecorded"
+    assert back.least_period_multiple == orbit.least_period_multiple == 1
+    del older["least_period_multiple"]
+    (tmp_path / "older.json").write_text(json.dumps(older))
+    assert type(orbit).load(tmp_path / "older.json").least_period_multiple is None
     again = find_orbit(back.params, guess=back)  # the saved gait is already a fixed point
     assert again.work.newton_iterations == 0 and again.work.picard_iterations == 0
     (tmp_path / "bad.json").write_text('{"format": "other"}')
@@ -547,6 +566,10 @@ def test_cli_orbit_json(tmp_path):
     assert "shot from the --guess orbit" in text.stdout
     wrong = cli("orbit", "--sp", "3", "--links", "12", "--guess", str(saved))
     assert wrong.returncode == 2 and "N = 10 links" in wrong.stderr
+    twice = cli("orbit", "--sp", "3", "--links", "10", "--period-multiple", "2", "--guess", str(saved))
+    assert twice.returncode == 0, twice.stderr
+    assert "the shape repeats after 1 field period(s): this is a period-1 gait" in twice.stdout
+    assert "repeats after" not in text.stdout
 
 
 @pytest.mark.parametrize(

@@ -193,6 +193,12 @@ def _cmd_orbit(args) -> int:
     print(
         f"period {orbit.period:.6f} ({orbit.period_multiple} field period(s)), D = {orbit.drift:+.9f} per field period"
     )
+    least = orbit.least_period_multiple
+    if least is not None and least < orbit.period_multiple:
+        print(
+            f"the shape repeats after {least} field period(s): this is a period-{least} gait, "
+            f"the shot over {orbit.period_multiple} periods found no longer one near its start"
+        )
     print(f"residual max|P(theta) - theta| = {orbit.residual:.2e}")
     print(f"shot from {_start_text()[orbit.start]}")
     if orbit.options.rtol < options.rtol:

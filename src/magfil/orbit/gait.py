@@ -62,6 +62,9 @@ GUESS_OPTIONS = SolverOptions()
 # transient runs on to the seed's 25 periods and is shot again from there.
 SETTLED_PERIODS = 25
 SYMMETRY_TOL = 1e-6  # max |theta(t + pi) + theta(t)| of a mirror-symmetric gait
+# An orbit shot over m > 1 field periods whose shape repeats after a divisor d of m, to
+# this (rad), is a period-d gait (OrbitResult.least_period_multiple)
+LEAST_PERIOD_TOL = 1e-6
 # A straight start whose last half period is mirror-symmetric to this (rad) is shot on G
 # first (half-period evaluations); it keeps that gait only if it is stable.
 SYMMETRIC_START = 0.1
@@ -124,6 +127,10 @@ class OrbitResult:
     wall_seconds: float
     version: str = __version__
     start: str = "guess"
+    # the least number of field periods after which the shape repeats (a divisor of
+    # period_multiple: 1 where a shot over 2 periods found a period-1 gait); None where
+    # unrecorded (a file saved before the field existed)
+    least_period_multiple: int | None = None
 
     @property
     def period(self) -> float:
@@ -160,6 +167,7 @@ class OrbitResult:
             "wall_seconds": self.wall_seconds,
             "version": self.version,
             "start": self.start,
+            "least_period_multiple": self.least_period_multiple,
         }
 
     def save(self, path) -> Path:
@@ -205,7 +213,12 @@ class OrbitResult:
             wall_seconds=float(data["wall_seconds"]),
             version=str(data["version"]),
             start=str(data.get("start", "unrecorded")),
+            least_period_multiple=_optional_int(data.get("least_period_multiple")),
         )
+
+
+def _optional_int(value) -> int | None:
+    return None if value is None else int(value)
 
 
 def _initial_shape(params: FilamentParams, guess, options: SolverOptions) -> tuple[np.ndarray, float | None]:
@@ -371,8 +384,33 @@ def find_orbit(
         )
         work.periods += SETTLED_PERIODS - GUESS_PERIODS
         u0, start_asymmetry = _last_shape(run)
-        return dataclasses.replace(shoot(u0, False, start_asymmetry), start="settled")
-    return dataclasses.replace(orbit, start="guess" if guess is not None else "straight")
+        orbit, begun = shoot(u0, False, start_asymmetry), "settled"
+    else:
+        begun = "guess" if guess is not None else "straight"
+    least = least_period_multiple(params, orbit.theta, period_multiple, orbit.options, work)
+    return dataclasses.replace(
+        orbit, start=begun, least_period_multiple=least, work=work.frozen(), wall_seconds=time.perf_counter() - start
+    )
+
+
+def least_period_multiple(params: FilamentParams, theta, period_multiple: int, options, work=None) -> int:
+    """The least ``d`` dividing ``period_multiple`` with ``max |P^d(theta) - theta| <=
+    LEAST_PERIOD_TOL``: after how many field periods the gait through ``theta`` repeats.
+
+    ``theta`` is a fixed point of ``P^period_multiple``; a shot over two periods from a
+    period-1 gait's neighbourhood converges back to that gait, which this tells. Costs up to
+    ``period_multiple / 2`` plain periods (none for ``period_multiple = 1``), counted in ``work``.
+    """
+    theta = np.asarray(theta, dtype=float)
+    if period_multiple == 1:
+        return 1
+    pmap = PeriodMap(filament_system(params), options, **({} if work is None else {"work": work}))
+    image = theta
+    for d in range(1, period_multiple // 2 + 1):
+        image = pmap(image)
+        if period_multiple % d == 0 and np.max(np.abs(image - theta)) <= LEAST_PERIOD_TOL:
+            return d
+    return period_multiple
 
 
 @dataclass(frozen=True)
