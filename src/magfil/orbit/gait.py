@@ -18,7 +18,16 @@ Symmetries (docs/bifurcations.md):
   half-period map, ``S theta = -theta``), so the multipliers of ``P`` are the squares of
   those of ``G``: a multiplier of ``G`` through -1 shows up as one of ``P`` through +1 - a
   symmetry-breaking pitchfork, not a fold.
-* no rotation: the static field component fixes a direction.
+* whole turns: every link angle turned by ``2 pi`` is the same filament, so the period
+  map is taken modulo whole turns (``PeriodicSystem.turn``). In the seed's field the static
+  component fixes a direction and no gait turns; in a rotating field the filament turns
+  with it, once a period, and that gait is a fixed point of ``P`` modulo the turn.
+
+What shooting needs of the field (:func:`require_orbit_field`): it is uniform (a
+position-dependent field, such as a dipole's, makes the shape's ODE depend on where the
+filament is) and repeats after the shot's ``period_multiple * 2 pi``. The mirror symmetry is
+the field's, ``B(t + pi) = (B_x, -B_y)(t)`` (:func:`mirror_symmetric_field`): only then are
+the half-period map ``G`` and its multipliers used.
 """
 
 from __future__ import annotations
@@ -78,7 +87,8 @@ ORBIT_STARTS = ("guess", "straight", "settled", "unrecorded")
 
 
 def filament_system(params: FilamentParams) -> PeriodicSystem:
-    """The filament of seed §2 as a :class:`PeriodicSystem`: state ``(x1, y1, theta)``."""
+    """The filament of seed §2 as a :class:`PeriodicSystem`: state ``(x1, y1, theta)``,
+    ``theta`` taken modulo whole turns of the filament."""
     model = FilamentModel.from_params(params)
     if params.hydrodynamics == "sbt":  # shooting needs the exact derivative, not a Newton matrix
         model = dataclasses.replace(model, drag=dataclasses.replace(model.drag, newton="difference"))
@@ -89,7 +99,78 @@ def filament_system(params: FilamentParams) -> PeriodicSystem:
         period=PERIOD,
         n_neutral=2,
         integrator=functools.partial(_filament_flow, model),
+        turn=np.full(params.n_links, 2.0 * np.pi),
     )
+
+
+# Instants (over one field period, none at a special phase) at which a field is compared
+# with itself shifted, and the agreement asked, relative to its largest component there
+FIELD_PROBE_TIMES = (np.arange(16) + 0.3183) * (PERIOD / 16)
+FIELD_PROBE_TOL = 1e-12
+MAX_PERIOD_MULTIPLE = 64  # as PeriodMap's period_multiple
+
+
+def _field_of(params: FilamentParams):
+    from ..model.fields import PAPER_FIELD
+
+    return PAPER_FIELD if params.field is None else params.field.build()
+
+
+def field_name(params: FilamentParams) -> str:
+    return "seed's" if params.field is None else repr(params.field.kind)
+
+
+def _shifted_agrees(field, shift: float, mirror: bool) -> bool:
+    """``B(t + shift) = B(t)`` (or its mirror image ``(B_x, -B_y)(t)``) at FIELD_PROBE_TIMES."""
+    from ..model.fields import uniform_values
+
+    now = uniform_values(field, FIELD_PROBE_TIMES)
+    later = uniform_values(field, FIELD_PROBE_TIMES + shift)
+    if mirror:
+        now = now * np.array([1.0, -1.0])
+    scale = max(1.0, float(np.max(np.abs(now))))
+    return bool(np.max(np.abs(later - now)) <= FIELD_PROBE_TOL * scale)
+
+
+def require_orbit_field(params: FilamentParams, period_multiple: int | None = 1) -> None:
+    """Raise :class:`~magfil.errors.InputError` unless ``params``' field allows shooting
+    over ``period_multiple`` field periods ``2 pi``: it is uniform (else the shape alone
+    obeys no closed ODE) and repeats after ``period_multiple * 2 pi`` (a field of frequency
+    0.5 repeats only after 4 pi: ``period_multiple`` must then be even; ``None``: after
+    some multiple up to ``MAX_PERIOD_MULTIPLE``)."""
+    field = _field_of(params)
+    name = field_name(params)
+    if not getattr(field, "uniform", False):
+        raise InputError(
+            f"periodic gaits need a uniform field: the {name} field depends on position, so the "
+            "shape alone obeys no closed ODE (the filament's position matters); simulate it instead."
+        )
+    if period_multiple is not None and _shifted_agrees(field, period_multiple * PERIOD, mirror=False):
+        return
+    repeat = next(
+        (m for m in range(1, MAX_PERIOD_MULTIPLE + 1) if _shifted_agrees(field, m * PERIOD, mirror=False)),
+        None,
+    )
+    if repeat is None:
+        raise InputError(
+            f"the {name} field does not repeat within {MAX_PERIOD_MULTIPLE} field periods 2 pi: "
+            "it has no periodic gait to shoot for."
+        )
+    if period_multiple is None:
+        return
+    raise InputError(
+        f"the {name} field repeats only after {repeat} x 2 pi, not after period_multiple = "
+        f"{period_multiple}: shoot over a multiple of {repeat} field periods (period_multiple, "
+        "magfil orbit --period-multiple)."
+    )
+
+
+def mirror_symmetric_field(params: FilamentParams) -> bool:
+    """``B(t + pi) = (B_x, -B_y)(t)``: half a period on, the field is its own mirror image
+    in the x-axis (the seed's, a square wave, any odd harmonics of ``B_y`` about a static
+    ``B_x``), so that mirror-symmetric gaits exist and ``P = G o G`` (module docstring)."""
+    field = _field_of(params)
+    return bool(getattr(field, "uniform", False)) and _shifted_agrees(field, PERIOD / 2, mirror=True)
 
 
 def _filament_flow(model: FilamentModel, y0, times, options):
@@ -264,12 +345,13 @@ def drift_observer(params: FilamentParams, period_multiple: int):
     t_quad, weights = quadrature_rule(period_multiple)
     # t = 0 is the start itself (the integrator's first output), t = pi half a period on
     times = np.concatenate([[0.0, PERIOD / 2], t_quad.ravel()])
+    mirror_field = mirror_symmetric_field(params)  # else no gait is mirror-symmetric
 
     def observe(t, states):
         u = midpoint_velocities(model, t[2:], states[2:])[:, 0]
         drift = float(np.mean(u.reshape(period_multiple, -1) @ weights))
         theta0, theta_half = geometry.unpack(states[:2])[1]
-        return drift, mirror_symmetric_shape(theta0, theta_half)
+        return drift, mirror_field and mirror_symmetric_shape(theta0, theta_half)
 
     return times, observe
 
@@ -363,12 +445,24 @@ def find_orbit(
     n_multipliers = require_int("n_multipliers", n_multipliers, 1)
     method = choose_method(method, params.n_links)
     jvp = require_choice("jvp", jvp, JVP_KINDS)
+    require_orbit_field(params, period_multiple)
     u0, start_asymmetry = _initial_shape(params, guess, options)
     work = Work()
     if guess is None:
         work.periods += GUESS_PERIODS
     symmetric_guess = isinstance(guess, OrbitResult) and guess.mirror_symmetric
-    shoot = _Shot(params, period_multiple, options, tol, method, n_multipliers, jvp, start, work)
+    shoot = _Shot(
+        params,
+        period_multiple,
+        options,
+        tol,
+        method,
+        n_multipliers,
+        jvp,
+        start,
+        work,
+        mirror_symmetric_field(params),
+    )
     # From straight, Anderson falling short means the start is far from a stable gait: the
     # transient is sent on at once rather than Newton-GMRES (often onto an unstable gait).
     orbit = shoot(u0, symmetric_guess, start_asymmetry, anderson_only=guess is None)
@@ -389,7 +483,11 @@ def find_orbit(
         begun = "guess" if guess is not None else "straight"
     least = least_period_multiple(params, orbit.theta, period_multiple, orbit.options, work)
     return dataclasses.replace(
-        orbit, start=begun, least_period_multiple=least, work=work.frozen(), wall_seconds=time.perf_counter() - start
+        orbit,
+        start=begun,
+        least_period_multiple=least,
+        work=work.frozen(),
+        wall_seconds=time.perf_counter() - start,
     )
 
 
@@ -426,6 +524,7 @@ class _Shot:
     jvp: str
     start: float  # perf_counter at find_orbit's start
     work: Work
+    mirror_field: bool  # mirror_symmetric_field(params): else no gait is shot on G
 
     def __call__(
         self, u0, symmetric_guess: bool, asymmetry: float | None, anderson_only: bool = False
@@ -435,7 +534,8 @@ class _Shot:
         Anderson periods fall short (:class:`~magfil.orbit.newton.AndersonShort`)."""
         params, options, multiple, work = self.params, self.options, self.period_multiple, self.work
         symmetric_start = asymmetry is not None and asymmetry <= SYMMETRIC_START
-        if (symmetric_guess or symmetric_start) and self.method == "krylov" and multiple == 1:
+        mirrored = (symmetric_guess or symmetric_start) and self.mirror_field
+        if mirrored and self.method == "krylov" and multiple == 1:
             orbit = _mirror_symmetric_orbit(
                 params, u0, options, self.tol, self.n_multipliers, self.jvp, self.start, work
             )
@@ -572,6 +672,7 @@ def gait_family(
     from .continuation import Family
 
     require_choice("parameter", parameter, CONTINUABLE)
+    require_orbit_field(params, None)  # uniform and periodic; the period is the continuation's
 
     def system(p: float) -> PeriodicSystem:
         return filament_system(params.replace(**{parameter: float(p)}))
@@ -602,4 +703,5 @@ def gait_family(
 
         return half_period_drift(params.replace(**{parameter: float(p)}))
 
-    return Family(system, parameter, drift, mirror_symmetric, observe=observe, mirror_observe=mirror_observe)
+    mirror = mirror_observe if mirror_symmetric_field(params) else None  # no G for other fields
+    return Family(system, parameter, drift, mirror_symmetric, observe=observe, mirror_observe=mirror)

@@ -28,11 +28,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ComputationError
+from ..errors import ComputationError, InputError
 from ..model import FilamentModel, geometry
 from ..params import FilamentParams, SolverOptions
 from ..simulation import D_QUADRATURE_NODES, PERIOD, midpoint_velocities
-from .gait import GUESS_OPTIONS, GUESS_PERIODS, ORBIT_OPTIONS, ORBIT_TOL, filament_system
+from .gait import (
+    GUESS_OPTIONS,
+    GUESS_PERIODS,
+    ORBIT_OPTIONS,
+    ORBIT_TOL,
+    field_name,
+    filament_system,
+    mirror_symmetric_field,
+)
 from .marching import march
 from .newton import solve_fixed_point
 from .shooting import MirroredMap, PeriodMap, Work, sort_multipliers  # noqa: F401 (MirroredMap: re-exported)
@@ -92,6 +100,11 @@ def solve_on_half_period_map(params: FilamentParams, guess, options, tol, work=N
     ``newton`` goes to :func:`~magfil.orbit.newton.solve_fixed_point` (method,
     n_multipliers, jvp). Raises :class:`~magfil.orbit.newton.NewtonError` if it fails.
     """
+    if not mirror_symmetric_field(params):
+        raise InputError(
+            f"the half-period map needs a field that is its own mirror image half a period on, "
+            f"B(t + pi) = (Bx, -By)(t); the {field_name(params)} field is not."
+        )
     times, observe = half_period_drift(params)
     gmap = MirroredMap(
         filament_system(params),

@@ -54,6 +54,11 @@ class PeriodicSystem:
     # :class:`~magfil.integrate.IntegrationResult` (the filament: CVODE with compiled
     # callbacks, step for step the run of ``integrate(rhs, ...)``); None: ``integrate``.
     integrator: Callable | None = None
+    # Optional shape vector ``c (n,)`` with ``(z, u)`` and ``(z, u + k c)`` the same state for
+    # every integer ``k`` (the filament: every link angle turned by 2 pi, the whole filament
+    # turned once). The period map is then taken modulo whole turns (PeriodMap.unturned):
+    # a gait that turns k times a period (in a rotating field) is a fixed point of it.
+    turn: np.ndarray | None = None
 
     def integrate(self, y0, times, options):
         """The solution at ``times`` from ``y0`` (``integrator`` if given)."""
@@ -195,8 +200,19 @@ class PeriodMap:
         return out.y[-1]
 
     def __call__(self, u) -> np.ndarray:
-        """``P(u)``, shape ``(n,)`` (observed, if there is an observer)."""
-        return self.flow(self.system.full_state(u), observe=True)[self.system.n_neutral :]
+        """``P(u)``, shape ``(n,)`` (observed, if there is an observer), less whole turns."""
+        return self.unturned(self.flow(self.system.full_state(u), observe=True)[self.system.n_neutral :], u)
+
+    def unturned(self, image, near) -> np.ndarray:
+        """``image - k c`` with ``c`` the system's ``turn`` and ``k`` the integer that brings
+        it nearest ``near`` (least squares); ``image`` itself where ``k = 0`` or the system
+        has no ``turn``. The gait's multipliers and products are those of the map modulo
+        turns: ``k`` is locally constant, so its derivative is ``dP/du``."""
+        c = self.system.turn
+        if c is None:
+            return image
+        k = np.rint(np.dot(np.asarray(image) - near, c) / np.dot(c, c))
+        return image if k == 0 else image - k * c
 
     def observation(self, u):
         """What the observer saw on the latest ``P(u)`` from this ``u``, or ``None``."""
@@ -245,7 +261,7 @@ class PeriodMap:
             return np.zeros_like(v)
         eps = side * FD_STEP
         shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
-        return (shifted - Pu) * (scale / eps)
+        return (self.unturned(shifted, Pu) - Pu) * (scale / eps)
 
     def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
         """``(y(t0 + duration), V(t0 + duration))`` for shape directions ``(n, k)``.
@@ -304,7 +320,7 @@ class PeriodMap:
         n = self.system.n_shape
         y, V = self._variational(u, np.eye(n))
         k = self.system.n_neutral
-        return y[k:], V[k:]
+        return self.unturned(y[k:], u), V[k:]
 
 
 @dataclass
@@ -322,7 +338,9 @@ class MirroredMap(PeriodMap):
         super().__post_init__()
 
     def __call__(self, u) -> np.ndarray:
-        return -super().__call__(u)
+        # whole turns off G's image, not H's: -theta and -theta + 2 pi are the same mirror
+        # image, so a filament along -x (theta ~ pi) has G(theta) ~ pi, not -pi
+        return self.unturned(-self.flow(self.system.full_state(u), observe=True)[self.system.n_neutral :], u)
 
     def _one_sided(self, u, v, Pu, side: float) -> np.ndarray:
         return -super()._one_sided(u, v, -np.asarray(Pu), side)
@@ -331,8 +349,9 @@ class MirroredMap(PeriodMap):
         return -super().jvp(u, v)
 
     def monodromy(self, u):
-        Hu, dH = super().monodromy(u)
-        return -Hu, -dH
+        n, k = self.system.n_shape, self.system.n_neutral
+        y, V = self._variational(u, np.eye(n))
+        return self.unturned(-y[k:], u), -V[k:]
 
 
 ARNOLDI_TOL = 1e-5  # leading Ritz values this stable between Krylov dimensions are converged
