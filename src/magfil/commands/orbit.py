@@ -110,9 +110,13 @@ def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
     )
     p.add_argument("--tol", type=float, default=1e-8, help="residual max|P(theta) - theta| (default 1e-8)")
     p.add_argument("--method", default="auto", help="'auto', 'dense' or 'krylov' (default auto)")
+    from ..cli import _add_field_args  # the field and heads as magfil run takes them
+
+    _add_field_args(p)
 
 
 def _params(args, values: dict):
+    from ..cli import _field_from
     from ..params import FilamentParams
 
     return FilamentParams(
@@ -124,6 +128,9 @@ def _params(args, values: dict):
         drag_ratio=args.gamma,
         hydrodynamics=args.hydro,
         slenderness=args.slenderness,
+        field=_field_from(args),
+        head_radius=args.head,
+        left_head_radius=args.left_head,
     )
 
 
@@ -189,6 +196,9 @@ def _cmd_orbit(args) -> int:
     p = params
     print(
         f"Sp={p.sperm_number:g} M0={p.m0_fraction:g} polarity={p.polarity} Mn={p.mason_number:g} N={p.n_links}"
+        + ("" if p.field is None else f" field={json.dumps(p.field.to_dict())}")
+        + (f" head={p.head_radius:g}" if p.head_radius else "")
+        + (f" left-head={p.left_head_radius:g}" if p.left_head_radius else "")
     )
     print(
         f"period {orbit.period:.6f} ({orbit.period_multiple} field period(s)), D = {orbit.drift:+.9f} per field period"

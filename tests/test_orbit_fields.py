@@ -1,0 +1,123 @@
+"""Periodic gaits in fields other than the seed's (magfil.orbit.gait, docs/bifurcations.md).
+
+What shooting needs of a field: it is uniform, repeats after the shot's period, and only
+a field that is its own mirror image half a period on has mirror-symmetric gaits (the
+half-period map G). A rotating field's gait turns once a period: a fixed point of the
+period map modulo whole turns. Each check compares with time-stepping, an independent run.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from magfil import FilamentParams, SolverOptions, simulate
+from magfil.errors import InputError
+from magfil.model import geometry
+from magfil.orbit import find_orbit
+from magfil.orbit.continuation import Continuation
+from magfil.orbit.gait import gait_family, mirror_symmetric_field, require_orbit_field
+from magfil.orbit.modemap import symmetric_gait
+
+TIGHT = SolverOptions(rtol=1e-11, atol=1e-11)
+
+
+def params(field, **kw) -> FilamentParams:
+    base = dict(sperm_number=3.0, m0_fraction=0.3, polarity="opposite", n_links=10, field=field)
+    return FilamentParams(**(base | kw))
+
+
+def one_period(p: FilamentParams, theta) -> np.ndarray:
+    """Link angles one period of simulate after ``theta``: an independent period map."""
+    run = simulate(
+        p, periods=2, samples_per_period=4, options=TIGHT, initial_state=geometry.pack((0.0, 0.0), theta)
+    )
+    return geometry.unpack(run.states[4])[1]
+
+
+@pytest.mark.parametrize("field", [{"kind": "rotating"}, {"kind": "elliptical", "by": 0.5}])
+def test_a_rotating_field_gait_turns_once_a_period_and_is_found_modulo_the_turn(field):
+    p = params(field)
+    orbit = find_orbit(p)
+    assert orbit.residual <= 1e-8 and orbit.stable
+    turned = one_period(p, orbit.theta)
+    # every link turns by exactly 2 pi with the field: the same filament, not the same numbers
+    assert np.max(np.abs(turned - orbit.theta - 2 * np.pi)) <= 1e-7
+    run = simulate(p, periods=30, options=TIGHT)
+    assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
+    assert not orbit.mirror_symmetric  # a rotating field is no mirror image of itself
+
+
+def test_a_field_of_half_the_frequency_is_shot_over_its_own_period():
+    p = params({"kind": "oscillating", "frequency": 0.5})
+    with pytest.raises(InputError, match=r"repeats only after 2 x 2 pi, not after period_multiple = 1"):
+        find_orbit(p)
+    orbit = find_orbit(p, period_multiple=2)
+    assert orbit.residual <= 1e-8 and orbit.least_period_multiple == 2
+    run = simulate(p, periods=30, options=TIGHT)
+    # D per 2 pi alternates over the field's 4 pi; the orbit's is their mean
+    cycles = run.cycle_displacements()[-2:]
+    assert abs(cycles[0] - cycles[1]) > 1e-3
+    assert abs(orbit.drift - cycles.mean()) <= 1e-7
+
+
+def test_a_position_dependent_field_has_no_gait_to_shoot_for():
+    p = params({"kind": "dipole"})
+    with pytest.raises(InputError, match="periodic gaits need a uniform field: the 'dipole' field"):
+        find_orbit(p)
+    with pytest.raises(InputError, match="uniform field"):
+        gait_family(p)
+
+
+@pytest.mark.parametrize(
+    "field, mirror",
+    [
+        (None, True),
+        ({"kind": "square"}, True),
+        ({"kind": "fourier", "mean": [1, 0], "sin_y": [1, 0, 0.3]}, True),  # odd harmonics of B_y
+        ({"kind": "fourier", "mean": [1, 0], "sin_y": [1, 0.1]}, False),  # an even one
+        ({"kind": "oscillating", "frequency": 2.0}, False),
+        ({"kind": "rotating"}, False),
+    ],
+)
+def test_which_fields_are_their_own_mirror_image_half_a_period_on(field, mirror):
+    assert mirror_symmetric_field(params(field)) is mirror
+    require_orbit_field(params(field))  # all of them shoot over one period
+
+
+def test_a_field_that_is_not_its_own_mirror_image_is_never_shot_on_the_half_period_map():
+    # B_y = sin t + 0.1 sin 2t: the straight start's transient is nearly mirror-symmetric,
+    # but G o G is not P; the orbit must be a fixed point of the true period map
+    p = params({"kind": "fourier", "mean": [1, 0], "sin_y": [1, 0.1]}, m0_fraction=0.0, polarity="same")
+    orbit = find_orbit(p, method="krylov")
+    assert orbit.method == "krylov" and not orbit.mirror_symmetric
+    assert np.max(np.abs(one_period(p, orbit.theta) - orbit.theta)) <= 1e-7
+    run = simulate(p, periods=30, options=TIGHT)
+    assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
+    with pytest.raises(InputError, match="its own mirror image half a period on"):
+        symmetric_gait(p, guess=orbit.theta)
+    with pytest.raises(ValueError, match="half_period needs Family.mirror_observe"):
+        Continuation(gait_family(p), half_period=True)
+
+
+def test_cli_orbit_takes_the_field_and_heads_of_magfil_run(tmp_path):
+    base = [sys.executable, "-m", "magfil.cli", "orbit", "--sp", "3", "--links", "10"]
+    out = subprocess.run(
+        [*base, "--field", "rotating", "--json"], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    assert '"field": {"kind": "rotating"' in out.stdout
+    bad = subprocess.run([*base, "--field", "dipole"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "uniform field" in bad.stderr and "Traceback" not in bad.stderr
+    head = subprocess.run([*base, "--head", "0.1"], capture_output=True, text=True, timeout=300)
+    assert head.returncode == 0, head.stderr
+    again = subprocess.run(
+        [*base, "--field", "oscillating", "--field-param", "frequency=0.5"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert again.returncode == 2 and "--period-multiple" in again.stderr
