@@ -55,8 +55,8 @@ def bend_branch(family=system, size: int = 2, with_continuation: bool = False):
 
 def test_secant_continuation_passes_a_sharp_bend_and_stays_on_the_branch():
     branch = bend_branch()
-    assert branch.stop_reason == "left the parameter bounds", branch.stop_reason
-    assert branch.parameter.max() > 0.5 and len(branch.points) <= 60
+    assert branch.stop_reason == "reached the end of the range, p = 0.5", branch.stop_reason
+    assert branch.parameter[-1] == 0.5 and len(branch.points) <= 60  # landed on the end
     err = max(abs(pt.u[0] - np.sqrt(pt.parameter**2 + EPS**2)) for pt in branch.points)
     assert err <= 1e-8
     # it went through the bend, not around it: points on both sides close to p = 0
@@ -138,7 +138,7 @@ def test_the_curvature_cap_spares_rejected_steps_in_the_bend(monkeypatch):
     for cap in (continuation.TURN_TARGET_DEGREES, np.inf):
         monkeypatch.setattr(continuation, "TURN_TARGET_DEGREES", cap)
         branch, cont = bend_branch(with_continuation=True)
-        assert branch.stop_reason == "left the parameter bounds"
+        assert branch.stop_reason.startswith("reached the end of the range"), branch.stop_reason
         rejected[cap] = cont.rejected
     assert 2 * rejected[5.0] <= rejected[np.inf], rejected
 
@@ -280,8 +280,8 @@ def test_continuation_tightens_the_integration_where_its_noise_reaches_tol(tight
         residuals, branch = [np.inf], None
     if tighten:
         assert cont.tightened == [(W0, 1e-12)] and cont.options.rtol == 1e-12
-        assert max(residuals) <= 1e-8 and branch.stop_reason == "left the parameter bounds"
-        assert branch.parameter.max() > 1.0
+        assert max(residuals) <= 1e-8 and branch.stop_reason.startswith("reached the end of the range")
+        assert branch.parameter[-1] == 1.0
     else:
         assert not cont.tightened and max(residuals) > 1e-8
 
@@ -329,7 +329,7 @@ def test_a_point_accepted_at_the_noise_tightens_the_integration_on_the_way(monke
     for tightest in (1e-12, None):
         cont = _pitchfork_continuation(0.05, 0.1, tightest_rtol=tightest)
         branch = cont.run(cont.start(np.array([0.0, 0.5]), p0, +1), (p0, -0.3), max_points=40)
-        assert branch.stop_reason == "left the parameter bounds"
+        assert branch.stop_reason.startswith("reached the end of the range"), branch.stop_reason
         above[tightest] = [p.parameter for p in branch.points if p.residual > 1e-8]
         if tightest:
             ((where, rtol),) = cont.tightened
@@ -347,7 +347,7 @@ def test_the_integration_is_loosened_again_once_the_noise_is_behind(monkeypatch,
     _stalling_between(monkeypatch, -0.6, -0.5)
     cont = _pitchfork_continuation(loosen_after=loosen)
     branch = cont.run(cont.start(np.array([0.0, 0.5]), -0.8, +1), (-0.8, -0.1), max_points=60)
-    assert branch.stop_reason == "left the parameter bounds"
+    assert branch.stop_reason.startswith("reached the end of the range"), branch.stop_reason
     assert max(p.residual for p in branch.points) <= 1e-8
     ((where, rtol),) = cont.tightened
     assert -0.6 <= where < -0.5 and rtol == 1e-12
@@ -521,3 +521,26 @@ def test_a_true_tangent_turned_beyond_a_step_is_not_taken_for_a_fold_behind_the_
     new = BranchPoint(0.001, np.array([0.2, 0.5]), direction(1.0), mu, 0.0, 1, 0.1)  # a secant
     monkeypatch.setattr(cont, "_true_tangent", lambda p: direction(1.0 - turn))
     assert cont._fold_behind_the_secant(point, new) is behind
+
+
+def test_a_branch_lands_on_the_end_of_a_parameter_that_can_go_no_further():
+    """M0 is a fraction: a step past M0 = 1 cannot be computed. The step that would cross
+    the end of the range lands on it, the parameter held there, instead of the run crawling
+    towards 1 in ever shorter steps until the step collapses (before: 0.99945, 0.99984,
+    0.999984, ... 0.9999998, then "the step fell below 1e-05" and a tightened integration)."""
+    from magfil import FilamentParams
+    from magfil.orbit import find_orbit
+    from magfil.orbit.gait import ORBIT_OPTIONS, gait_family
+
+    base = FilamentParams(sperm_number=3.0, n_links=10, m0_fraction=0.8)
+    cont = Continuation(gait_family(base, "m0_fraction"), options=ORBIT_OPTIONS, tol=1e-8, step=0.05, max_step=0.2)
+    start = cont.start(find_orbit(base).theta, 0.8, +1)
+    branch = cont.run(start, (0.8, 1.0), max_points=40)
+    assert branch.stop_reason == "reached the end of the range, m0_fraction = 1", branch.stop_reason
+    assert branch.parameter[-1] == 1.0 and cont.tightened == []
+    assert np.all(branch.parameter[:-1] < 1.0 - 1e-4)  # no crawl towards the end
+    end = find_orbit(base.replace(m0_fraction=1.0), guess=branch.points[-1].u)
+    assert end.work.newton_iterations == 0 and abs(end.drift - branch.observable[-1]) <= 1e-9
+    # resumed from its points, the branch is already at its end
+    again = cont.run(start, (0.8, 1.0), previous=branch.points)
+    assert len(again.points) == len(branch.points) and again.stop_reason == branch.stop_reason

@@ -598,14 +598,30 @@ class Continuation(BifurcationLocator):
             return point.invariant
         return self.family.invariant(point.parameter, point.u, self.period_multiple)
 
-    def advance(self, point: BranchPoint, h: float):
-        """One predictor-corrector step of arclength ``h``; ``(point, h used)``."""
+    def advance(self, point: BranchPoint, h: float, land_at: float | None = None):
+        """One predictor-corrector step of arclength ``h``; ``(point, h used)``.
+
+        With ``land_at``, the step ends on the parameter value ``land_at`` instead (the end
+        of the range, which the step of ``h`` would cross): the predictor is cut to reach
+        it, the corrector holds the parameter there, and the step must pass the same tests
+        as any other; one try, ``None`` if it fails (the caller then takes the plain step).
+        """
         X = np.concatenate([point.u, [point.parameter]])
         first, refreshed = h, False
         V = self._picard_subspace(point)  # the chords' subspace: the point's, for every retry
         self._loosen(point.parameter)
-        while abs(h) >= self.min_step:
-            if not refreshed and abs(h) <= REFRESH_FRACTION * abs(first) and self._secant(point):
+        row = point.tangent
+        if land_at is not None:
+            h = (land_at - point.parameter) / point.tangent[-1]
+            row = np.zeros_like(point.tangent)
+            row[-1] = 1.0  # natural parameter: p = land_at
+        while abs(h) >= self.min_step or land_at is not None:
+            if (
+                land_at is None
+                and not refreshed
+                and abs(h) <= REFRESH_FRACTION * abs(first)
+                and self._secant(point)
+            ):
                 # A secant tangent is the tangent at the middle of the last step, not at its
                 # end: where the branch bends sharply, it is off by half the bend however
                 # short the next step, and every step fails the turn test. Take the true
@@ -614,10 +630,13 @@ class Continuation(BifurcationLocator):
                 point = replace(point, tangent=self.tangent(lin, point.tangent))
                 refreshed, h = True, 0.5 * first
             out, corrector = None, "newton-picard"
+            X_pred = X + h * point.tangent
+            if land_at is not None:
+                X_pred[-1] = land_at  # exactly, not to round-off
             if V is not None:
-                out = self.correct_picard(X + h * point.tangent, point.tangent, V)
+                out = self.correct_picard(X_pred, row, V)
             if out is None:
-                out, corrector = self.correct(X + h * point.tangent, point.tangent), "newton"
+                out, corrector = self.correct(X_pred, row), "newton"
             if out is not None:
                 Xn, lin, it = out
                 if lin.jvp == "fd":
@@ -653,6 +672,8 @@ class Continuation(BifurcationLocator):
                         self._calm, self._trying = self._calm + 1, False
                         return new, h
                 self.rejected += 1
+            if land_at is not None:
+                return None
             h *= 0.5
         # A collapsed step may be the period map's noise (correctors that neither converge
         # nor stall): before giving up, the same step at a tighter integration.
@@ -738,6 +759,12 @@ class Continuation(BifurcationLocator):
         point = points[-1]
         reason = "left the parameter bounds"
         while lo <= point.parameter <= hi:
+            outward = np.sign(h) * point.tangent[-1]
+            if len(points) > 1 and (
+                (point.parameter == hi and outward > 0) or (point.parameter == lo and outward < 0)
+            ):
+                reason = self._end_reason(point.parameter)  # a resumed branch that had landed there
+                break
             if len(points) >= max_points:
                 reason = f"reached max_points = {max_points}"
                 break
@@ -750,8 +777,14 @@ class Continuation(BifurcationLocator):
                 )
                 reason = f"spectral radius {rho:.3g} > {self.max_spectral_radius:g}: {why}"
                 break
+            # A step that would cross the end of the range lands on it instead: the branch
+            # ends at the value asked for, and a parameter that cannot go past it (M0 = 1)
+            # is not crawled towards in ever shorter steps.
+            crossing = point.parameter + h * point.tangent[-1]
+            end = hi if crossing > hi else lo if crossing < lo else None
+            landed = None if end is None else self.advance(point, h, land_at=end)
             try:
-                new, used = self.advance(point, h)
+                new, used = landed if landed is not None else self.advance(point, h)
             except ContinuationError as exc:
                 # Typically single shooting losing accuracy on a strongly unstable orbit
                 # (a multiplier of several hundred amplifies the integration error by as much).
@@ -767,6 +800,9 @@ class Continuation(BifurcationLocator):
             points.append(new)
             if on_point:
                 on_point(new, found)
+            if landed is not None:
+                reason = self._end_reason(end)
+                break
             h = self.next_step(new, used)
             point = new
         return Branch(
@@ -777,6 +813,9 @@ class Continuation(BifurcationLocator):
             self.work.frozen(),
             reason,
         )
+
+    def _end_reason(self, end: float) -> str:
+        return f"reached the end of the range, {self.family.name} = {end:g}"
 
     def for_other_branch(self, period_multiple: int) -> Continuation:
         """This continuation's settings for a branch switched to (:meth:`switch_branch`, or
