@@ -121,3 +121,16 @@ def test_cli_orbit_takes_the_field_and_heads_of_magfil_run(tmp_path):
         timeout=300,
     )
     assert again.returncode == 2 and "--period-multiple" in again.stderr
+
+
+def test_a_slender_body_gait_is_shot_matrix_free_and_moves_as_time_stepping_does():
+    """Slender-body hydrodynamics: "auto" takes Krylov at every N (its exact Jacobian is a
+    difference of N + 2 mobility solves, which a dense monodromy needs at every right-hand
+    side: 14.5 s against 2.0 s here, 72 s against 3.0 s at N = 20)."""
+    p = FilamentParams(sperm_number=3.0, n_links=10, hydrodynamics="sbt")
+    orbit = find_orbit(p)
+    assert orbit.method.startswith("krylov") and orbit.work.variational_periods == 0
+    assert orbit.residual <= 1e-8 and orbit.stable and orbit.mirror_symmetric
+    assert np.max(np.abs(one_period(p, orbit.theta) - orbit.theta)) <= 1e-8
+    run = simulate(p, periods=25, options=TIGHT)
+    assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7

@@ -262,7 +262,7 @@ def noise_note(points, tol: float, rtol: float) -> str | None:
 
 def _cmd_continue(args) -> int:
     from ..orbit.continuation import Continuation
-    from ..orbit.gait import SYMBOLS, find_orbit, gait_family
+    from ..orbit.gait import SYMBOLS, find_orbit, gait_family, orbit_method
     from ..orbit.storage import load_branch, require_same_run
     from ..validation import require_int, require_output_file, require_positive
 
@@ -317,7 +317,7 @@ def _cmd_continue(args) -> int:
         gait_family(base, name, options),
         options=options,
         tol=tol,
-        method=method,
+        method=orbit_method(base, method),  # the file keeps what was asked ("auto")
         n_multipliers=n_multipliers,
         step=step,
         max_step=max(max_step, step),

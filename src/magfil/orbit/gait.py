@@ -132,6 +132,20 @@ def _shifted_agrees(field, shift: float, mirror: bool) -> bool:
     return bool(np.max(np.abs(later - now)) <= FIELD_PROBE_TOL * scale)
 
 
+def orbit_method(params: FilamentParams, method: str = "auto") -> str:
+    """:func:`~magfil.orbit.newton.choose_method` for the filament: ``"auto"`` is ``"krylov"``
+    at every N for slender-body hydrodynamics, else dense up to ``newton.DENSE_MAX`` links.
+
+    The slender body's exact Jacobian is a difference of ``N + 2`` mobility solves
+    (``filament_system``), and the variational equation needs it at every right-hand side:
+    at N = 20, Sp = 3 (same polarity) the dense orbit took 72 s, the Krylov one 3.0 s, with
+    the same leading multiplier (0.14946 and 0.149459) and D (docs/bifurcations.md).
+    """
+    if method == "auto" and params.hydrodynamics == "sbt":
+        return "krylov"
+    return choose_method(method, params.n_links)
+
+
 def require_orbit_field(params: FilamentParams, period_multiple: int | None = 1) -> None:
     """Raise :class:`~magfil.errors.InputError` unless ``params``' field allows shooting
     over ``period_multiple`` field periods ``2 pi``: it is uniform (else the shape alone
@@ -423,7 +437,7 @@ def find_orbit(
     method
         ``"dense"`` (whole monodromy, small N), ``"krylov"`` (Newton-Picard-GMRES and
         Arnoldi on monodromy-vector products) or ``"auto"`` (dense up to
-        ``newton.DENSE_MAX`` links).
+        ``newton.DENSE_MAX`` links, Krylov for slender-body hydrodynamics: :func:`orbit_method`).
     jvp
         ``"krylov"`` only: monodromy-vector products by differences of the period map
         (``"fd"``: forward, one period each, for Newton and Arnoldi; where a multiplier lies
@@ -443,7 +457,7 @@ def find_orbit(
     period_multiple = require_int("period_multiple", period_multiple, 1, 64)
     tol = require_positive("tol", tol)
     n_multipliers = require_int("n_multipliers", n_multipliers, 1)
-    method = choose_method(method, params.n_links)
+    method = orbit_method(params, method)
     jvp = require_choice("jvp", jvp, JVP_KINDS)
     require_orbit_field(params, period_multiple)
     u0, start_asymmetry = _initial_shape(params, guess, options)
