@@ -157,3 +157,32 @@ def test_cli_continue_switch_follows_the_branch_born_at_the_pitchfork_and_resume
     again = cli(*args, "--max-points", "13")
     assert again.returncode == 0 and again.stdout.count("(12 resumed)") == 2, again.stdout + again.stderr
     assert len(load_branch(tmp_path / "b_switch1.nc")[0]) == 13
+
+
+def test_cli_continue_keeps_the_branch_and_draws_the_figure_where_a_switch_cannot_start(
+    tmp_path, monkeypatch, capsys
+):
+    """A branch to switch to that cannot be started is one line on stderr and exit 1; the
+    branch continued so far is kept, and the figure is drawn with it."""
+    from magfil.cli import main
+    from magfil.orbit.continuation import Continuation, ContinuationError
+    from magfil.orbit.storage import load_branch
+
+    def refuse(self, bif, amplitude=1e-2):
+        raise ContinuationError(
+            f"no orbit of the other branch converged near sperm_number = {bif.parameter:g}."
+        )
+
+    monkeypatch.setattr(Continuation, "switch_branch", refuse)
+    out, figure = tmp_path / "b.nc", tmp_path / "b.png"
+    args = ["continue", "--m0", "0.05", "--polarity", "opposite", "--sp", "2.415:2.43", "--links", "8"]
+    args += ["--out", str(out), "--switch", "--step", "0.1", "--no-progress", "--max-points", "12"]
+    code = main([*args, "--figure", str(figure), "--sweep-points", "0"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert (
+        "off the branch point at Sp = 2.4208" in err and "not switched: no orbit of the other branch" in err
+    )
+    assert "1 of the branches to switch to could not be started" in err
+    assert figure.stat().st_size > 0 and len(load_branch(out)[0]) == 12
+    assert not (tmp_path / "b_switch1.nc").exists()

@@ -827,7 +827,7 @@ def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_peri
         branches[half] = cont.run(cont.start(start.theta, 2.5, +1), (2.5, 3.5), max_points=30)
     half, full = branches[True], branches[False]
     cost = (lambda b: b.work.periods) if method == "krylov" else (lambda b: b.work.variational_periods)
-    assert half.parameter.max() > 3.5 and cost(half) <= 0.6 * cost(full)
+    assert half.parameter[-1] == 3.5 and cost(half) <= 0.6 * cost(full)
     for point in half.points[::3]:
         p = params.replace(sperm_number=point.parameter)
         dense = find_orbit(p, guess=point.u, method="dense")

@@ -134,3 +134,23 @@ def test_a_slender_body_gait_is_shot_matrix_free_and_moves_as_time_stepping_does
     assert np.max(np.abs(one_period(p, orbit.theta) - orbit.theta)) <= 1e-8
     run = simulate(p, periods=25, options=TIGHT)
     assert abs(orbit.drift - run.displacement_per_cycle()) <= 1e-7
+
+
+@pytest.mark.slow
+def test_switching_at_a_square_wave_pitchfork_finds_the_crossing_branch_where_the_first_try_does_not():
+    """At the square-wave field's pitchfork (N = 10, opposite polarity, M0 = 0.05, Sp =
+    2.72152) the corrector does not converge at amplitude +1e-2 along the critical
+    eigenvector, and at +3e-2 it lands on the horseshoe (D = +0.052, multipliers 7e-5). Both
+    now end on the crossing branch: its first point has a multiplier near +1, the critical
+    one continued, and D near the pitchfork's."""
+    base = params({"kind": "square"}, sperm_number=2.70, m0_fraction=0.05)
+    orbit = find_orbit(base)
+    assert orbit.mirror_symmetric
+    cont = Continuation(gait_family(base, "sperm_number"), tol=1e-8, half_period=True)
+    branch = cont.run(cont.start(orbit.theta, 2.70, +1), (2.70, 2.75), max_points=60)
+    (bif,) = [b for b in branch.bifurcations if b.kind == "branch_point"]
+    assert abs(bif.parameter - 2.72152) <= 1e-5
+    for amplitude in (1e-2, 3e-2):
+        _, first = cont.switch_branch(bif, amplitude)
+        assert np.min(np.abs(np.asarray(first.multipliers) - 1.0)) <= 0.5
+        assert abs(first.observable - bif.observable) <= 5e-3 and abs(first.parameter - bif.parameter) <= 1e-3

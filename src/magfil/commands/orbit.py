@@ -327,7 +327,10 @@ def _cmd_continue(args) -> int:
     run = _BranchRun(args, name, (start, stop), max_points, n_multipliers, figure, base, out)
     label = f"from {SYMBOLS[name]} = {start:g}"
     main = run.branch(label, out, meta, cont, lambda: (cont, cont.start(orbit.theta, start, stop - start)))
+    failed = []  # branches not switched to: the others, and the figure, go on without them
     if args.switch:
+        from ..orbit.continuation import ContinuationError
+
         switchable = [b for b in main.bifurcations if b.kind in SWITCHABLE]
         for k, bif in enumerate(switchable, start=1):
             path = out.with_name(f"{out.stem}_switch{k}{out.suffix}")
@@ -335,15 +338,21 @@ def _cmd_continue(args) -> int:
             where = {"kind": bif.kind, name: bif.parameter}
             meta_k = meta | {"period_multiple": multiple, "half_period": False, "switched_at": where}
             other = cont.for_other_branch(multiple) if path.exists() else None
-            run.branch(
-                f"off the {bif.kind.replace('_', ' ')} at {SYMBOLS[name]} = {bif.parameter:.6g}",
-                path,
-                meta_k,
-                other,
-                lambda bif=bif: _switched(cont, bif),
-            )
+            label = f"off the {bif.kind.replace('_', ' ')} at {SYMBOLS[name]} = {bif.parameter:.6g}"
+            try:
+                run.branch(label, path, meta_k, other, lambda bif=bif: _switched(cont, bif))
+            except ContinuationError as exc:
+                failed.append(label)
+                print(f"{label}: not switched: {exc}", file=sys.stderr)
     if figure is not None:
         _branch_figure(args, figure, base, name, (start, stop), out, run.drawn)
+    if failed:
+        print(
+            f"magfil continue: {len(failed)} of the branches to switch to could not be started; "
+            f"the rest is kept in {out} and beside it.",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

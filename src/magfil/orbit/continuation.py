@@ -91,6 +91,8 @@ VERTICAL = 0.1  # |tau_p| below which the chords take F_p by a central differenc
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
+SWITCH_TRIES = (1.0, -1.0, 1 / 3, -1 / 3, 0.1, -0.1)  # switch_branch's amplitudes, in units of the one asked
+SWITCH_NEAR_UNIT = 0.5  # the crossing branch's first point has a multiplier this close to +1
 
 
 class ContinuationError(ComputationError):
@@ -840,9 +842,18 @@ class Continuation(BifurcationLocator):
         it has twice the period, and the orbit's period-2 map has a multiplier +1 with the
         flip eigenvector. In both cases the new orbits are ``u* + a v + O(a^2)`` with ``v``
         the critical eigenvector: ``(u, p)`` is corrected on the hyperplane
-        ``v . (u - u*) = a`` (the sign of ``amplitude`` picks the side). Returns the
-        :class:`Continuation` for the new branch and its first point, whose tangent points
-        away from ``u*``.
+        ``v . (u - u*) = a`` (the sign of ``amplitude`` picks the side tried first). Returns
+        the :class:`Continuation` for the new branch and its first point, whose tangent
+        points away from ``u*``.
+
+        The crossing branch's first point has a multiplier near +1 (the critical one,
+        continued; at a period doubling the period-2 map's). Where the corrector does not
+        converge at ``amplitude``, or converges onto a point with no multiplier within
+        ``SWITCH_NEAR_UNIT`` of +1 (another branch), the other side and then a third and a
+        tenth of the amplitude are tried (``SWITCH_TRIES``): a square-wave field at N = 10
+        failed at ``+1e-2``, and at ``+3e-2`` landed on the horseshoe (multipliers 7e-5).
+        Where every converged try fails the multiplier test (a branch whose multipliers move
+        fast), the first of them is returned, as before these tries.
         """
         if bif.kind not in ("branch_point", "period_doubling") or bif.eigenvector is None:
             raise ContinuationError(
@@ -852,15 +863,24 @@ class Continuation(BifurcationLocator):
         v = np.real(bif.eigenvector)
         v = v / np.linalg.norm(v)
         row = np.concatenate([v, [0.0]])
-        X0 = np.concatenate([bif.u + amplitude * v, [bif.parameter]])
-        out = other.correct(X0, row)
-        if out is None:
-            raise ContinuationError(
-                f"no orbit of the other branch converged near {self.family.name} = {bif.parameter:g}."
-            )
-        X, lin, it = out
-        tau = other.tangent(lin, np.sign(amplitude) * row)
-        return other, other._point(X, lin, tau, it, 0.0)
+        converged = None  # the first point that converged, where none passes the multiplier test
+        for scale in SWITCH_TRIES:
+            a = scale * amplitude
+            out = other.correct(np.concatenate([bif.u + a * v, [bif.parameter]]), row)
+            if out is None:
+                continue
+            X, lin, it = out
+            first = other._point(X, lin, other.tangent(lin, np.sign(a) * row), it, 0.0)
+            if np.min(np.abs(np.asarray(first.multipliers) - 1.0)) <= SWITCH_NEAR_UNIT:
+                return other, first
+            converged = converged or first
+        if converged is not None:
+            return other, converged
+        raise ContinuationError(
+            f"no orbit of the other branch converged near {self.family.name} = {bif.parameter:g} "
+            f"(tried {', '.join(f'{s * amplitude:+.3g}' for s in SWITCH_TRIES)} along the critical "
+            "eigenvector)."
+        )
 
     def switch_period_doubling(self, bif: Bifurcation, amplitude: float = 1e-2) -> BranchPoint:
         """The first point of :meth:`switch_branch` at a period doubling."""
