@@ -154,3 +154,16 @@ def test_switching_at_a_square_wave_pitchfork_finds_the_crossing_branch_where_th
         _, first = cont.switch_branch(bif, amplitude)
         assert np.min(np.abs(np.asarray(first.multipliers) - 1.0)) <= 0.5
         assert abs(first.observable - bif.observable) <= 5e-3 and abs(first.parameter - bif.parameter) <= 1e-3
+
+
+def test_no_magnetic_torque_has_no_gait_and_a_range_of_mn_may_not_reach_zero():
+    """At Mn = 0 (or in no field) every orientation of the straight filament is a fixed
+    point: the rotation is a symmetry, its multiplier 1 is trivial, and `magfil continue
+    --mn 1:0` had reported it as a branch point at Mn = 0."""
+    for p in (params(None, mason_number=0.0), params({"kind": "none"})):
+        with pytest.raises(InputError, match="periodic gaits need a magnetic torque"):
+            find_orbit(p)
+    base = [sys.executable, "-m", "magfil.cli", "continue", "--sp", "3", "--links", "10"]
+    for mn in ("0:1", "1:0"):
+        out = subprocess.run([*base, "--mn", mn, "--no-progress"], capture_output=True, text=True, timeout=300)
+        assert out.returncode == 2 and "at Mn = 0 the filament only relaxes" in out.stderr, out.stderr

@@ -262,7 +262,7 @@ def noise_note(points, tol: float, rtol: float) -> str | None:
 
 def _cmd_continue(args) -> int:
     from ..orbit.continuation import Continuation
-    from ..orbit.gait import SYMBOLS, find_orbit, gait_family, orbit_method
+    from ..orbit.gait import SYMBOLS, find_orbit, gait_family, orbit_method, require_orbit_field
     from ..orbit.storage import load_branch, require_same_run
     from ..validation import require_int, require_output_file, require_positive
 
@@ -278,7 +278,8 @@ def _cmd_continue(args) -> int:
         raise InputError(f"exactly one of --sp, --m0, --mn must be a range a:b, got {len(ranged)} ranges.")
     flag, name, start, stop = ranged[0]
     base = _params(args, values)
-    base.replace(**{name: stop})  # the far end must be a valid parameter too
+    # the far end must be a valid parameter too, with a gait to continue to (Mn > 0)
+    require_orbit_field(base.replace(**{name: stop}), None)
     options = _options(args)
     step = require_positive("--step", args.step)
     max_step = require_positive("--max-step", args.max_step)

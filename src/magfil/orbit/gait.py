@@ -148,16 +148,31 @@ def orbit_method(params: FilamentParams, method: str = "auto") -> str:
 
 def require_orbit_field(params: FilamentParams, period_multiple: int | None = 1) -> None:
     """Raise :class:`~magfil.errors.InputError` unless ``params``' field allows shooting
-    over ``period_multiple`` field periods ``2 pi``: it is uniform (else the shape alone
-    obeys no closed ODE) and repeats after ``period_multiple * 2 pi`` (a field of frequency
+    over ``period_multiple`` field periods ``2 pi``: it exerts a torque (``Mn > 0`` and
+    ``B`` not zero: else every orientation of the straight filament is a fixed point, the
+    rotation a symmetry with a multiplier 1 that a continuation in Mn reported as a branch
+    point at Mn = 0), is uniform (else the shape alone obeys no closed ODE) and repeats
+    after ``period_multiple * 2 pi`` (a field of frequency
     0.5 repeats only after 4 pi: ``period_multiple`` must then be even; ``None``: after
     some multiple up to ``MAX_PERIOD_MULTIPLE``)."""
+    from ..model.fields import uniform_values
+
     field = _field_of(params)
     name = field_name(params)
+    if params.mason_number == 0:
+        raise InputError(
+            "periodic gaits need a magnetic torque: at Mn = 0 the filament only relaxes, every "
+            "orientation of the straight filament is a fixed point and none moves; take Mn > 0."
+        )
     if not getattr(field, "uniform", False):
         raise InputError(
             f"periodic gaits need a uniform field: the {name} field depends on position, so the "
             "shape alone obeys no closed ODE (the filament's position matters); simulate it instead."
+        )
+    if not np.any(uniform_values(field, FIELD_PROBE_TIMES)):
+        raise InputError(
+            f"periodic gaits need a magnetic torque: in the {name} field the filament only relaxes, "
+            "every orientation of the straight filament is a fixed point and none moves."
         )
     if period_multiple is not None and _shifted_agrees(field, period_multiple * PERIOD, mirror=False):
         return
