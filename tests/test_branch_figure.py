@@ -186,3 +186,27 @@ def test_cli_continue_keeps_the_branch_and_draws_the_figure_where_a_switch_canno
     assert "1 of the branches to switch to could not be started" in err
     assert figure.stat().st_size > 0 and len(load_branch(out)[0]) == 12
     assert not (tmp_path / "b_switch1.nc").exists()
+
+
+def test_cli_continue_from_a_guess_follows_the_gait_the_straight_start_does_not_reach(tmp_path):
+    """N = 8, M0 = 0.05, opposite polarity, Sp = 2.4208: inside the bistable window (fold
+    2.420666, pitchfork 2.420854) the straight start falls onto the asymmetric gait (D =
+    -0.099); --guess with the symmetric gait of Sp = 2.41 continues the symmetric one (D =
+    -0.1646), on G, through its pitchfork. A file of one start does not resume the other."""
+    from magfil.orbit.storage import load_branch
+
+    saved = tmp_path / "symmetric.json"
+    common = ("--m0", "0.05", "--polarity", "opposite", "--links", "8")
+    made = cli("orbit", "--sp", "2.41", *common, "--save", str(saved))
+    assert made.returncode == 0, made.stderr
+    args = ("continue", "--sp", "2.4208:2.425", *common, "--max-points", "3", "--no-progress")
+    guessed = cli(*args, "--guess", str(saved), "--out", str(tmp_path / "g.nc"))
+    straight = cli(*args, "--out", str(tmp_path / "s.nc"))
+    assert guessed.returncode == 0 and straight.returncode == 0, guessed.stderr + straight.stderr
+    g, g_bifs, g_meta = load_branch(tmp_path / "g.nc")
+    s, _, s_meta = load_branch(tmp_path / "s.nc")
+    assert g_meta["half_period"] and not s_meta["half_period"]  # symmetric: on G
+    assert abs(g[0].observable + 0.16457) <= 1e-4 and abs(s[0].observable + 0.09904) <= 1e-4
+    assert [b.kind for b in g_bifs] == ["branch_point"] and abs(g_bifs[0].parameter - 2.420854) <= 1e-5
+    other = cli(*args, "--out", str(tmp_path / "g.nc"))  # the guessed file, without the guess
+    assert other.returncode == 2 and "differs in guess" in other.stderr

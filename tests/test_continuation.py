@@ -533,7 +533,9 @@ def test_a_branch_lands_on_the_end_of_a_parameter_that_can_go_no_further():
     from magfil.orbit.gait import ORBIT_OPTIONS, gait_family
 
     base = FilamentParams(sperm_number=3.0, n_links=10, m0_fraction=0.8)
-    cont = Continuation(gait_family(base, "m0_fraction"), options=ORBIT_OPTIONS, tol=1e-8, step=0.05, max_step=0.2)
+    cont = Continuation(
+        gait_family(base, "m0_fraction"), options=ORBIT_OPTIONS, tol=1e-8, step=0.05, max_step=0.2
+    )
     start = cont.start(find_orbit(base).theta, 0.8, +1)
     branch = cont.run(start, (0.8, 1.0), max_points=40)
     assert branch.stop_reason == "reached the end of the range, m0_fraction = 1", branch.stop_reason

@@ -165,5 +165,7 @@ def test_no_magnetic_torque_has_no_gait_and_a_range_of_mn_may_not_reach_zero():
             find_orbit(p)
     base = [sys.executable, "-m", "magfil.cli", "continue", "--sp", "3", "--links", "10"]
     for mn in ("0:1", "1:0"):
-        out = subprocess.run([*base, "--mn", mn, "--no-progress"], capture_output=True, text=True, timeout=300)
+        out = subprocess.run(
+            [*base, "--mn", mn, "--no-progress"], capture_output=True, text=True, timeout=300
+        )
         assert out.returncode == 2 and "at Mn = 0 the filament only relaxes" in out.stderr, out.stderr

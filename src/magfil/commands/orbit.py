@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import hashlib
 import json
 import math
 import signal
@@ -54,6 +55,12 @@ def register(subparsers) -> None:
     cont.add_argument("--max-step", type=float, default=0.2, help="largest arclength step (default 0.2)")
     cont.add_argument("--max-points", type=int, default=300, help="most points on the branch (default 300)")
     cont.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cont.add_argument(
+        "--guess",
+        default=None,
+        help="start from the gait nearest this orbit file of magfil orbit --save (e.g. one of two "
+        "coexisting gaits) instead of the straight start's",
+    )
     cont.add_argument(
         "--max-spectral-radius",
         type=float,
@@ -164,21 +171,27 @@ def _start_text() -> dict:
     }
 
 
+def _load_guess(args, params):
+    """The orbit of ``--guess`` (an OrbitResult file of ``magfil orbit --save``), or None."""
+    if args.guess is None:
+        return None
+    from ..orbit import OrbitResult
+
+    guess = OrbitResult.load(args.guess)
+    if guess.params.n_links != params.n_links:
+        raise InputError(
+            f"--guess {args.guess} has N = {guess.params.n_links} links, --links is {params.n_links}."
+        )
+    return guess
+
+
 def _cmd_orbit(args) -> int:
     from ..orbit import find_orbit
     from ..validation import require_output_file, require_positive
 
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
     save = None if args.save is None else require_output_file("--save", args.save)
-    guess = None
-    if args.guess is not None:
-        from ..orbit import OrbitResult
-
-        guess = OrbitResult.load(args.guess)
-        if guess.params.n_links != params.n_links:
-            raise InputError(
-                f"--guess {args.guess} has N = {guess.params.n_links} links, --links is {params.n_links}."
-            )
+    guess = _load_guess(args, params)
     options = _options(args)
     orbit = find_orbit(
         params,
@@ -303,6 +316,9 @@ def _cmd_continue(args) -> int:
         "method": method,
     }
     out = require_output_file("--out", args.out)
+    guess = _load_guess(args, base)
+    if guess is not None:  # the branch is that gait's: a file of another start is another run
+        meta["guess"] = hashlib.sha256(guess.state.astype(float).tobytes()).hexdigest()[:16]
     points, orbit = [], None
     if out.exists():
         points, _, stored = load_branch(out)
@@ -310,7 +326,7 @@ def _cmd_continue(args) -> int:
         meta["half_period"] = bool(stored.get("half_period", False))
         require_same_run(out, stored, meta)
     else:
-        orbit = find_orbit(base, options=options, tol=tol, method=method)
+        orbit = find_orbit(base, guess=guess, options=options, tol=tol, method=method)
         # a mirror-symmetric gait is continued on G = S o H: half a period per evaluation
         # and per column of the dense monodromy alike (docs/bifurcations.md, *Method*)
         meta["half_period"] = orbit.mirror_symmetric
