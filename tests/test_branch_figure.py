@@ -210,3 +210,32 @@ def test_cli_continue_from_a_guess_follows_the_gait_the_straight_start_does_not_
     assert [b.kind for b in g_bifs] == ["branch_point"] and abs(g_bifs[0].parameter - 2.420854) <= 1e-5
     other = cli(*args, "--out", str(tmp_path / "g.nc"))  # the guessed file, without the guess
     assert other.returncode == 2 and "differs in guess" in other.stderr
+
+
+def test_cli_continue_from_an_asymmetric_gait_stops_at_the_pitchfork_and_switches_to_the_symmetric_one(
+    tmp_path,
+):
+    """N = 8, M0 = 0.05, opposite polarity, down from Sp = 2.425 (the straight start's
+    asymmetric gait): the branch turns at its fold (2.420666) and meets the symmetric gait at
+    its pitchfork, where along the asymmetric orbits the parameter turns too. That had been
+    reported as a second fold, and the branch had run on as its own mirror twin, back to its
+    start. It is now the branch point the symmetric branch has there (2.42085, found from
+    that side by the switch test above), the branch stops, and --switch continues the
+    symmetric branch, on G, to the end of the range."""
+    from magfil.orbit.storage import load_branch
+
+    out = tmp_path / "b.nc"
+    args = ("continue", "--m0", "0.05", "--polarity", "opposite", "--sp", "2.425:2.418", "--links", "8")
+    done = cli(*args, "--out", str(out), "--switch", "--no-progress")
+    assert done.returncode == 0, done.stderr
+    points, bifurcations, meta = load_branch(out)
+    assert [b.kind for b in bifurcations] == ["fold", "branch_point"], bifurcations
+    fold, bp = bifurcations
+    assert abs(fold.parameter - 2.420666) <= 1e-5 and bp.meets == "mirror-symmetric"
+    assert bp.parameter == pytest.approx(2.42085, abs=1e-5) and abs(bp.observable + 0.16460) <= 1e-4
+    assert "met the mirror-symmetric branch at its pitchfork" in done.stdout
+    assert not meta["half_period"] and min(p.parameter for p in points) > 2.4205  # no twin run back
+    symmetric, _, s_meta = load_branch(tmp_path / "b_switch1.nc")
+    assert s_meta["half_period"] and s_meta["switched_at"]["kind"] == "branch_point"
+    assert abs(symmetric[0].observable - bp.observable) <= 1e-4 and symmetric[-1].parameter == 2.418
+    assert all(p.stable for p in symmetric)  # below a subcritical pitchfork the symmetric gait is stable

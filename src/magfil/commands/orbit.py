@@ -352,12 +352,15 @@ def _cmd_continue(args) -> int:
         for k, bif in enumerate(switchable, start=1):
             path = out.with_name(f"{out.stem}_switch{k}{out.suffix}")
             multiple = 2 if bif.kind == "period_doubling" else 1
+            symmetric = bif.meets == "mirror-symmetric"  # met from the asymmetric side
             where = {"kind": bif.kind, name: bif.parameter}
-            meta_k = meta | {"period_multiple": multiple, "half_period": False, "switched_at": where}
-            other = cont.for_other_branch(multiple) if path.exists() else None
+            meta_k = meta | {"period_multiple": multiple, "half_period": symmetric, "switched_at": where}
+            other = cont.for_other_branch(multiple, half_period=symmetric) if path.exists() else None
             label = f"off the {bif.kind.replace('_', ' ')} at {SYMBOLS[name]} = {bif.parameter:.6g}"
+            if symmetric:
+                label += " (the mirror-symmetric branch)"
             try:
-                run.branch(label, path, meta_k, other, lambda bif=bif: _switched(cont, bif))
+                run.branch(label, path, meta_k, other, lambda bif=bif: _switched(cont, bif, stop))
             except ContinuationError as exc:
                 failed.append(label)
                 print(f"{label}: not switched: {exc}", file=sys.stderr)
@@ -377,15 +380,16 @@ SWITCHABLE = ("branch_point", "period_doubling")  # where --switch starts anothe
 SWITCH_AMPLITUDE = 1e-2  # distance of a switched branch's first point along the critical eigenvector
 
 
-def _switched(cont, bif):
+def _switched(cont, bif, toward: float):
     """``(continuation, first point)`` of the branch crossing at ``bif``; InputError where
-    the file it was read from holds no eigenvector."""
-    if bif.eigenvector is None:
+    the file it was read from holds no eigenvector (needed but where the branch met the
+    symmetric one: that is continued from the located orbit)."""
+    if bif.eigenvector is None and not bif.meets:
         raise InputError(
             f"the {bif.kind} at {bif.parameter:.6g} has no eigenvector in the branch file (written by an "
             "older magfil); continue into a new --out to switch branches."
         )
-    return cont.switch_branch(bif, SWITCH_AMPLITUDE)
+    return cont.switch_branch(bif, SWITCH_AMPLITUDE, toward=toward)
 
 
 class _BranchRun:

@@ -93,6 +93,7 @@ BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with differen
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
 SWITCH_TRIES = (1.0, -1.0, 1 / 3, -1 / 3, 0.1, -0.1)  # switch_branch's amplitudes, in units of the one asked
 SWITCH_NEAR_UNIT = 0.5  # the crossing branch's first point has a multiplier this close to +1
+TWIN_FRACTION = 0.1  # a fold this much nearer its own mirror twin than the point before is a pitchfork
 
 
 class ContinuationError(ComputationError):
@@ -123,6 +124,11 @@ class Family:
     # continuation on the half-period map ``G`` (``Continuation.half_period``); given only
     # for systems with the mirror symmetry of :class:`~magfil.orbit.shooting.MirroredMap`.
     mirror_observe: Callable[[float], tuple[np.ndarray, Callable]] | None = None
+    # ``mirror(p, u) -> u'``: the state of the orbit's mirror twin (for the filament, the
+    # orbit -theta(t + pi): u' = G(u), half a period). Where a branch of asymmetric orbits
+    # turns at a point that is its own twin, it has met the symmetric branch at its
+    # pitchfork, and beyond it runs on as its own twin (Continuation.run).
+    mirror: Callable[[float, np.ndarray], np.ndarray] | None = None
 
 
 @dataclass(frozen=True)
@@ -169,6 +175,9 @@ class Bifurcation:
     multiplier: complex  # the critical multiplier at the located point (tau_p for a fold)
     index: int
     eigenvector: np.ndarray | None = None  # (n,) of the critical multiplier (dense, or a Ritz vector)
+    # "mirror-symmetric" at a branch point where an asymmetric branch met the symmetric one
+    # (Continuation._meets_its_twin): the branch to switch to is the symmetric one
+    meets: str = ""
 
 
 @dataclass(frozen=True)
@@ -798,10 +807,22 @@ class Continuation(BifurcationLocator):
                 kinds.remove("branch_point")
             before = points[-2] if len(points) >= 2 else None
             found = [self.locate(k, point, new, len(points), before) for k in kinds]
+            met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(point, b)), None)
+            if met is not None:
+                found = [
+                    replace(b, kind="branch_point", meets="mirror-symmetric") if b is met else b
+                    for b in found
+                ]
             bifurcations.extend(found)
             points.append(new)
             if on_point:
                 on_point(new, found)
+            if met is not None:
+                reason = (
+                    f"met the mirror-symmetric branch at its pitchfork ({self.family.name} = "
+                    f"{met.parameter:.6g}): beyond it this branch runs on as its own mirror twin (the same D)"
+                )
+                break
             if landed is not None:
                 reason = self._end_reason(end)
                 break
@@ -816,26 +837,58 @@ class Continuation(BifurcationLocator):
             reason,
         )
 
+    def _meets_its_twin(self, point: BranchPoint, fold: Bifurcation) -> bool:
+        """Whether the fold located after ``point`` is where an asymmetric branch meets the
+        symmetric one: the located orbit is its own mirror twin to a tenth of ``point``'s
+        distance from its twin. At a pitchfork the asymmetric orbits are ``u* +- a v``, the
+        parameter ``p* + c a^2``: along them ``p`` turns at ``a = 0``, which the fold test
+        reports (N = 10, M0 = 0.05, opposite polarity, from Sp = 3 down: a "fold" at 2.408258
+        with D = -0.164929, the pitchfork, then the twin's fold and back to Sp = 3)."""
+        mirror = self.family.mirror
+        if mirror is None or self.half_period or self.period_multiple != 1:
+            return False
+        try:
+            before = float(np.max(np.abs(mirror(point.parameter, point.u) - point.u)))
+            at = float(np.max(np.abs(mirror(fold.parameter, fold.u) - fold.u)))
+        except (ComputationError, ValueError):
+            return False
+        return at <= TWIN_FRACTION * before
+
     def _end_reason(self, end: float) -> str:
         return f"reached the end of the range, {self.family.name} = {end:g}"
 
-    def for_other_branch(self, period_multiple: int) -> Continuation:
+    def for_other_branch(self, period_multiple: int, half_period: bool = False) -> Continuation:
         """This continuation's settings for a branch switched to (:meth:`switch_branch`, or
-        its resumption): on ``P``, with ``period_multiple``, sharing ``work``, its records of
-        tightening and loosening starting from this one's."""
+        its resumption): on ``P`` (``G`` with ``half_period``), with ``period_multiple``,
+        sharing ``work``, its records of tightening and loosening starting from this one's."""
         settings = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         return Continuation(
             **{
                 **settings,
                 "period_multiple": period_multiple,
                 "work": self.work,
-                "half_period": False,
+                "half_period": half_period,
                 "tightened": list(self.tightened),
                 "loosened": list(self.loosened),
             }
         )
 
-    def switch_branch(self, bif: Bifurcation, amplitude: float = 1e-2) -> tuple[Continuation, BranchPoint]:
+    def switch_to_symmetric(self, bif: Bifurcation, toward: float) -> tuple[Continuation, BranchPoint]:
+        """The symmetric branch through a pitchfork that an asymmetric branch met
+        (``bif.meets``): its orbit there, the located one made its own twin (the mean of it
+        and its mirror image), corrected on ``G`` (regular there: ``G`` has -1, not +1), and
+        continued on ``G`` towards the parameter ``toward``."""
+        if self.family.mirror is None or self.family.mirror_observe is None:
+            raise ContinuationError(
+                "switching to the symmetric branch needs a family with its mirror symmetry."
+            )
+        other = self.for_other_branch(1, half_period=True)
+        u = 0.5 * (bif.u + self.family.mirror(bif.parameter, bif.u))
+        return other, other.start(u, bif.parameter, np.sign(toward - bif.parameter) or 1.0)
+
+    def switch_branch(
+        self, bif: Bifurcation, amplitude: float = 1e-2, toward: float | None = None
+    ) -> tuple[Continuation, BranchPoint]:
         """A first point on the branch that crosses at ``bif`` (its eigenvector: dense or Ritz).
 
         At a ``branch_point`` the other branch has the same period; at a ``period_doubling``
@@ -855,6 +908,8 @@ class Continuation(BifurcationLocator):
         Where every converged try fails the multiplier test (a branch whose multipliers move
         fast), the first of them is returned, as before these tries.
         """
+        if bif.meets == "mirror-symmetric":  # met from the asymmetric side: the symmetric branch
+            return self.switch_to_symmetric(bif, bif.parameter + 1.0 if toward is None else toward)
         if bif.kind not in ("branch_point", "period_doubling") or bif.eigenvector is None:
             raise ContinuationError(
                 "branch switching needs a branch point or a period doubling with its eigenvector."

@@ -37,6 +37,7 @@ import functools
 import json
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -691,20 +692,31 @@ SYMBOLS = {"sperm_number": "Sp", "m0_fraction": "M0", "mason_number": "Mn"}  # o
 
 
 def gait_family(
-    params: FilamentParams, parameter: str = "sperm_number", options: SolverOptions = ORBIT_OPTIONS
+    params: FilamentParams,
+    parameter: str = "sperm_number",
+    options: SolverOptions = ORBIT_OPTIONS,
+    at: Callable[[float], FilamentParams] | None = None,
 ):
     """The filament's gaits as a :class:`~magfil.orbit.continuation.Family` in ``parameter``.
 
-    ``parameter`` is one of ``CONTINUABLE``; the observable is ``D`` per field period.
+    ``parameter`` is one of ``CONTINUABLE``; the observable is ``D`` per field period. With
+    ``at``, the family is instead ``at(p)`` along any path through the parameters, named
+    ``parameter`` (:mod:`magfil.design.gaits`: the field frequency of a physical design,
+    which moves Sp and Mn together); ``params`` is then a point of it, for its checks.
     """
     from ..validation import require_choice
     from .continuation import Family
 
-    require_choice("parameter", parameter, CONTINUABLE)
+    if at is None:
+        require_choice("parameter", parameter, CONTINUABLE)
+
+        def at(p: float) -> FilamentParams:
+            return params.replace(**{parameter: float(p)})
+
     require_orbit_field(params, None)  # uniform and periodic; the period is the continuation's
 
     def system(p: float) -> PeriodicSystem:
-        return filament_system(params.replace(**{parameter: float(p)}))
+        return filament_system(at(float(p)))
 
     cache: dict = {}
 
@@ -713,9 +725,7 @@ def gait_family(
         if key not in cache:
             cache.clear()  # one orbit at a time: D and the symmetry of the newest point
             state = geometry.pack((0.0, 0.0), u)
-            cache[key] = orbit_drift(
-                params.replace(**{parameter: float(p)}), state, period_multiple, options
-            )[:2]
+            cache[key] = orbit_drift(at(float(p)), state, period_multiple, options)[:2]
         return cache[key]
 
     def drift(p: float, u, period_multiple: int) -> float:
@@ -725,12 +735,23 @@ def gait_family(
         return measured(p, u, period_multiple)[1]
 
     def observe(p: float, period_multiple: int):
-        return drift_observer(params.replace(**{parameter: float(p)}), period_multiple)
+        return drift_observer(at(float(p)), period_multiple)
 
     def mirror_observe(p: float):
         from .modemap import half_period_drift
 
-        return half_period_drift(params.replace(**{parameter: float(p)}))
+        return half_period_drift(at(float(p)))
 
-    mirror = mirror_observe if mirror_symmetric_field(params) else None  # no G for other fields
-    return Family(system, parameter, drift, mirror_symmetric, observe=observe, mirror_observe=mirror)
+    def twin(p: float, u) -> np.ndarray:
+        return MirroredMap(filament_system(at(float(p))), options)(np.asarray(u, dtype=float))
+
+    mirrored = mirror_symmetric_field(params)  # else no G, no twins
+    return Family(
+        system,
+        parameter,
+        drift,
+        mirror_symmetric,
+        observe=observe,
+        mirror_observe=mirror_observe if mirrored else None,
+        mirror=twin if mirrored else None,
+    )

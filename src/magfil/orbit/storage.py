@@ -66,6 +66,7 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
             "bifurcation_index": ("bifurcation", np.array([b.index for b in bifurcations], dtype=np.int32)),
             "bifurcation_theta": (("bifurcation", "link"), bif_u),
             "bifurcation_eigenvector": (("bifurcation", "link"), bif_v),
+            "bifurcation_meets": ("bifurcation", np.array([b.meets for b in bifurcations], dtype=object)),
         },
         coords={"point": np.arange(len(points)), "link": np.arange(1, n + 1)},
     )
@@ -132,6 +133,7 @@ def load_branch(path, meta: dict | None = None):
             multiplier=complex(ds["bifurcation_multiplier_real"][j], ds["bifurcation_multiplier_imag"][j]),
             index=int(ds["bifurcation_index"][j]),
             eigenvector=_eigenvector(ds, j),
+            meets=str(ds["bifurcation_meets"].values[j]) if "bifurcation_meets" in ds else "",
         )
         for j in range(ds.sizes.get("bifurcation", 0))
     ]

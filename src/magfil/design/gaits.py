@@ -1,0 +1,256 @@
+"""The gaits of a physical design as periodic orbits, continued in the field frequency.
+
+Time-stepping from the straight filament (:func:`~magfil.design.study.frequency_sweep`)
+tells which gait that one start falls onto at each frequency. Where the gait changes
+abruptly, the change is a bifurcation of the periodic gait (docs/bifurcations.md), and
+between a subcritical pitchfork and its fold two stable gaits coexist: the swimmer's
+direction then depends on the history of the field. This module answers that in Hz.
+
+A frequency ``f`` fixes every group of the design at once (``Sp ~ f^(1/4)``, ``Mn ~ 1/f``,
+:class:`~magfil.design.spec.Design`), so the gaits form a one-parameter family along that
+path through ``(Sp, Mn)``: :func:`~magfil.orbit.gait.gait_family` with ``at``. It is
+continued in ``ln f`` (a log-spaced range is then uniform in arclength) from the lowest
+frequency, off each branch point and period doubling found, and the located transitions
+and windows of coexisting stable gaits are reported in Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..params import FilamentParams, SolverOptions
+from . import physics
+from .spec import Design
+
+PARAMETER = "log_frequency"  # ln(f / Hz): the continued parameter
+STEP, MAX_STEP = 0.05, 0.2  # arclength steps, as magfil continue's
+MAX_POINTS = 300  # per branch
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A located bifurcation of a gait of the design, in physical units."""
+
+    kind: str  # "fold", "branch_point", "period_doubling" or "torus" (orbit.continuation.KINDS)
+    frequency: float  # Hz
+    sperm_number: float
+    mason_number: float
+    D: float  # per cycle, in L
+    speed: float  # U = D L f, m/s
+    multiplier: complex
+    branch: str  # the label of the branch it was found on
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind,
+            "f": self.frequency,
+            "Sp": self.sperm_number,
+            "Mn": self.mason_number,
+            "D": self.D,
+            "speed": self.speed,
+            "multiplier": [float(np.real(self.multiplier)), float(np.imag(self.multiplier))],
+            "branch": self.branch,
+        }
+
+
+@dataclass(frozen=True)
+class Coexistence:
+    """A frequency window in which two stable gaits coexist, with their speed ranges."""
+
+    f_lo: float  # Hz
+    f_hi: float
+    speeds: tuple[tuple[float, float], tuple[float, float]]  # (min, max) m/s of each gait there
+    branches: tuple[str, str]
+
+    def to_dict(self) -> dict:
+        return {
+            "f": [self.f_lo, self.f_hi],
+            "speeds": [list(s) for s in self.speeds],
+            "branches": list(self.branches),
+        }
+
+
+@dataclass
+class DesignGaits:
+    """The continued branches (label, :class:`~magfil.orbit.continuation.Branch`), their
+    transitions and the windows of coexisting stable gaits."""
+
+    n_links: int
+    branches: list = field(default_factory=list)
+    transitions: list[Transition] = field(default_factory=list)
+    coexistence: list[Coexistence] = field(default_factory=list)
+    not_switched: list[str] = field(default_factory=list)  # why a branch off a transition is missing
+
+    def to_dict(self) -> dict:
+        return {
+            "n_links": self.n_links,
+            "branches": [
+                {
+                    "label": label,
+                    "points": len(b.points),
+                    "f": [float(math.exp(b.parameter.min())), float(math.exp(b.parameter.max()))],
+                    "stable_points": int(np.sum(b.stable)),
+                    "stop_reason": b.stop_reason,
+                }
+                for label, b in self.branches
+            ],
+            "transitions": [t.to_dict() for t in self.transitions],
+            "coexistence": [c.to_dict() for c in self.coexistence],
+            "not_switched": list(self.not_switched),
+        }
+
+
+def params_at(design: Design, frequency: float, n_links: int) -> FilamentParams:
+    """The dimensionless filament of ``design`` at ``frequency`` (Hz)."""
+    g = design.with_frequencies([frequency]).groups()[0]
+    return FilamentParams(
+        sperm_number=g["Sp"],
+        mason_number=g["Mn"],
+        m0_fraction=g["M0"],
+        polarity=design.polarity,
+        n_links=n_links,
+        drag_ratio=g["gamma"],
+    )
+
+
+def design_gaits(
+    design: Design,
+    n_links: int,
+    options: SolverOptions | None = None,
+    tol: float | None = None,
+    max_points: int = MAX_POINTS,
+    switch: bool = True,
+    on_point=None,
+) -> DesignGaits:
+    """Continue the gaits of ``design`` over its frequency range (module docstring).
+
+    From the gait the straight start falls onto at the lowest frequency, up to the highest;
+    with ``switch``, also the branch born at each branch point and period doubling found on
+    it (one level), away from it to the end of the range. ``on_point(label, point)`` is called with
+    each new point (a progress bar).
+    """
+    from ..orbit.continuation import Continuation, ContinuationError
+    from ..orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, find_orbit, gait_family, orbit_method
+
+    options = ORBIT_OPTIONS if options is None else options
+    tol = ORBIT_TOL if tol is None else tol
+    f_lo, f_hi = min(design.frequencies), max(design.frequencies)
+    if not f_hi > f_lo:
+        from ..errors import InputError
+
+        raise InputError(
+            "the gaits are continued over a frequency range: give --freq as a range such as 0.05-2Hz."
+        )
+    bounds = (math.log(f_lo), math.log(f_hi))
+    base = params_at(design, f_lo, n_links)
+
+    def at(p: float) -> FilamentParams:
+        return params_at(design, math.exp(p), n_links)
+
+    family = gait_family(base, PARAMETER, options, at=at)
+    start = find_orbit(base, options=options, tol=tol)
+    cont = Continuation(
+        family,
+        options=options,
+        tol=tol,
+        method=orbit_method(base),
+        step=STEP,
+        max_step=MAX_STEP,
+        half_period=start.mirror_symmetric,
+    )
+    out = DesignGaits(n_links=n_links)
+
+    def run(label, c, first):
+        branch = c.run(
+            first,
+            bounds,
+            max_points=max_points,
+            on_point=None if on_point is None else (lambda point, _found: on_point(label, point)),
+        )
+        out.branches.append((label, branch))
+        for b in branch.bifurcations:
+            out.transitions.append(_transition(design, b, label))
+        return branch
+
+    main = run("from the lowest frequency", cont, cont.start(start.theta, bounds[0], +1))
+    if switch:
+        for bif in [b for b in main.bifurcations if b.kind in ("branch_point", "period_doubling")]:
+            label = f"off the {bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
+            try:
+                other, first = cont.switch_branch(bif)
+            except ContinuationError as exc:
+                out.not_switched.append(f"{label}: {exc}")
+                continue
+            run(label, other, first)
+    out.coexistence = coexisting_gaits(design, out.branches)
+    return out
+
+
+def _transition(design: Design, bif, label: str) -> Transition:
+    f = math.exp(bif.parameter)
+    g = design.with_frequencies([f]).groups()[0]
+    return Transition(
+        kind=bif.kind,
+        frequency=f,
+        sperm_number=g["Sp"],
+        mason_number=g["Mn"],
+        D=float(bif.observable),
+        speed=float(physics.speed(bif.observable, design.length, f)),
+        multiplier=complex(bif.multiplier),
+        branch=label,
+    )
+
+
+def stable_segments(branch) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+    """``(p_lo, p_hi, p, D)`` of each run of consecutive stable points of ``branch``: its
+    ends carried to the bifurcations located where the run starts or ends, and the
+    parameters and D of its points."""
+    stable, p, D = branch.stable, branch.parameter, branch.observable
+    located = {b.index: b.parameter for b in branch.bifurcations}  # between index - 1 and index
+    segments, i = [], 0
+    while i < len(p):
+        if not stable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(p) and stable[j + 1]:
+            j += 1
+        ends = [p[i], p[j]]
+        if i > 0 and i in located:
+            ends.append(located[i])
+        if j + 1 < len(p) and j + 1 in located:
+            ends.append(located[j + 1])
+        segments.append((min(ends), max(ends), p[i : j + 1], D[i : j + 1]))
+        i = j + 1
+    return segments
+
+
+def coexisting_gaits(design: Design, branches) -> list[Coexistence]:
+    """The frequency windows where stable runs of two branches (or of one branch that turns
+    back, at two folds) overlap: two stable gaits at the same frequency. Each gait's speed
+    range is that of its points inside the window (the nearest point, where none is)."""
+    runs = [(label, seg) for label, b in branches for seg in stable_segments(b)]
+
+    def speeds(seg, lo, hi) -> tuple[float, float]:
+        _, _, p, D = seg
+        inside = (p >= lo) & (p <= hi)
+        if not inside.any():
+            inside = np.abs(p - 0.5 * (lo + hi)) == np.min(np.abs(p - 0.5 * (lo + hi)))
+        U = [physics.speed(d, design.length, math.exp(q)) for q, d in zip(p[inside], D[inside], strict=True)]
+        return (float(min(U)), float(max(U)))
+
+    windows = []
+    for a in range(len(runs)):
+        for b in range(a + 1, len(runs)):
+            (la, sa), (lb, sb) = runs[a], runs[b]
+            lo, hi = max(sa[0], sb[0]), min(sa[1], sb[1])
+            if hi > lo:
+                windows.append(
+                    Coexistence(
+                        math.exp(lo), math.exp(hi), (speeds(sa, lo, hi), speeds(sb, lo, hi)), (la, lb)
+                    )
+                )
+    return sorted(windows, key=lambda w: w.f_lo)
