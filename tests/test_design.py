@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -276,3 +277,73 @@ def test_the_toml_example_is_the_issue_example(capsys):
     assert cli.main(["design", "--config", str(toml), "--groups-only", "--json"]) == 0
     from_file = json.loads(capsys.readouterr().out)
     assert from_file["groups"] == design_from_inputs(EXAMPLE).groups()
+
+
+# ---------------------------------------------------------------- the gaits as periodic orbits
+def test_gaits_refuse_a_single_frequency_and_the_solve_mode(capsys):
+    from magfil.design.gaits import design_gaits
+    from magfil.errors import InputError
+
+    with pytest.raises(InputError, match="over a frequency range"):
+        design_gaits(design_from_inputs(EXAMPLE | {"freq": "0.5Hz"}), 10)
+    code = cli.main(
+        [
+            "design",
+            *EXAMPLE_FLAGS,
+            "--gaits",
+            "--solve",
+            "m0",
+            "--target-speed=0.1mm/s",
+            "--at",
+            "1Hz",
+            "--within",
+            "0-0.5",
+        ]
+    )
+    assert code == 2 and "does not combine with --solve" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(capsys):
+    """The example at N = 10 from 0.45 to 0.6 Hz: time-stepping from straight jumps from the
+    horseshoe (forward) to backward between two frequencies; as orbits, the horseshoe's
+    branch turns at a fold (0.52592 Hz) and meets the symmetric, backward gait at its
+    pitchfork (0.46367 Hz), which is stable above it. Between the two, both are stable.
+    The pitchfork is checked against the dimensionless model at that frequency's (Sp, Mn):
+    G's flip multiplier passes -1 there at fixed Mn (modemap.symmetric_gait)."""
+    from magfil.design.gaits import design_gaits, params_at
+    from magfil.orbit.modemap import symmetric_gait
+
+    design = design_from_inputs(EXAMPLE | {"freq": "0.45-0.6Hz"})
+    gaits = design_gaits(design, 10)
+    kinds = {t.kind: t for t in gaits.transitions}
+    assert sorted(kinds) == ["branch_point", "fold"] and len(gaits.transitions) == 2
+    pitchfork, fold = kinds["branch_point"], kinds["fold"]
+    assert abs(pitchfork.frequency - 0.46367) <= 1e-5 and abs(fold.frequency - 0.52592) <= 1e-5
+    (window,) = gaits.coexistence
+    assert window.f_lo == pytest.approx(pitchfork.frequency, rel=1e-9)
+    assert window.f_hi == pytest.approx(fold.frequency, rel=1e-9)
+    (a0, a1), (b0, b1) = window.speeds
+    assert a0 > 0 and b1 < 0  # forward or backward: the direction depends on the history
+    # the same pitchfork in the dimensionless model, from the symmetric side at fixed Mn
+    at = params_at(design, pitchfork.frequency, 10)
+    flips = [symmetric_gait(at.replace(sperm_number=at.sperm_number + d)).flip for d in (-2e-5, 2e-5)]
+    assert flips[0] * flips[1] < 0, flips  # flip = mu + 1 of G's smallest real multiplier
+    code = cli.main(
+        [
+            "design",
+            *EXAMPLE_FLAGS[:-2],
+            "--freq",
+            "0.45-0.6Hz",
+            "--points",
+            "3",
+            "--links",
+            "10",
+            "--gaits",
+            "--no-progress",
+        ]
+    )
+    out = capsys.readouterr().out
+    window = re.search(r"two stable gaits coexist for f in \[([0-9.]+), ([0-9.]+)\] Hz", out)
+    assert code == 0 and window, out
+    assert abs(float(window.group(1)) - 0.46367) <= 2e-5 and abs(float(window.group(2)) - 0.52592) <= 2e-5

@@ -10,6 +10,8 @@ import math
 import re
 import sys
 
+import numpy as np
+
 from ..errors import InputError
 
 EXIT_FAILED = 1
@@ -56,6 +58,12 @@ def register(subparsers) -> None:
         "--out", metavar="NC", help="write the results (with the gaits) to NetCDF, for magfil explore"
     )
     p.add_argument("--figure", metavar="PNG", help="plot speed against frequency, coloured by mode")
+    p.add_argument(
+        "--gaits",
+        action="store_true",
+        help="also continue the gaits as periodic orbits over the frequency range: the transitions "
+        "(folds, pitchforks) in Hz and the windows where two stable gaits coexist (docs/design.md)",
+    )
     p.add_argument(
         "--cache", metavar="DIR", help="point store shared by designs (default ~/.cache/magfil/points)"
     )
@@ -228,6 +236,8 @@ def _cmd_design(args) -> int:
     if design.too_weak:
         print(_weak_warning(design), file=sys.stderr)
     if args.solve is not None:
+        if args.gaits:
+            raise InputError("--gaits answers for a frequency range; it does not combine with --solve.")
         return _cmd_solve(args, design, settings)
     if not args.json:
         print("\n".join(_describe(design)))
@@ -247,6 +257,7 @@ def _cmd_design(args) -> int:
 
         plot_design(ds, summary, args.figure)
     failed = int((ds["status"] != "ok").sum())
+    gaits = _gaits(args, design, settings) if args.gaits else None
     if args.json:
         rows = [
             dict(
@@ -264,15 +275,74 @@ def _cmd_design(args) -> int:
             payload["out"] = args.out
         if args.figure:
             payload["figure"] = args.figure
+        if gaits is not None:
+            payload["gaits"] = gaits.to_dict()
         print(json.dumps(payload))
     else:
         print(f"results (N = {settings.n_links} links, D over cycle {settings.periods}):")
         print("\n".join(_results_table(ds)))
         print("\n".join(_summary_lines(summary)))
+        if gaits is not None:
+            print("\n".join(_gait_lines(gaits)))
         for label, path in (("results", args.out), ("figure", args.figure)):
             if path:
                 print(f"wrote {label} {path}")
     return 0 if failed == 0 else EXIT_FAILED
+
+
+def _gaits(args, design, settings):
+    """The gaits of ``design`` as periodic orbits over its frequency range (``--gaits``)."""
+    from tqdm import tqdm
+
+    from ..design.gaits import design_gaits
+
+    lo, hi = math.log(min(design.frequencies)), math.log(max(design.frequencies))
+    bar = tqdm(
+        total=hi - lo, disable=not settings.progress, leave=False, bar_format="{l_bar}{bar}| {postfix}"
+    )
+
+    def on_point(label, point) -> None:
+        bar.n = min(max(point.parameter - lo, 0.0), hi - lo)
+        bar.set_postfix_str(f"{label}: f = {math.exp(point.parameter):.5g} Hz")
+
+    try:
+        return design_gaits(design, settings.n_links, on_point=on_point)
+    finally:
+        bar.close()
+
+
+def _gait_lines(gaits) -> list[str]:
+    lines = [f"gaits as periodic orbits (N = {gaits.n_links} links; docs/design.md, docs/bifurcations.md):"]
+    for label, b in gaits.branches:
+        f = np.exp(b.parameter)
+        # the continued parameter is ln f: its values in the reasons, in Hz
+        reason = re.sub(
+            r"log_frequency = (-?[0-9.]+(?:e-?[0-9]+)?)",
+            lambda m: f"f = {math.exp(float(m.group(1))):.5g} Hz",
+            b.stop_reason,
+        )
+        lines.append(
+            f"  {label}: {len(b.points)} orbits, f {f.min():.5g} to {f.max():.5g} Hz, "
+            f"{int(np.sum(b.stable))} stable; {reason}"
+        )
+    names = {"fold": "fold", "branch_point": "pitchfork (branch point)", "period_doubling": "period doubling"}
+    for t in gaits.transitions:
+        lines.append(
+            f"  {names.get(t.kind, t.kind)} at f = {t.frequency:.5g} Hz (Sp = {t.sperm_number:.5f}, "
+            f"Mn = {t.mason_number:.4g}): U = {t.speed * 1e3:+.4g} mm/s there"
+        )
+    if not gaits.coexistence:
+        lines.append("  no two stable gaits coexist at any frequency of the range")
+    for w in gaits.coexistence:
+        (a0, a1), (b0, b1) = w.speeds
+        lines.append(
+            f"  two stable gaits coexist for f in [{w.f_lo:.5g}, {w.f_hi:.5g}] Hz: U = {a0 * 1e3:+.4g} to "
+            f"{a1 * 1e3:+.4g} mm/s, or {b0 * 1e3:+.4g} to {b1 * 1e3:+.4g} mm/s; which one the swimmer "
+            "takes depends on the history of the field"
+        )
+    for why in gaits.not_switched:
+        lines.append(f"  not switched: {why}")
+    return lines
 
 
 def _finite(x) -> float | None:

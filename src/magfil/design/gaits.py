@@ -28,6 +28,8 @@ from .spec import Design
 PARAMETER = "log_frequency"  # ln(f / Hz): the continued parameter
 STEP, MAX_STEP = 0.05, 0.2  # arclength steps, as magfil continue's
 MAX_POINTS = 300  # per branch
+# a transition this near one already found (in ln f, and in D) is the same one, from another branch
+SAME_LOG_F, SAME_D = 1e-4, 1e-3
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,8 @@ def design_gaits(
 
     From the gait the straight start falls onto at the lowest frequency, up to the highest;
     with ``switch``, also the branch born at each branch point and period doubling found on
-    it (one level), away from it to the end of the range. ``on_point(label, point)`` is called with
+    it (one level), away from it to the end of the range; where the first branch, an
+    asymmetric one, met the symmetric branch at its pitchfork, the symmetric branch both ways. ``on_point(label, point)`` is called with
     each new point (a progress bar).
     """
     from ..orbit.continuation import Continuation, ContinuationError
@@ -172,21 +175,40 @@ def design_gaits(
         )
         out.branches.append((label, branch))
         for b in branch.bifurcations:
-            out.transitions.append(_transition(design, b, label))
+            t = _transition(design, b, label)
+            if not any(_same(t, known) for known in out.transitions):  # the start of a switched branch
+                out.transitions.append(t)
         return branch
 
     main = run("from the lowest frequency", cont, cont.start(start.theta, bounds[0], +1))
     if switch:
         for bif in [b for b in main.bifurcations if b.kind in ("branch_point", "period_doubling")]:
-            label = f"off the {bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
-            try:
-                other, first = cont.switch_branch(bif)
-            except ContinuationError as exc:
-                out.not_switched.append(f"{label}: {exc}")
-                continue
-            run(label, other, first)
+            where = f"{bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
+            # met from the asymmetric side: the symmetric branch, both ways from it
+            ends = (bounds[1], bounds[0]) if bif.meets else (None,)
+            for toward in ends:
+                label = f"off the {where}" + (
+                    ""
+                    if toward is None
+                    else f", the symmetric gait {'up' if toward > bif.parameter else 'down'}"
+                )
+                try:
+                    other, first = cont.switch_branch(bif, toward=toward)
+                except ContinuationError as exc:
+                    out.not_switched.append(f"{label}: {exc}")
+                    continue
+                run(label, other, first)
     out.coexistence = coexisting_gaits(design, out.branches)
     return out
+
+
+def _same(a: Transition, b: Transition) -> bool:
+    """The same transition, found from two branches (a pitchfork from either side)."""
+    return (
+        a.kind == b.kind
+        and abs(math.log(a.frequency / b.frequency)) <= SAME_LOG_F
+        and abs(a.D - b.D) <= SAME_D
+    )
 
 
 def _transition(design: Design, bif, label: str) -> Transition:
@@ -205,9 +227,9 @@ def _transition(design: Design, bif, label: str) -> Transition:
 
 
 def stable_segments(branch) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
-    """``(p_lo, p_hi, p, D)`` of each run of consecutive stable points of ``branch``: its
-    ends carried to the bifurcations located where the run starts or ends, and the
-    parameters and D of its points."""
+    """``(p_lo, p_hi, p, D)`` of each run of two or more consecutive stable points of
+    ``branch``: its ends carried to the bifurcations located where the run starts or ends,
+    and the parameters and D of its points."""
     stable, p, D = branch.stable, branch.parameter, branch.observable
     located = {b.index: b.parameter for b in branch.bifurcations}  # between index - 1 and index
     segments, i = [], 0
@@ -218,6 +240,9 @@ def stable_segments(branch) -> list[tuple[float, float, np.ndarray, np.ndarray]]
         j = i
         while j + 1 < len(p) and stable[j + 1]:
             j += 1
+        if j == i:  # one marginal point (a switched branch's first, at its bifurcation): no run
+            i += 1
+            continue
         ends = [p[i], p[j]]
         if i > 0 and i in located:
             ends.append(located[i])
