@@ -94,6 +94,7 @@ KINDS = ("fold", "branch_point", "period_doubling", "torus")
 SWITCH_TRIES = (1.0, -1.0, 1 / 3, -1 / 3, 0.1, -0.1)  # switch_branch's amplitudes, in units of the one asked
 SWITCH_NEAR_UNIT = 0.5  # the crossing branch's first point has a multiplier this close to +1
 TWIN_FRACTION = 0.1  # a fold this much nearer its own mirror twin than the point before is a pitchfork
+TWIN_ASYMMETRIC = 1e-6  # ... where that point is this far from its twin (else the branch is symmetric)
 
 
 class ContinuationError(ComputationError):
@@ -852,7 +853,8 @@ class Continuation(BifurcationLocator):
             at = float(np.max(np.abs(mirror(fold.parameter, fold.u) - fold.u)))
         except (ComputationError, ValueError):
             return False
-        return at <= TWIN_FRACTION * before
+        # a symmetric branch's points are their own twins to the noise: none of this applies
+        return before > TWIN_ASYMMETRIC and at <= TWIN_FRACTION * before
 
     def _end_reason(self, end: float) -> str:
         return f"reached the end of the range, {self.family.name} = {end:g}"
