@@ -325,6 +325,16 @@ def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(ca
     assert window.f_hi == pytest.approx(fold.frequency, rel=1e-9)
     (a0, a1), (b0, b1) = window.speeds
     assert a0 > 0 and b1 < 0  # forward or backward: the direction depends on the history
+    # time-stepping from either gait inside the window stays on it: both are stable
+    from magfil.model import geometry
+
+    branches = dict(gaits.branches)
+    for label in window.branches:
+        b = branches[label]
+        k = int(np.argmin(np.abs(b.parameter - math.log(0.5))))  # 0.5 Hz, inside the window
+        at_k = params_at(design, math.exp(b.parameter[k]), 10)
+        run = simulate(at_k, periods=30, initial_state=geometry.pack((0.0, 0.0), b.points[k].u))
+        assert abs(run.displacement_per_cycle() - b.points[k].observable) <= 1e-5, label
     # the same pitchfork in the dimensionless model, from the symmetric side at fixed Mn
     at = params_at(design, pitchfork.frequency, 10)
     flips = [symmetric_gait(at.replace(sperm_number=at.sperm_number + d)).flip for d in (-2e-5, 2e-5)]

@@ -30,6 +30,7 @@ STEP, MAX_STEP = 0.05, 0.2  # arclength steps, as magfil continue's
 MAX_POINTS = 300  # per branch
 # a transition this near one already found (in ln f, and in D) is the same one, from another branch
 SAME_LOG_F, SAME_D = 1e-4, 1e-3
+MIN_WINDOW = 1e-4  # in ln f: two stable runs that overlap by less only touch at a transition
 
 
 @dataclass(frozen=True)
@@ -232,6 +233,9 @@ def stable_segments(branch) -> list[tuple[float, float, np.ndarray, np.ndarray]]
     and the parameters and D of its points."""
     stable, p, D = branch.stable, branch.parameter, branch.observable
     located = {b.index: b.parameter for b in branch.bifurcations}  # between index - 1 and index
+    met = [b.index for b in branch.bifurcations if b.meets]
+    if met:  # past where it met the symmetric branch, a branch is its own twin, near the pitchfork
+        stable, p, D = stable[: met[0]], p[: met[0]], D[: met[0]]
     segments, i = [], 0
     while i < len(p):
         if not stable[i]:
@@ -272,7 +276,7 @@ def coexisting_gaits(design: Design, branches) -> list[Coexistence]:
         for b in range(a + 1, len(runs)):
             (la, sa), (lb, sb) = runs[a], runs[b]
             lo, hi = max(sa[0], sb[0]), min(sa[1], sb[1])
-            if hi > lo:
+            if hi - lo > MIN_WINDOW:  # narrower: the points that meet at a transition
                 windows.append(
                     Coexistence(
                         math.exp(lo), math.exp(hi), (speeds(sa, lo, hi), speeds(sb, lo, hi)), (la, lb)
