@@ -168,7 +168,7 @@ def test_cli_continue_keeps_the_branch_and_draws_the_figure_where_a_switch_canno
     from magfil.orbit.continuation import Continuation, ContinuationError
     from magfil.orbit.storage import load_branch
 
-    def refuse(self, bif, amplitude=1e-2):
+    def refuse(self, bif, amplitude=1e-2, toward=None):
         raise ContinuationError(
             f"no orbit of the other branch converged near sperm_number = {bif.parameter:g}."
         )

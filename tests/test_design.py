@@ -331,7 +331,8 @@ def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(ca
     branches = dict(gaits.branches)
     for label in window.branches:
         b = branches[label]
-        k = int(np.argmin(np.abs(b.parameter - math.log(0.5))))  # 0.5 Hz, inside the window
+        distance = np.where(b.stable, np.abs(b.parameter - math.log(0.5)), np.inf)
+        k = int(np.argmin(distance))  # its stable orbit nearest 0.5 Hz, inside the window
         at_k = params_at(design, math.exp(b.parameter[k]), 10)
         run = simulate(at_k, periods=30, initial_state=geometry.pack((0.0, 0.0), b.points[k].u))
         assert abs(run.displacement_per_cycle() - b.points[k].observable) <= 1e-5, label
