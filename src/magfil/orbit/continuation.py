@@ -808,7 +808,7 @@ class Continuation(BifurcationLocator):
                 kinds.remove("branch_point")
             before = points[-2] if len(points) >= 2 else None
             found = [self.locate(k, point, new, len(points), before) for k in kinds]
-            met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(point, b)), None)
+            met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(points[-3:], b)), None)
             if met is not None:
                 found = [
                     replace(b, kind="branch_point", meets="mirror-symmetric") if b is met else b
@@ -838,10 +838,11 @@ class Continuation(BifurcationLocator):
             reason,
         )
 
-    def _meets_its_twin(self, point: BranchPoint, fold: Bifurcation) -> bool:
-        """Whether the fold located after ``point`` is where an asymmetric branch meets the
-        symmetric one: the located orbit is its own mirror twin to a tenth of ``point``'s
-        distance from its twin. At a pitchfork the asymmetric orbits are ``u* +- a v``, the
+    def _meets_its_twin(self, last: list[BranchPoint], fold: Bifurcation) -> bool:
+        """Whether the fold located after the ``last`` points of the branch is where an
+        asymmetric branch meets the symmetric one: the located orbit is its own mirror twin
+        to a tenth of the farthest of those points' distance from its twin (a fold flagged a
+        step late by a secant tangent lies behind the last point, which is then near it). At a pitchfork the asymmetric orbits are ``u* +- a v``, the
         parameter ``p* + c a^2``: along them ``p`` turns at ``a = 0``, which the fold test
         reports (N = 10, M0 = 0.05, opposite polarity, from Sp = 3 down: a "fold" at 2.408258
         with D = -0.164929, the pitchfork, then the twin's fold and back to Sp = 3)."""
@@ -849,7 +850,7 @@ class Continuation(BifurcationLocator):
         if mirror is None or self.half_period or self.period_multiple != 1:
             return False
         try:
-            before = float(np.max(np.abs(mirror(point.parameter, point.u) - point.u)))
+            before = max(float(np.max(np.abs(mirror(q.parameter, q.u) - q.u))) for q in last)
             at = float(np.max(np.abs(mirror(fold.parameter, fold.u) - fold.u)))
         except (ComputationError, ValueError):
             return False
