@@ -31,6 +31,7 @@ MAX_POINTS = 300  # per branch
 # a transition this near one already found (in ln f, and in D) is the same one, from another branch
 SAME_LOG_F, SAME_D = 1e-4, 1e-3
 MIN_WINDOW = 1e-4  # in ln f: two stable runs that overlap by less only touch at a transition
+HELD_D = 2e-3  # the straight start's gait is on a traced branch if its D is this near the branch's
 
 
 @dataclass(frozen=True)
@@ -130,44 +131,48 @@ def design_gaits(
 ) -> DesignGaits:
     """Continue the gaits of ``design`` over its frequency range (module docstring).
 
-    From the gait the straight start falls onto at the lowest frequency, up to the highest;
-    with ``switch``, also the branch born at each branch point and period doubling found on
-    it (one level), away from it to the end of the range; where the first branch, an
-    asymmetric one, met the symmetric branch at its pitchfork, the symmetric branch both ways. ``on_point(label, point)`` is called with
-    each new point (a progress bar).
+    From the gait the straight start falls onto at the lowest frequency, up to the highest.
+    Then at each of the design's frequencies the straight start's gait is shot again; one
+    that no branch so far holds (another stable gait, not connected to those within the
+    range) starts a branch of its own, continued both ways. With ``switch``, also the branch
+    born at each branch point and period doubling found (one level), away from it to the
+    end of the range; where an asymmetric branch met the symmetric one at its pitchfork, the
+    symmetric branch both ways. ``on_point(label, point)`` is called with each new point (a
+    progress bar).
     """
+    from ..errors import InputError
     from ..orbit.continuation import Continuation, ContinuationError
     from ..orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, find_orbit, gait_family, orbit_method
 
     options = ORBIT_OPTIONS if options is None else options
     tol = ORBIT_TOL if tol is None else tol
-    f_lo, f_hi = min(design.frequencies), max(design.frequencies)
-    if not f_hi > f_lo:
-        from ..errors import InputError
-
+    frequencies = sorted(design.frequencies)
+    if not frequencies[-1] > frequencies[0]:
         raise InputError(
             "the gaits are continued over a frequency range: give --freq as a range such as 0.05-2Hz."
         )
-    bounds = (math.log(f_lo), math.log(f_hi))
-    base = params_at(design, f_lo, n_links)
+    bounds = (math.log(frequencies[0]), math.log(frequencies[-1]))
+    base = params_at(design, frequencies[0], n_links)
 
     def at(p: float) -> FilamentParams:
         return params_at(design, math.exp(p), n_links)
 
     family = gait_family(base, PARAMETER, options, at=at)
-    start = find_orbit(base, options=options, tol=tol)
-    cont = Continuation(
-        family,
-        options=options,
-        tol=tol,
-        method=orbit_method(base),
-        step=STEP,
-        max_step=MAX_STEP,
-        half_period=start.mirror_symmetric,
-    )
     out = DesignGaits(n_links=n_links)
 
-    def run(label, c, first):
+    def continuation(symmetric: bool) -> Continuation:
+        return Continuation(
+            family,
+            options=options,
+            tol=tol,
+            method=orbit_method(base),
+            step=STEP,
+            max_step=MAX_STEP,
+            half_period=symmetric,
+        )
+
+    def follow(label, c, first):
+        """Continue one branch from ``first`` and record it and its transitions."""
         branch = c.run(
             first,
             bounds,
@@ -181,26 +186,55 @@ def design_gaits(
                 out.transitions.append(t)
         return branch
 
-    main = run("from the lowest frequency", cont, cont.start(start.theta, bounds[0], +1))
-    if switch:
-        for bif in [b for b in main.bifurcations if b.kind in ("branch_point", "period_doubling")]:
+    def run(label, c, first):
+        """A branch from a start of its own, and (``switch``) those born on it."""
+        branch = follow(label, c, first)
+        for bif in [
+            b for b in branch.bifurcations if switch and b.kind in ("branch_point", "period_doubling")
+        ]:
             where = f"{bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
             # met from the asymmetric side: the symmetric branch, both ways from it
-            ends = (bounds[1], bounds[0]) if bif.meets else (None,)
-            for toward in ends:
-                label = f"off the {where}" + (
-                    ""
-                    if toward is None
-                    else f", the symmetric gait {'up' if toward > bif.parameter else 'down'}"
-                )
+            for toward in (bounds[1], bounds[0]) if bif.meets else (None,):
+                label_k = f"off the {where}"
+                if toward is not None:
+                    label_k += f", the symmetric gait {'up' if toward > bif.parameter else 'down'}"
                 try:
-                    other, first = cont.switch_branch(bif, toward=toward)
+                    other, first_k = c.switch_branch(bif, toward=toward)
                 except ContinuationError as exc:
-                    out.not_switched.append(f"{label}: {exc}")
+                    out.not_switched.append(f"{label_k}: {exc}")
                     continue
-                run(label, other, first)
+                follow(label_k, other, first_k)
+
+    for k, f in enumerate(frequencies):
+        orbit = find_orbit(params_at(design, f, n_links), options=options, tol=tol)
+        p = math.log(f)
+        if k > 0 and (not orbit.stable or _held(out.branches, p, orbit.drift)):
+            continue
+        c = continuation(orbit.mirror_symmetric)
+        if k == 0:
+            run("from the lowest frequency", c, c.start(orbit.theta, p, +1))
+            continue
+        label = f"from f = {f:.5g} Hz"  # a gait no branch so far holds: both ways from it
+        run(f"{label} down", c, c.start(orbit.theta, p, -1))
+        if p < bounds[1]:
+            c = continuation(orbit.mirror_symmetric)
+            run(f"{label} up", c, c.start(orbit.theta, p, +1))
     out.coexistence = coexisting_gaits(design, out.branches)
     return out
+
+
+def _held(branches, p: float, D: float) -> bool:
+    """Whether a stable stretch of one of ``branches`` passes ``p`` with ``D`` there to
+    ``HELD_D`` (linear between its points; a mirror twin, of the same D, counts)."""
+    for _, b in branches:
+        q, d, stable = b.parameter, b.observable, b.stable
+        for i in range(len(q) - 1):
+            lo, hi = sorted((q[i], q[i + 1]))
+            if lo <= p <= hi and (stable[i] or stable[i + 1]):
+                w = 0.0 if hi == lo else (p - q[i]) / (q[i + 1] - q[i])
+                if abs(d[i] + w * (d[i + 1] - d[i]) - D) <= HELD_D:
+                    return True
+    return False
 
 
 def _same(a: Transition, b: Transition) -> bool:
@@ -282,4 +316,24 @@ def coexisting_gaits(design: Design, branches) -> list[Coexistence]:
                         math.exp(lo), math.exp(hi), (speeds(sa, lo, hi), speeds(sb, lo, hi)), (la, lb)
                     )
                 )
-    return sorted(windows, key=lambda w: w.f_lo)
+    return _merged(sorted(windows, key=lambda w: w.f_lo))
+
+
+def _merged(windows: list[Coexistence]) -> list[Coexistence]:
+    """Windows that touch or overlap, one after the other, as one: a gait traced as two
+    branches from a start inside the range (down and up from it) splits its window there.
+    The gaits of the two are paired by the sign of their speed, else in order."""
+    out: list[Coexistence] = []
+    for w in windows:
+        if out and w.f_lo <= out[-1].f_hi * (1 + 1e-12):
+            last = out[-1]
+            pairs = list(w.speeds)
+            if np.sign(pairs[0][0]) != np.sign(last.speeds[0][0]):
+                pairs.reverse()
+            speeds = tuple(
+                (min(a[0], b[0]), max(a[1], b[1])) for a, b in zip(last.speeds, pairs, strict=True)
+            )
+            out[-1] = Coexistence(last.f_lo, max(last.f_hi, w.f_hi), speeds, last.branches)
+        else:
+            out.append(w)
+    return out
