@@ -809,11 +809,9 @@ class Continuation(BifurcationLocator):
             before = points[-2] if len(points) >= 2 else None
             found = [self.locate(k, point, new, len(points), before) for k in kinds]
             met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(points[-3:], b)), None)
-            if met is not None:
-                found = [
-                    replace(b, kind="branch_point", meets="mirror-symmetric") if b is met else b
-                    for b in found
-                ]
+            if met is not None:  # one event: a fold or branch point found with it is the same pitchfork
+                others = [b for b in found if b is not met and b.kind not in ("fold", "branch_point")]
+                found = [replace(met, kind="branch_point", meets="mirror-symmetric"), *others]
             bifurcations.extend(found)
             points.append(new)
             if on_point:
@@ -842,9 +840,10 @@ class Continuation(BifurcationLocator):
         """Whether the fold located after the ``last`` points of the branch is where an
         asymmetric branch meets the symmetric one: the located orbit is its own mirror twin
         to a tenth of the farthest of those points' distance from its twin (a fold flagged a
-        step late by a secant tangent lies behind the last point, which is then near it). At a pitchfork the asymmetric orbits are ``u* +- a v``, the
-        parameter ``p* + c a^2``: along them ``p`` turns at ``a = 0``, which the fold test
-        reports (N = 10, M0 = 0.05, opposite polarity, from Sp = 3 down: a "fold" at 2.408258
+        step late by a secant tangent lies behind the last point, which is then near it).
+
+        At a pitchfork the asymmetric orbits are ``u* +- a v``, the parameter ``p* + c a^2``:
+        along them ``p`` turns at ``a = 0``, which the fold test reports (N = 10, M0 = 0.05, opposite polarity, from Sp = 3 down: a "fold" at 2.408258
         with D = -0.164929, the pitchfork, then the twin's fold and back to Sp = 3)."""
         mirror = self.family.mirror
         if mirror is None or self.half_period or self.period_multiple != 1:
