@@ -304,7 +304,7 @@ def test_gaits_refuse_a_single_frequency_and_the_solve_mode(capsys):
 
 
 @pytest.mark.slow
-def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(capsys):
+def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(capsys, tmp_path):
     """The example at N = 10 from 0.45 to 0.6 Hz: time-stepping from straight jumps from the
     horseshoe (forward) to backward between two frequencies; as orbits, the horseshoe's
     branch turns at a fold (0.52592 Hz) and meets the symmetric, backward gait at its
@@ -352,9 +352,20 @@ def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(ca
             "10",
             "--gaits",
             "--no-progress",
+            "--out",
+            str(tmp_path / "d.nc"),
+            "--figure",
+            str(tmp_path / "d.png"),
         ]
     )
     out = capsys.readouterr().out
     window = re.search(r"two stable gaits coexist for f in \[([0-9.]+), ([0-9.]+)\] Hz", out)
     assert code == 0 and window, out
     assert abs(float(window.group(1)) - 0.46367) <= 2e-5 and abs(float(window.group(2)) - 0.52592) <= 2e-5
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "d.nc", engine="h5netcdf") as ds:  # the gaits kept with the results
+        kept = json.loads(ds.attrs["gaits"])
+    (kept_window,) = kept["coexistence"]
+    assert abs(kept_window["f"][0] - 0.46367) <= 2e-5 and abs(kept_window["f"][1] - 0.52592) <= 2e-5
+    assert (tmp_path / "d.png").stat().st_size > 0

@@ -250,14 +250,16 @@ def _cmd_design(args) -> int:
         return 0
     ds = frequency_sweep(design, settings)
     summary = summarize(ds)
+    gaits = _gaits(args, design, settings) if args.gaits else None
+    if gaits is not None:
+        ds.attrs["gaits"] = json.dumps(gaits.to_dict())
     if args.out:
         write_dataset(ds, args.out)
     if args.figure:
         from ..figures.design import plot_design
 
-        plot_design(ds, summary, args.figure)
+        plot_design(ds, summary, args.figure, gaits=gaits)
     failed = int((ds["status"] != "ok").sum())
-    gaits = _gaits(args, design, settings) if args.gaits else None
     if args.json:
         rows = [
             dict(

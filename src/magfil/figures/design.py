@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,11 +12,13 @@ from .style import MODE_POINT_COLORS, use_agg
 SPEED_UNIT = 1e-3  # m/s per plotted unit: speeds are drawn in mm/s
 
 
-def plot_design(ds, summary: dict, path: str | Path, title: str | None = None) -> Path:
+def plot_design(ds, summary: dict, path: str | Path, title: str | None = None, gaits=None) -> Path:
     """Write the figure of ``ds`` (from :func:`magfil.design.frequency_sweep`) to ``path``.
 
     Speeds in mm/s against ``f`` on a log axis; a dotted line at ``U = 0``; reversal
-    frequencies (``summary["reversals"]``) as vertical dashed lines.
+    frequencies (``summary["reversals"]``) as vertical dashed lines. With ``gaits`` (a
+    :class:`~magfil.design.gaits.DesignGaits`), its branches beneath the points, stable
+    parts solid and unstable ones dashed, and its windows of two stable gaits shaded.
     """
     plt = use_agg()
     f = ds["frequency"].values
@@ -29,6 +32,8 @@ def plot_design(ds, summary: dict, path: str | Path, title: str | None = None) -
         sel = np.array([m == mode for m in modes])
         ax.scatter(f[sel], U[sel], s=22, color=MODE_POINT_COLORS.get(mode, "k"), label=mode, zorder=2)
     ax.axhline(0.0, color="k", lw=0.6, ls=":")
+    if gaits is not None:
+        _draw_gaits(ax, gaits, json.loads(ds.attrs["design"])["length"])
     for i, fr in enumerate(summary.get("reversals", [])):
         ax.axvline(fr, color="k", lw=0.7, ls="--", label="reversal" if i == 0 else None)
     if len(f) > 1 and f[-1] / f[0] > 3:
@@ -43,3 +48,35 @@ def plot_design(ds, summary: dict, path: str | Path, title: str | None = None) -
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return path
+
+
+def _draw_gaits(ax, gaits, length: float) -> None:
+    """The continued branches (speed against f: stable solid, unstable dashed) and the
+    windows of two stable gaits (shaded)."""
+    for i, w in enumerate(gaits.coexistence):
+        ax.axvspan(w.f_lo, w.f_hi, color="0.88", lw=0, zorder=0, label="two stable gaits" if i == 0 else None)
+    drawn = {True: False, False: False}
+    for _, branch in gaits.branches:
+        f = np.exp(branch.parameter)
+        U = branch.observable * length * f / SPEED_UNIT
+        stable = branch.stable
+        start = 0
+        for k in range(1, len(f) + 1):
+            if k == len(f) or stable[k] != stable[start]:
+                end = min(k + 1, len(f))  # the segment runs to the first point of the next
+                label = (
+                    None
+                    if drawn[bool(stable[start])]
+                    else ("stable gait" if stable[start] else "unstable gait")
+                )
+                drawn[bool(stable[start])] = True
+                ax.plot(
+                    f[start:end],
+                    U[start:end],
+                    color="C0",
+                    lw=1.0,
+                    ls="-" if stable[start] else "--",
+                    zorder=1,
+                    label=label,
+                )
+                start = k
