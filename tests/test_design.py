@@ -369,3 +369,19 @@ def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(ca
     (kept_window,) = kept["coexistence"]
     assert abs(kept_window["f"][0] - 0.46367) <= 2e-5 and abs(kept_window["f"][1] - 0.52592) <= 2e-5
     assert (tmp_path / "d.png").stat().st_size > 0
+
+
+def test_gaits_that_fail_leave_the_time_stepping_results_reported_and_written(tmp_path, monkeypatch, capsys):
+    import magfil.design.gaits as gaits_module
+    from magfil.errors import ComputationError
+
+    def fail(*args, **kwargs):
+        raise ComputationError("no periodic orbit converged near the guess at log_frequency = -1.")
+
+    monkeypatch.setattr(gaits_module, "design_gaits", fail)
+    out = tmp_path / "d.nc"
+    args = ["design", *EXAMPLE_FLAGS[:-2], "--freq", "0.3-1Hz", "--points", "2", "--links", "12"]
+    code = cli.main([*args, "--periods", "3", "--gaits", "--no-progress", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 1 and "the gaits were not continued: no periodic orbit converged" in captured.err
+    assert "results (N = 12 links" in captured.out and out.stat().st_size > 0

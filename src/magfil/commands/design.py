@@ -259,7 +259,7 @@ def _cmd_design(args) -> int:
         from ..figures.design import plot_design
 
         plot_design(ds, summary, args.figure, gaits=gaits)
-    failed = int((ds["status"] != "ok").sum())
+    failed = int((ds["status"] != "ok").sum()) + int(args.gaits and gaits is None)
     if args.json:
         rows = [
             dict(
@@ -307,8 +307,13 @@ def _gaits(args, design, settings):
         bar.n = min(max(point.parameter - lo, 0.0), hi - lo)
         bar.set_postfix_str(f"{label}: f = {math.exp(point.parameter):.5g} Hz")
 
+    from ..errors import ComputationError
+
     try:
         return design_gaits(design, settings.n_links, on_point=on_point)
+    except ComputationError as exc:  # the time-stepping results are still reported and written
+        print(f"magfil design: the gaits were not continued: {exc}", file=sys.stderr)
+        return None
     finally:
         bar.close()
 
@@ -342,8 +347,8 @@ def _gait_lines(gaits) -> list[str]:
             f"{a1 * 1e3:+.4g} mm/s, or {b0 * 1e3:+.4g} to {b1 * 1e3:+.4g} mm/s; which one the swimmer "
             "takes depends on the history of the field"
         )
-    for why in gaits.not_switched:
-        lines.append(f"  not switched: {why}")
+    for why in gaits.skipped:
+        lines.append(f"  not traced: {why}")
     return lines
 
 

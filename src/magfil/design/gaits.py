@@ -86,7 +86,7 @@ class DesignGaits:
     branches: list = field(default_factory=list)
     transitions: list[Transition] = field(default_factory=list)
     coexistence: list[Coexistence] = field(default_factory=list)
-    not_switched: list[str] = field(default_factory=list)  # why a branch off a transition is missing
+    skipped: list[str] = field(default_factory=list)  # what was not traced, and why
 
     def to_dict(self) -> dict:
         return {
@@ -103,7 +103,7 @@ class DesignGaits:
             ],
             "transitions": [t.to_dict() for t in self.transitions],
             "coexistence": [c.to_dict() for c in self.coexistence],
-            "not_switched": list(self.not_switched),
+            "skipped": list(self.skipped),
         }
 
 
@@ -140,7 +140,7 @@ def design_gaits(
     symmetric branch both ways. ``on_point(label, point)`` is called with each new point (a
     progress bar).
     """
-    from ..errors import InputError
+    from ..errors import ComputationError, InputError
     from ..orbit.continuation import Continuation, ContinuationError
     from ..orbit.gait import ORBIT_OPTIONS, ORBIT_TOL, find_orbit, gait_family, orbit_method
 
@@ -201,24 +201,28 @@ def design_gaits(
                 try:
                     other, first_k = c.switch_branch(bif, toward=toward)
                 except ContinuationError as exc:
-                    out.not_switched.append(f"{label_k}: {exc}")
+                    out.skipped.append(f"{label_k}: {exc}")
                     continue
                 follow(label_k, other, first_k)
 
     for k, f in enumerate(frequencies):
-        orbit = find_orbit(params_at(design, f, n_links), options=options, tol=tol)
         p = math.log(f)
-        if k > 0 and (not orbit.stable or _held(out.branches, p, orbit.drift)):
-            continue
-        c = continuation(orbit.mirror_symmetric)
-        if k == 0:
-            run("from the lowest frequency", c, c.start(orbit.theta, p, +1))
-            continue
-        label = f"from f = {f:.5g} Hz"  # a gait no branch so far holds: both ways from it
-        run(f"{label} down", c, c.start(orbit.theta, p, -1))
-        if p < bounds[1]:
-            c = continuation(orbit.mirror_symmetric)
-            run(f"{label} up", c, c.start(orbit.theta, p, +1))
+        try:  # a failure here loses one start, not what is traced already
+            orbit = find_orbit(params_at(design, f, n_links), options=options, tol=tol)
+            if k > 0 and (not orbit.stable or _held(out.branches, p, orbit.drift)):
+                continue
+            label = "from the lowest frequency" if k == 0 else f"from f = {f:.5g} Hz"
+            for direction in (+1,) if k == 0 else (-1, +1):  # a gait no branch holds: both ways
+                if direction > 0 and p >= bounds[1]:
+                    continue
+                c = continuation(orbit.mirror_symmetric)
+                run(
+                    label if k == 0 else f"{label} {'up' if direction > 0 else 'down'}",
+                    c,
+                    c.start(orbit.theta, p, direction),
+                )
+        except ComputationError as exc:
+            out.skipped.append(f"the straight start's gait at f = {f:.5g} Hz: {exc}")
     out.coexistence = coexisting_gaits(design, out.branches)
     return out
 
