@@ -622,11 +622,11 @@ class Continuation(BifurcationLocator):
         first, refreshed = h, False
         V = self._picard_subspace(point)  # the chords' subspace: the point's, for every retry
         self._loosen(point.parameter)
-        row = point.tangent
+        natural = None
         if land_at is not None:
             h = (land_at - point.parameter) / point.tangent[-1]
-            row = np.zeros_like(point.tangent)
-            row[-1] = 1.0  # natural parameter: p = land_at
+            natural = np.zeros_like(point.tangent)
+            natural[-1] = 1.0  # natural parameter: p = land_at
         while abs(h) >= self.min_step or land_at is not None:
             if (
                 land_at is None
@@ -642,6 +642,7 @@ class Continuation(BifurcationLocator):
                 point = replace(point, tangent=self.tangent(lin, point.tangent))
                 refreshed, h = True, 0.5 * first
             out, corrector = None, "newton-picard"
+            row = point.tangent if natural is None else natural  # the tangent as refreshed above
             X_pred = X + h * point.tangent
             if land_at is not None:
                 X_pred[-1] = land_at  # exactly, not to round-off
