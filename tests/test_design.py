@@ -385,3 +385,24 @@ def test_gaits_that_fail_leave_the_time_stepping_results_reported_and_written(tm
     captured = capsys.readouterr()
     assert code == 1 and "the gaits were not continued: no periodic orbit converged" in captured.err
     assert "results (N = 12 links" in captured.out and out.stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_the_published_gaits_of_the_example_at_the_default_resolution():
+    """docs/design.md's table of the example's gaits, its N = 50 row, read from the page:
+    the pitchfork and the fold recomputed over the whole range (about a minute), to the
+    5 digits printed, and the window between them."""
+    from pathlib import Path
+
+    from magfil.design.gaits import design_gaits
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "design.md").read_text(encoding="utf-8")
+    row = next(line for line in page.splitlines() if line.startswith("| 50 (default) |"))
+    pitchfork_f, fold_f = (float(c.strip().split()[0]) for c in row.strip("|").split("|")[1:3])
+    gaits = design_gaits(design_from_inputs(EXAMPLE), 50)
+    kinds = {t.kind: t.frequency for t in gaits.transitions}
+    # half a unit of the last digit printed (5 decimals, 4 for the fold) plus the 1e-5 of a location
+    assert abs(kinds["branch_point"] - pitchfork_f) <= 1.5e-5, (kinds, row)
+    assert abs(kinds["fold"] - fold_f) <= 6e-5, (kinds, row)
+    (window,) = gaits.coexistence
+    assert window.f_lo == pytest.approx(kinds["branch_point"]) and window.f_hi == pytest.approx(kinds["fold"])
