@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -200,8 +201,18 @@ class PeriodMap:
         return out.y[-1]
 
     def __call__(self, u) -> np.ndarray:
-        """``P(u)``, shape ``(n,)`` (observed, if there is an observer), less whole turns."""
-        return self.unturned(self.flow(self.system.full_state(u), observe=True)[self.system.n_neutral :], u)
+        """``P(u)``, shape ``(n,)`` (observed, if there is an observer), less whole turns.
+
+        Whole turns come off the image with its ``sign`` (``MirroredMap``: -theta and
+        -theta + 2 pi are the same mirror image, so a filament along -x has G(theta) ~ pi)."""
+        return self.unturned(self._shape(self.flow(self.system.full_state(u), observe=True)), u)
+
+    # The sign the map puts on the shape after the flow: +1, and -1 for the mirror S of
+    # MirroredMap (multiplying by +-1 is exact, so P's numbers are the flow's to the bit).
+    sign: ClassVar[float] = 1.0
+
+    def _shape(self, y) -> np.ndarray:
+        return self.sign * y[self.system.n_neutral :]
 
     def unturned(self, image, near) -> np.ndarray:
         """``image - k c`` with ``c`` the system's ``turn`` and ``k`` the integer that brings
@@ -260,7 +271,7 @@ class PeriodMap:
         if scale == 0.0:
             return np.zeros_like(v)
         eps = side * FD_STEP
-        shifted = self.flow(self.system.full_state(u + (eps / scale) * v))[self.system.n_neutral :]
+        shifted = self._shape(self.flow(self.system.full_state(u + (eps / scale) * v)))
         return (self.unturned(shifted, Pu) - Pu) * (scale / eps)
 
     def _variational(self, u, directions) -> tuple[np.ndarray, np.ndarray]:
@@ -313,14 +324,12 @@ class PeriodMap:
         if scale == 0.0:
             return np.zeros_like(v)
         _, V = self._variational(u, (v / scale)[:, None])
-        return scale * V[self.system.n_neutral :, 0]
+        return self.sign * (scale * V[self.system.n_neutral :, 0])
 
     def monodromy(self, u) -> tuple[np.ndarray, np.ndarray]:
         """``(P(u), dP/du (u))``: the image ``(n,)`` and the shape monodromy ``(n, n)``."""
-        n = self.system.n_shape
-        y, V = self._variational(u, np.eye(n))
-        k = self.system.n_neutral
-        return self.unturned(y[k:], u), V[k:]
+        y, V = self._variational(u, np.eye(self.system.n_shape))
+        return self.unturned(self._shape(y), u), self.sign * V[self.system.n_neutral :]
 
 
 @dataclass
@@ -333,25 +342,11 @@ class MirroredMap(PeriodMap):
     to those of ``P`` (docs/bifurcations.md). Every evaluation costs half a period.
     """
 
+    sign: ClassVar[float] = -1.0  # S u = -u after the half period
+
     def __post_init__(self) -> None:
         self.duration = self.system.period / 2
         super().__post_init__()
-
-    def __call__(self, u) -> np.ndarray:
-        # whole turns off G's image, not H's: -theta and -theta + 2 pi are the same mirror
-        # image, so a filament along -x (theta ~ pi) has G(theta) ~ pi, not -pi
-        return self.unturned(-self.flow(self.system.full_state(u), observe=True)[self.system.n_neutral :], u)
-
-    def _one_sided(self, u, v, Pu, side: float) -> np.ndarray:
-        return -super()._one_sided(u, v, -np.asarray(Pu), side)
-
-    def jvp(self, u, v) -> np.ndarray:
-        return -super().jvp(u, v)
-
-    def monodromy(self, u):
-        n, k = self.system.n_shape, self.system.n_neutral
-        y, V = self._variational(u, np.eye(n))
-        return self.unturned(-y[k:], u), -V[k:]
 
 
 ARNOLDI_TOL = 1e-5  # leading Ritz values this stable between Krylov dimensions are converged
