@@ -21,6 +21,7 @@ from magfil import FilamentParams, SolverOptions, simulate
 from magfil.errors import InputError
 from magfil.model import geometry
 from magfil.orbit import PeriodicSystem, PeriodMap, filament_system, find_orbit, mirror_multipliers
+from magfil.orbit.bifurcations import LOCATE_TOL
 from magfil.orbit.continuation import Continuation, Family
 from magfil.orbit.gait import least_period_multiple
 from magfil.orbit.shooting import Work
@@ -540,6 +541,72 @@ def test_henon_switch_to_the_period_two_branch_and_its_period_doubling():
     branch = doubled.run(first, (1.0, 2.0))
     pd2 = [x for x in branch.bifurcations if x.kind == "period_doubling"]
     assert pd2 and pd2[0].parameter == pytest.approx((1 - b) ** 2 + (1 + b) ** 2 / 4, abs=1e-6)
+
+
+ROTATE = np.array([[0.0, np.pi / 2], [-np.pi / 2, 0.0]])  # its flow over one unit: (x, y) -> (y, -x)
+
+
+def delayed_logistic(r: float) -> PeriodicSystem:
+    """An ODE whose period map is exactly the delayed logistic map (x, y) -> (y, r y (1 - x)).
+
+    In three thirds of the period, each with weight ``(3/pi) sin^2(3 t / 2)`` (integral 1 over
+    its third): the quarter turn (x, y) -> (y, -x) =: (u, v); with u frozen, the scaling
+    ``1 + v -> r u (1 + v)``; the shift v -> v + 1. So v ends at r u (1 + v) = r y (1 - x).
+    Its fixed point x = y = 1 - 1/r has the Jacobian [[0, 1], [1 - r, 1]]: multipliers with
+    ``|mu|^2 = r - 1``, a complex pair through the unit circle (a torus, Neimark-Sacker
+    bifurcation) at r = 2, where they are exp(+-i pi/3).
+    """
+    third = 2 * np.pi / 3
+
+    def part(t):
+        k = int((t % (2 * np.pi)) // third)
+        return min(k, 2), (3 / np.pi) * np.sin(1.5 * t) ** 2
+
+    def rhs(t, y):
+        k, w = part(t)
+        if k == 0:
+            return w * (ROTATE @ y)
+        if k == 1:
+            return np.array([0.0, w * np.log(r * y[0]) * (1 + y[1])])
+        return np.array([0.0, w])
+
+    def jac(t, y):
+        k, w = part(t)
+        if k == 0:
+            return w * ROTATE
+        if k == 1:
+            return np.array([[0.0, 0.0], [w * (1 + y[1]) / y[0], w * np.log(r * y[0])]])
+        return np.zeros((2, 2))
+
+    return PeriodicSystem(rhs, jac, size=2)
+
+
+def test_delayed_logistic_period_map_is_the_map():
+    pmap = PeriodMap(delayed_logistic(1.7), TIGHT)
+    u = np.array([0.3, 0.6])
+    assert np.allclose(pmap(u), [0.6, 1.7 * 0.6 * (1 - 0.3)], atol=1e-9)
+
+
+@pytest.mark.parametrize(("method", "mu_tol"), [("dense", 1e-8), ("krylov", 2e-4)])
+def test_torus_bifurcation_of_the_delayed_logistic_map_at_its_closed_form(method, mu_tol):
+    """A complex pair leaving the unit circle is a torus bifurcation: located at r = 2 to the
+    locator's tolerance, its critical pair (from exact products) on the closed form at the
+    r it was placed at; stable before, unstable after. Along the branch the multipliers are
+    the closed form's to ``mu_tol``: forward difference products leave ~7e-5 here (centred
+    ones, used within ``NEAR_UNIT`` of the circle, 6e-7)."""
+    cont = Continuation(Family(delayed_logistic, "r"), step=0.05, max_step=0.1, method=method)
+    branch = cont.run(cont.start(np.full(2, 1 - 1 / 1.6), 1.6, +1), (1.6, 2.4))
+    (torus,) = branch.bifurcations
+    r = torus.parameter
+    assert torus.kind == "torus" and r == pytest.approx(2.0, abs=LOCATE_TOL)
+    assert abs(torus.multiplier) == pytest.approx(np.sqrt(r - 1), abs=1e-7)
+    assert abs(np.angle(torus.multiplier)) == pytest.approx(np.arccos(0.5 / np.sqrt(r - 1)), abs=1e-7)
+    p = branch.parameter
+    x = np.array([pt.u[0] for pt in branch.points])
+    assert np.max(np.abs(x - (1 - 1 / p))) <= 1e-7  # the fixed point in closed form
+    assert branch.stable[p < 2].all() and not branch.stable[p > 2].any()
+    radius = [np.max(np.abs(pt.multipliers)) for pt in branch.points]
+    assert np.allclose(radius, np.sqrt(p - 1), rtol=0, atol=mu_tol)
 
 
 # ---------------------------------------------------------------- CLI
