@@ -554,7 +554,8 @@ def delayed_logistic(r: float) -> PeriodicSystem:
     ``1 + v -> r u (1 + v)``; the shift v -> v + 1. So v ends at r u (1 + v) = r y (1 - x).
     Its fixed point x = y = 1 - 1/r has the Jacobian [[0, 1], [1 - r, 1]]: multipliers with
     ``|mu|^2 = r - 1``, a complex pair through the unit circle (a torus, Neimark-Sacker
-    bifurcation) at r = 2, where they are exp(+-i pi/3).
+    bifurcation) at r = 2, where they are exp(+-i pi/3). Beside it a forced z' = -z/10 + cos t,
+    whose real multiplier exp(-pi/5) is not the critical one.
     """
     third = 2 * np.pi / 3
 
@@ -564,27 +565,30 @@ def delayed_logistic(r: float) -> PeriodicSystem:
 
     def rhs(t, y):
         k, w = part(t)
+        z = -0.1 * y[2] + np.cos(t)
         if k == 0:
-            return w * (ROTATE @ y)
+            return np.array([*(w * (ROTATE @ y[:2])), z])
         if k == 1:
-            return np.array([0.0, w * np.log(r * y[0]) * (1 + y[1])])
-        return np.array([0.0, w])
+            return np.array([0.0, w * np.log(r * y[0]) * (1 + y[1]), z])
+        return np.array([0.0, w, z])
 
     def jac(t, y):
         k, w = part(t)
+        J = np.zeros((3, 3))
+        J[2, 2] = -0.1
         if k == 0:
-            return w * ROTATE
-        if k == 1:
-            return np.array([[0.0, 0.0], [w * (1 + y[1]) / y[0], w * np.log(r * y[0])]])
-        return np.zeros((2, 2))
+            J[:2, :2] = w * ROTATE
+        elif k == 1:
+            J[1, :2] = w * (1 + y[1]) / y[0], w * np.log(r * y[0])
+        return J
 
-    return PeriodicSystem(rhs, jac, size=2)
+    return PeriodicSystem(rhs, jac, size=3)
 
 
 def test_delayed_logistic_period_map_is_the_map():
     pmap = PeriodMap(delayed_logistic(1.7), TIGHT)
-    u = np.array([0.3, 0.6])
-    assert np.allclose(pmap(u), [0.6, 1.7 * 0.6 * (1 - 0.3)], atol=1e-9)
+    z = 0.1 / (0.01 + 1)  # z's periodic response at t = 0
+    assert np.allclose(pmap(np.array([0.3, 0.6, z])), [0.6, 1.7 * 0.6 * (1 - 0.3), z], atol=1e-9)
 
 
 @pytest.mark.parametrize(("method", "mu_tol"), [("dense", 1e-8), ("krylov", 2e-4)])
@@ -595,7 +599,7 @@ def test_torus_bifurcation_of_the_delayed_logistic_map_at_its_closed_form(method
     the closed form's to ``mu_tol``: forward difference products leave ~7e-5 here (centred
     ones, used within ``NEAR_UNIT`` of the circle, 6e-7)."""
     cont = Continuation(Family(delayed_logistic, "r"), step=0.05, max_step=0.1, method=method)
-    branch = cont.run(cont.start(np.full(2, 1 - 1 / 1.6), 1.6, +1), (1.6, 2.4))
+    branch = cont.run(cont.start(np.array([0.375, 0.375, 0.0]), 1.6, +1), (1.6, 2.4))
     (torus,) = branch.bifurcations
     r = torus.parameter
     assert torus.kind == "torus" and r == pytest.approx(2.0, abs=LOCATE_TOL)
@@ -605,8 +609,11 @@ def test_torus_bifurcation_of_the_delayed_logistic_map_at_its_closed_form(method
     x = np.array([pt.u[0] for pt in branch.points])
     assert np.max(np.abs(x - (1 - 1 / p))) <= 1e-7  # the fixed point in closed form
     assert branch.stable[p < 2].all() and not branch.stable[p > 2].any()
-    radius = [np.max(np.abs(pt.multipliers)) for pt in branch.points]
-    assert np.allclose(radius, np.sqrt(p - 1), rtol=0, atol=mu_tol)
+    pairs = [np.sort_complex(pt.multipliers[np.abs(pt.multipliers.imag) > 1e-6]) for pt in branch.points]
+    assert all(pair.size == 2 for pair in pairs)
+    assert np.allclose(np.abs(pairs), np.sqrt(p - 1)[:, None], rtol=0, atol=mu_tol)
+    real = [pt.multipliers[np.abs(pt.multipliers.imag) <= 1e-6].real for pt in branch.points]
+    assert np.allclose(np.concatenate(real), np.exp(-np.pi / 5), rtol=0, atol=mu_tol)
 
 
 # ---------------------------------------------------------------- CLI
