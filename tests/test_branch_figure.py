@@ -221,7 +221,7 @@ def test_cli_continue_from_an_asymmetric_gait_stops_at_the_pitchfork_and_switche
     reported as a second fold, and the branch had run on as its own mirror twin, back to its
     start. It is now the branch point the symmetric branch has there (2.42085, found from
     that side by the switch test above), the branch stops, and --switch continues the
-    symmetric branch, on G, to the end of the range."""
+    symmetric branch, on G, both ways: to the end of the range and back to its start."""
     from magfil.orbit.storage import load_branch
 
     out = tmp_path / "b.nc"
@@ -239,3 +239,9 @@ def test_cli_continue_from_an_asymmetric_gait_stops_at_the_pitchfork_and_switche
     assert s_meta["half_period"] and s_meta["switched_at"]["kind"] == "branch_point"
     assert abs(symmetric[0].observable - bp.observable) <= 1e-4 and symmetric[-1].parameter == 2.418
     assert all(p.stable for p in symmetric)  # below a subcritical pitchfork the symmetric gait is stable
+    # and back up from the pitchfork to the start of the range, where it is unstable
+    up, _, u_meta = load_branch(tmp_path / "b_switch2.nc")
+    assert u_meta["half_period"] and u_meta["toward"] == 2.425 and s_meta["toward"] == 2.418
+    assert abs(up[0].observable - bp.observable) <= 1e-4 and up[-1].parameter == 2.425
+    assert all(p.parameter >= bp.parameter - 1e-6 for p in up) and not any(p.stable for p in up[1:])
+    assert "(the mirror-symmetric branch, towards Sp = 2.425)" in done.stdout

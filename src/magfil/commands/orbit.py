@@ -348,19 +348,27 @@ def _cmd_continue(args) -> int:
     if args.switch:
         from ..orbit.continuation import ContinuationError
 
-        switchable = [b for b in main.bifurcations if b.kind in SWITCHABLE]
-        for k, bif in enumerate(switchable, start=1):
+        # a pitchfork met from the asymmetric side: the symmetric branch through it, both ways
+        # (towards the end of the range first); elsewhere the branch the switch finds
+        switches = [
+            (bif, toward)
+            for bif in main.bifurcations
+            if bif.kind in SWITCHABLE
+            for toward in ((stop, start) if bif.meets == "mirror-symmetric" else (stop,))
+        ]
+        for k, (bif, toward) in enumerate(switches, start=1):
             path = out.with_name(f"{out.stem}_switch{k}{out.suffix}")
             multiple = 2 if bif.kind == "period_doubling" else 1
             symmetric = bif.meets == "mirror-symmetric"  # met from the asymmetric side
             where = {"kind": bif.kind, name: bif.parameter}
             meta_k = meta | {"period_multiple": multiple, "half_period": symmetric, "switched_at": where}
-            other = cont.for_other_branch(multiple, half_period=symmetric) if path.exists() else None
             label = f"off the {bif.kind.replace('_', ' ')} at {SYMBOLS[name]} = {bif.parameter:.6g}"
             if symmetric:
-                label += " (the mirror-symmetric branch)"
+                meta_k["toward"] = toward
+                label += f" (the mirror-symmetric branch, towards {SYMBOLS[name]} = {toward:g})"
+            other = cont.for_other_branch(multiple, half_period=symmetric) if path.exists() else None
             try:
-                run.branch(label, path, meta_k, other, lambda bif=bif: _switched(cont, bif, stop))
+                run.branch(label, path, meta_k, other, lambda b=bif, t=toward: _switched(cont, b, t))
             except ContinuationError as exc:
                 failed.append(label)
                 print(f"{label}: not switched: {exc}", file=sys.stderr)
