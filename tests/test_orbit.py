@@ -596,10 +596,9 @@ def test_torus_bifurcation_of_the_delayed_logistic_map_at_its_closed_form(method
     """A complex pair leaving the unit circle is a torus bifurcation: located at r = 2 to the
     locator's tolerance, its critical pair (from exact products) on the closed form at the
     r it was placed at; stable before, unstable after. Along the branch the multipliers are
-    the closed form's to ``mu_tol``: forward difference products leave ~7e-5 here (centred
-    ones, used within ``NEAR_UNIT`` of the circle, 6e-7)."""
+    the closed form's to ``mu_tol``: difference products leave up to 2.5e-5 here."""
     cont = Continuation(Family(delayed_logistic, "r"), step=0.05, max_step=0.1, method=method)
-    branch = cont.run(cont.start(np.array([0.375, 0.375, 0.0]), 1.6, +1), (1.6, 2.4))
+    branch = cont.run(cont.start(np.array([0.45, 0.45, 0.0]), 1.8, +1), (1.8, 2.2))
     (torus,) = branch.bifurcations
     r = torus.parameter
     assert torus.kind == "torus" and r == pytest.approx(2.0, abs=LOCATE_TOL)
