@@ -225,6 +225,13 @@ class FilamentParams(_Frozen):
         set_(self, "n_links", require_int("n_links", self.n_links, 2, MAX_LINKS))
         set_(self, "drag_ratio", require_in("drag_ratio", self.drag_ratio, DRAG_RATIO_RANGE))
 
+    def built_field(self):
+        """The field as a model piece (:mod:`magfil.model.fields`): ``field`` built, or the
+        seed's :data:`~magfil.model.fields.PAPER_FIELD` where it is ``None``."""
+        from .model.fields import PAPER_FIELD
+
+        return PAPER_FIELD if self.field is None else self.field.build()
+
     def to_dict(self) -> dict[str, Any]:
         """Plain fields; ``field`` and the heads only when they are not the seed's (see the
         class docstring): the seed's parameters keep the dict (and sweep hash) they had."""

@@ -160,7 +160,7 @@ class FilamentModel:
             n_links=params.n_links,
             spring_constant=params.spring_constant,
             drag=drag,
-            field=PAPER_FIELD if params.field is None else params.field.build(),
+            field=params.built_field(),
             sources=(magnets,),
         )
 

@@ -111,12 +111,6 @@ FIELD_PROBE_TOL = 1e-12
 MAX_PERIOD_MULTIPLE = 64  # as PeriodMap's period_multiple
 
 
-def _field_of(params: FilamentParams):
-    from ..model.fields import PAPER_FIELD
-
-    return PAPER_FIELD if params.field is None else params.field.build()
-
-
 def field_name(params: FilamentParams) -> str:
     return "seed's" if params.field is None else repr(params.field.kind)
 
@@ -158,7 +152,7 @@ def require_orbit_field(params: FilamentParams, period_multiple: int | None = 1)
     some multiple up to ``MAX_PERIOD_MULTIPLE``)."""
     from ..model.fields import uniform_values
 
-    field = _field_of(params)
+    field = params.built_field()
     name = field_name(params)
     if params.mason_number == 0:
         raise InputError(
@@ -199,7 +193,7 @@ def mirror_symmetric_field(params: FilamentParams) -> bool:
     """``B(t + pi) = (B_x, -B_y)(t)``: half a period on, the field is its own mirror image
     in the x-axis (the seed's, a square wave, any odd harmonics of ``B_y`` about a static
     ``B_x``), so that mirror-symmetric gaits exist and ``P = G o G`` (module docstring)."""
-    field = _field_of(params)
+    field = params.built_field()
     return bool(getattr(field, "uniform", False)) and _shifted_agrees(field, PERIOD / 2, mirror=True)
 
 
