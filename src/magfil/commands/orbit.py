@@ -349,14 +349,7 @@ def _cmd_continue(args) -> int:
         from ..orbit.continuation import ContinuationError
 
         # a pitchfork met from the asymmetric side: the symmetric branch through it, both ways
-        # (towards the end of the range first); elsewhere the branch the switch finds
-        switches = [
-            (bif, toward)
-            for bif in main.bifurcations
-            if bif.kind in SWITCHABLE
-            for toward in ((stop, start) if bif.meets == "mirror-symmetric" else (stop,))
-        ]
-        for k, (bif, toward) in enumerate(switches, start=1):
+        for k, (bif, toward) in enumerate(main.switches((start, stop)), start=1):
             path = out.with_name(f"{out.stem}_switch{k}{out.suffix}")
             multiple = 2 if bif.kind == "period_doubling" else 1
             symmetric = bif.meets == "mirror-symmetric"  # met from the asymmetric side
@@ -384,7 +377,6 @@ def _cmd_continue(args) -> int:
     return 0
 
 
-SWITCHABLE = ("branch_point", "period_doubling")  # where --switch starts another branch
 SWITCH_AMPLITUDE = 1e-2  # distance of a switched branch's first point along the critical eigenvector
 
 

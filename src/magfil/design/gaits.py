@@ -189,21 +189,16 @@ def design_gaits(
     def run(label, c, first):
         """A branch from a start of its own, and (``switch``) those born on it."""
         branch = follow(label, c, first)
-        for bif in [
-            b for b in branch.bifurcations if switch and b.kind in ("branch_point", "period_doubling")
-        ]:
-            where = f"{bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
-            # met from the asymmetric side: the symmetric branch, both ways from it
-            for toward in (bounds[1], bounds[0]) if bif.meets else (None,):
-                label_k = f"off the {where}"
-                if toward is not None:
-                    label_k += f", the symmetric gait {'up' if toward > bif.parameter else 'down'}"
-                try:
-                    other, first_k = c.switch_branch(bif, toward=toward)
-                except ContinuationError as exc:
-                    out.skipped.append(f"{label_k}: {exc}")
-                    continue
-                follow(label_k, other, first_k)
+        for bif, toward in branch.switches(bounds) if switch else ():
+            label_k = f"off the {bif.kind.replace('_', ' ')} at f = {math.exp(bif.parameter):.5g} Hz"
+            if bif.meets:  # met from the asymmetric side: the symmetric branch, both ways from it
+                label_k += f", the symmetric gait {'up' if toward > bif.parameter else 'down'}"
+            try:
+                other, first_k = c.switch_branch(bif, toward=toward)
+            except ContinuationError as exc:
+                out.skipped.append(f"{label_k}: {exc}")
+                continue
+            follow(label_k, other, first_k)
 
     for k, f in enumerate(frequencies):
         p = math.log(f)

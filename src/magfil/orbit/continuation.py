@@ -91,6 +91,7 @@ VERTICAL = 0.1  # |tau_p| below which the chords take F_p by a central differenc
 REFRESH_FRACTION = 1 / 16  # a step halved this far replaces a secant tangent by the true one
 BORDERED_RTOL_FD = 1e-6  # GMRES tolerance of the bordered systems with difference products
 KINDS = ("fold", "branch_point", "period_doubling", "torus")
+SWITCHABLE = ("branch_point", "period_doubling")  # where another branch crosses
 SWITCH_TRIES = (1.0, -1.0, 1 / 3, -1 / 3, 0.1, -0.1)  # switch_branch's amplitudes, in units of the one asked
 SWITCH_NEAR_UNIT = 0.5  # the crossing branch's first point has a multiplier this close to +1
 TWIN_FRACTION = 0.1  # a fold this much nearer its own mirror twin than the point before is a pitchfork
@@ -203,6 +204,20 @@ class Branch:
     @property
     def stable(self) -> np.ndarray:
         return np.array([p.stable for p in self.points])
+
+    def switches(self, bounds: tuple[float, float]) -> list[tuple[Bifurcation, float]]:
+        """``(bifurcation, toward)`` for each branch to switch to from this one, in the
+        parameter range ``bounds``: one per branch point and period doubling, and at a
+        pitchfork met from the asymmetric side (``meets``) the symmetric branch both ways,
+        towards ``bounds[1]`` first (``toward`` matters only there:
+        :meth:`Continuation.switch_branch`)."""
+        start, stop = bounds
+        return [
+            (bif, toward)
+            for bif in self.bifurcations
+            if bif.kind in SWITCHABLE
+            for toward in ((stop, start) if bif.meets == "mirror-symmetric" else (stop,))
+        ]
 
 
 @dataclass
@@ -913,7 +928,7 @@ class Continuation(BifurcationLocator):
         """
         if bif.meets == "mirror-symmetric":  # met from the asymmetric side: the symmetric branch
             return self.switch_to_symmetric(bif, bif.parameter + 1.0 if toward is None else toward)
-        if bif.kind not in ("branch_point", "period_doubling") or bif.eigenvector is None:
+        if bif.kind not in SWITCHABLE or bif.eigenvector is None:
             raise ContinuationError(
                 "branch switching needs a branch point or a period doubling with its eigenvector."
             )
