@@ -118,7 +118,9 @@ def main() -> None:
     for i, pt in enumerate(POINTS):
         ds = [D(i, samples=s) for s in SAMPLINGS]
         spread = max(spread, max(ds) - min(ds))
-        lines.append(f"| {label(pt)} | " + " | ".join(f"{d:.10f}" for d in ds) + f" | {max(ds) - min(ds):.1e} |")
+        lines.append(
+            f"| {label(pt)} | " + " | ".join(f"{d:.10f}" for d in ds) + f" | {max(ds) - min(ds):.1e} |"
+        )
     lines += [
         "",
         "For contrast, the trapezoidal **velocity** estimator at the same runs "

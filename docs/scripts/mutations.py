@@ -138,12 +138,16 @@ def run(mutation) -> tuple[str, list[str]]:
             text=True,
         )
         failed = re.findall(r"^FAILED (\S+)", done.stdout, flags=re.MULTILINE)
-        status = "caught" if done.returncode != 0 and failed else f"NOT caught (pytest exit {done.returncode})"
+        status = (
+            "caught" if done.returncode != 0 and failed else f"NOT caught (pytest exit {done.returncode})"
+        )
         return status, failed
 
 
 def main() -> None:
-    only = sys.argv[1] if len(sys.argv) > 1 else None  # a substring of one mutation's name: just print its row
+    only = (
+        sys.argv[1] if len(sys.argv) > 1 else None
+    )  # a substring of one mutation's name: just print its row
     if only is None:
         status, failed = run(("baseline", "src/magfil/params.py", "", ""))
         if failed or status != "NOT caught (pytest exit 0)":
@@ -159,7 +163,9 @@ def main() -> None:
         print(rows[-1], flush=True)
     if only is not None:
         return
-    table = "\n".join(["| mutation | file | result | first failing test (pytest -x) |", "|---|---|---|---|", *rows])
+    table = "\n".join(
+        ["| mutation | file | result | first failing test (pytest -x) |", "|---|---|---|---|", *rows]
+    )
     text = OUT.read_text(encoding="utf-8")
     start, end = "<!-- mutations:start -->", "<!-- mutations:end -->"
     head, rest = text.split(start, 1)
