@@ -169,3 +169,92 @@ def test_no_magnetic_torque_has_no_gait_and_a_range_of_mn_may_not_reach_zero():
             [*base, "--mn", mn, "--no-progress"], capture_output=True, text=True, timeout=300
         )
         assert out.returncode == 2 and "at Mn = 0 the filament only relaxes" in out.stderr, out.stderr
+
+
+# ------------------------------------------------- the rigid rod's step-out, as orbits
+# A rigid rod in RFT turns about its centre against the drag torque Z theta' with Z = 1/12
+# (L^3 xi_perp / 12), and its end moments add to the net moment m = Mn (same polarity) or
+# |1 - 2 M0| Mn (opposite). In a rotating field of unit strength its lag phi behind the
+# field obeys phi' = 1 - (m / Z) sin phi: synchronous (a fixed point of the period map,
+# modulo the turn) while 12 m > 1, at the lag arcsin(1 / (12 m)) with the Floquet multiplier
+# exp(-2 pi sqrt((12 m)^2 - 1)); the two fixed points (lag below and above 90 degrees) meet
+# in a fold at 12 m = 1, the step-out. A filament of finite Sp is this rod as Sp -> 0.
+STEP_OUT_CASES = [("opposite", 0.3, 0.4), ("same", 0.0, 1.0)]
+
+
+def rotating(sp, net_mn, polarity, m0, net, n_links=4) -> FilamentParams:
+    return FilamentParams(
+        sperm_number=sp,
+        mason_number=net_mn / net,
+        m0_fraction=m0,
+        polarity=polarity,
+        n_links=n_links,
+        field={"kind": "rotating"},
+    )
+
+
+@pytest.mark.parametrize(("polarity", "m0", "net"), STEP_OUT_CASES)
+@pytest.mark.parametrize("net_mn", [0.12, 0.09])
+def test_the_synchronous_gait_tends_to_the_rigid_rod_as_sp_to_the_fourth(polarity, m0, net, net_mn):
+    """The synchronous gait's leading multiplier and lag against the rigid rod's closed form:
+    off by O(Sp^4) (the filament's bending), so each halving of Sp divides the difference by
+    16 (measured 15.8-16.0 from Sp = 0.25 to 0.125), and at Sp = 0.125 the multiplier is
+    the rod's to 3e-4 relative (measured 5e-6 to 1.7e-4)."""
+    mu_rod = np.exp(-2 * np.pi * np.sqrt((12 * net_mn) ** 2 - 1))
+    lag_rod = np.arcsin(1 / (12 * net_mn))
+    errors = []
+    for sp in (0.25, 0.125):
+        orbit = find_orbit(rotating(sp, net_mn, polarity, m0, net))
+        assert orbit.stable and orbit.residual <= 1e-8
+        # the field points along +x at t = 0 and the rod (or its reversed net moment) lags it
+        lag = np.pi - np.mean(orbit.theta) % np.pi
+        errors.append((np.max(np.abs(orbit.multipliers)) / mu_rod - 1, lag - lag_rod))
+    (mu_coarse, lag_coarse), (mu_fine, lag_fine) = errors
+    assert abs(mu_fine) <= 3e-4
+    assert mu_coarse / mu_fine == pytest.approx(16, rel=0.05)
+    assert lag_coarse / lag_fine == pytest.approx(16, rel=0.05)
+
+
+def test_step_out_is_a_fold_of_the_synchronous_gait_at_the_rigid_rods_mason_number():
+    """Continued down in Mn from 12 m = 1.08 (N = 4, Sp = 0.5, opposite polarity, M0 = 0.3:
+    m = 0.4 Mn), the synchronous gait turns at a fold at 12 m = 1 (measured 1 - 2.07e-5: the
+    bending's O(Sp^8) shift, next test) onto the gait lagging by more than 90 degrees, which
+    is unstable. The multipliers on both are the rod's, exp(-+2 pi sqrt((12 m)^2 - 1)), to
+    1 % (measured 0.03-0.6 %) where 12 m - 1 >= 5e-4 (closer, the fold's shift counts)."""
+    polarity, m0, net = STEP_OUT_CASES[0]
+    base = rotating(0.5, 0.09, polarity, m0, net)
+    orbit = find_orbit(base)
+    cont = Continuation(gait_family(base, "mason_number", TIGHT), options=TIGHT, step=0.05, max_step=0.2)
+    branch = cont.run(
+        cont.start(orbit.theta, base.mason_number, -1), (base.mason_number, 0.15), max_points=40
+    )
+    (fold,) = branch.bifurcations
+    assert fold.kind == "fold" and abs(12 * net * fold.parameter - 1) <= 1e-4
+    twelve_m = 12 * net * branch.parameter
+    before = np.arange(len(twelve_m)) < fold.index
+    assert branch.stable[before].all() and not branch.stable[~before].any()
+    assert np.all(twelve_m >= 12 * net * fold.parameter - 1e-9)  # the branch turned back up in Mn
+    assert twelve_m[-1] > 1.002  # and went on along the unstable gait
+    rod = np.exp(np.where(before, -1, 1) * 2 * np.pi * np.sqrt(np.maximum(twelve_m**2 - 1, 0)))
+    mu = np.array([np.max(np.abs(p.multipliers)) for p in branch.points])
+    away = twelve_m - 1 >= 5e-4
+    assert away[before].sum() >= 10 and away[~before].sum() >= 3
+    assert np.allclose(mu[away], rod[away], rtol=0.01, atol=0)
+
+
+@pytest.mark.slow
+def test_the_step_out_fold_moves_as_sp_to_the_eighth():
+    """The fold's shift from the rigid rod's 12 m = 1 is -c Sp^8 (bending, at second order in
+    its O(Sp^4) deflection): at N = 4, same polarity, M0 = 0, -7.26e-8 at Sp = 0.5 and
+    -1.855e-5 at Sp = 1, a ratio of 255.5 against 2^8 = 256."""
+    polarity, m0, net = STEP_OUT_CASES[1]
+    shifts = []
+    for sp in (0.5, 1.0):
+        base = rotating(sp, 0.09, polarity, m0, net)
+        orbit = find_orbit(base)
+        cont = Continuation(gait_family(base, "mason_number", TIGHT), options=TIGHT, step=0.05, max_step=0.2)
+        branch = cont.run(cont.start(orbit.theta, 0.09, -1), (0.09, 0.06), max_points=30)
+        (fold,) = (b for b in branch.bifurcations if b.kind == "fold")
+        shifts.append(12 * net * fold.parameter - 1)
+    assert shifts[0] < 0 and abs(shifts[0]) <= 2e-6
+    assert shifts[1] / shifts[0] == pytest.approx(256, rel=0.02)
