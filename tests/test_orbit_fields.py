@@ -245,8 +245,8 @@ def test_step_out_is_a_fold_of_the_synchronous_gait_at_the_rigid_rods_mason_numb
 @pytest.mark.slow
 def test_the_step_out_fold_moves_as_sp_to_the_eighth():
     """The fold's shift from the rigid rod's 12 m = 1 is -c Sp^8 (bending, at second order in
-    its O(Sp^4) deflection): at N = 4, same polarity, M0 = 0, -7.26e-8 at Sp = 0.5 and
-    -1.855e-5 at Sp = 1, a ratio of 255.5 against 2^8 = 256."""
+    its O(Sp^4) deflection): at N = 4, same polarity, M0 = 0, 12 m - 1 = -8.71e-7 at
+    Sp = 0.5 and -2.226e-4 at Sp = 1, a ratio of 255.5 against 2^8 = 256."""
     polarity, m0, net = STEP_OUT_CASES[1]
     shifts = []
     for sp in (0.5, 1.0):
