@@ -193,26 +193,40 @@ def rotating(sp, net_mn, polarity, m0, net, n_links=4) -> FilamentParams:
     )
 
 
+# docs/bifurcations.md's table: (multiplier / rod's - 1, lag - rod's) at Sp = 0.5, 0.25, 0.125
+PUBLISHED = {
+    ("same", 0.12): ((8.7e-3, 1.2e-3), (5.4e-4, 7.5e-5), (3.4e-5, 4.7e-6)),
+    ("same", 0.09): ((1.3e-3, None), (8.4e-5, None), (5.2e-6, None)),
+    ("opposite", 0.12): ((4.3e-2, 6.3e-3), (2.7e-3, 4.0e-4), (1.7e-4, 2.4e-5)),
+    ("opposite", 0.09): ((6.2e-3, None), (4.2e-4, None), (2.6e-5, None)),
+}
+
+
 @pytest.mark.parametrize(("polarity", "m0", "net"), STEP_OUT_CASES)
 @pytest.mark.parametrize("net_mn", [0.12, 0.09])
 def test_the_synchronous_gait_tends_to_the_rigid_rod_as_sp_to_the_fourth(polarity, m0, net, net_mn):
     """The synchronous gait's leading multiplier and lag against the rigid rod's closed form:
     off by O(Sp^4) (the filament's bending), so each halving of Sp divides the difference by
     16 (measured 15.8-16.0 from Sp = 0.25 to 0.125), and at Sp = 0.125 the multiplier is
-    the rod's to 3e-4 relative (measured 5e-6 to 1.7e-4)."""
+    the rod's to 3e-4 relative (measured 5e-6 to 1.7e-4). The differences are those that
+    docs/bifurcations.md publishes, to the digits it prints."""
     mu_rod = np.exp(-2 * np.pi * np.sqrt((12 * net_mn) ** 2 - 1))
     lag_rod = np.arcsin(1 / (12 * net_mn))
     errors = []
-    for sp in (0.25, 0.125):
+    for sp in (0.5, 0.25, 0.125):
         orbit = find_orbit(rotating(sp, net_mn, polarity, m0, net))
         assert orbit.stable and orbit.residual <= 1e-8
         # the field points along +x at t = 0 and the rod (or its reversed net moment) lags it
         lag = np.pi - np.mean(orbit.theta) % np.pi
         errors.append((np.max(np.abs(orbit.multipliers)) / mu_rod - 1, lag - lag_rod))
-    (mu_coarse, lag_coarse), (mu_fine, lag_fine) = errors
+    (mu_coarse, lag_coarse), (mu_fine, lag_fine) = errors[1:]
     assert abs(mu_fine) <= 3e-4
     assert mu_coarse / mu_fine == pytest.approx(16, rel=0.05)
     assert lag_coarse / lag_fine == pytest.approx(16, rel=0.05)
+    for (mu, lag), (mu_doc, lag_doc) in zip(errors, PUBLISHED[polarity, net_mn], strict=True):
+        assert mu == pytest.approx(mu_doc, rel=0.05)
+        if lag_doc is not None:
+            assert lag == pytest.approx(lag_doc, rel=0.05)
 
 
 def test_step_out_is_a_fold_of_the_synchronous_gait_at_the_rigid_rods_mason_number():
@@ -229,7 +243,7 @@ def test_step_out_is_a_fold_of_the_synchronous_gait_at_the_rigid_rods_mason_numb
         cont.start(orbit.theta, base.mason_number, -1), (base.mason_number, 0.15), max_points=40
     )
     (fold,) = branch.bifurcations
-    assert fold.kind == "fold" and abs(12 * net * fold.parameter - 1) <= 1e-4
+    assert fold.kind == "fold" and 12 * net * fold.parameter - 1 == pytest.approx(-2.07e-5, rel=0.02)
     twelve_m = 12 * net * branch.parameter
     before = np.arange(len(twelve_m)) < fold.index
     assert branch.stable[before].all() and not branch.stable[~before].any()
@@ -246,15 +260,18 @@ def test_step_out_is_a_fold_of_the_synchronous_gait_at_the_rigid_rods_mason_numb
 def test_the_step_out_fold_moves_as_sp_to_the_eighth():
     """The fold's shift from the rigid rod's 12 m = 1 is -c Sp^8 (bending, at second order in
     its O(Sp^4) deflection): at N = 4, same polarity, M0 = 0, 12 m - 1 = -8.71e-7 at
-    Sp = 0.5 and -2.226e-4 at Sp = 1, a ratio of 255.5 against 2^8 = 256."""
+    Sp = 0.5 and -2.226e-4 at Sp = 1, a ratio of 255.5 against 2^8 = 256; at N = 10, Sp = 2,
+    -5.221e-2."""
     polarity, m0, net = STEP_OUT_CASES[1]
     shifts = []
-    for sp in (0.5, 1.0):
-        base = rotating(sp, 0.09, polarity, m0, net)
+    for sp, n_links in ((0.5, 4), (1.0, 4), (2.0, 10)):
+        base = rotating(sp, 0.09, polarity, m0, net, n_links)
         orbit = find_orbit(base)
         cont = Continuation(gait_family(base, "mason_number", TIGHT), options=TIGHT, step=0.05, max_step=0.2)
         branch = cont.run(cont.start(orbit.theta, 0.09, -1), (0.09, 0.06), max_points=30)
         (fold,) = (b for b in branch.bifurcations if b.kind == "fold")
         shifts.append(12 * net * fold.parameter - 1)
-    assert shifts[0] < 0 and abs(shifts[0]) <= 2e-6
+    assert shifts[0] == pytest.approx(-8.71e-7, rel=0.02) and shifts[1] == pytest.approx(-2.226e-4, rel=0.02)
     assert shifts[1] / shifts[0] == pytest.approx(256, rel=0.02)
+    # docs/bifurcations.md: at N = 10, Sp = 2, synchronous down to a Mason number 5 % lower
+    assert shifts[2] == pytest.approx(-5.221e-2, rel=0.01)
