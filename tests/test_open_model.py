@@ -319,6 +319,10 @@ def test_cli_runs_a_named_field(capsys):
     assert out["params"]["field"] == {"kind": "rotating", "frequency": 1.5}
     assert cli.main(["run", "--field", "rotating", "--field-param", "speed=2", "--sp", "2"]) == 2
     assert "unknown 'rotating' field key(s) 'speed'" in capsys.readouterr().err
+    # a VALUE meant as JSON but not valid is said so, not read as a string character by character
+    assert cli.main(["run", "--field", "fourier", "--field-param", "sin_y=[1,x]", "--sp", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "--field-param sin_y=[1,x]: VALUE is not valid JSON" in err and err.count("\n") == 1
 
 
 def test_sweep_config_with_a_dipole_field(tmp_path):

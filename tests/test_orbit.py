@@ -639,6 +639,11 @@ def test_cli_orbit_json(tmp_path):
     assert "shot from the --guess orbit" in text.stdout
     wrong = cli("orbit", "--sp", "3", "--links", "12", "--guess", str(saved))
     assert wrong.returncode == 2 and "N = 10 links" in wrong.stderr
+    branch = tmp_path / "branch.nc"  # a binary file (as a branch of magfil continue) for --guess
+    branch.write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(range(256)))
+    binary = cli("orbit", "--sp", "3", "--links", "10", "--guess", str(branch))
+    assert binary.returncode == 2 and binary.stderr.count("\n") == 1
+    assert f"{branch} is not an orbit file: magfil orbit --save writes JSON" in binary.stderr
     twice = cli("orbit", "--sp", "3", "--links", "10", "--period-multiple", "2", "--guess", str(saved))
     assert twice.returncode == 0, twice.stderr
     assert "the shape repeats after 1 field period(s): this is a period-1 gait" in twice.stdout

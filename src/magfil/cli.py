@@ -135,7 +135,9 @@ def _field_from(args):
             raise UsageError(f"--field-param must be KEY=VALUE, got {item!r}.")
         try:
             params[key] = json.loads(text)
-        except json.JSONDecodeError:
+        except json.JSONDecodeError as exc:
+            if text.lstrip()[:1] in ("[", "{", '"'):  # meant as JSON: say so, not later per character
+                raise UsageError(f"--field-param {item}: VALUE is not valid JSON ({exc.msg}).") from None
             params[key] = text
     return FieldSpec(args.field, params)
 

@@ -294,6 +294,11 @@ class OrbitResult:
         """An :class:`OrbitResult` from a file of :meth:`save`."""
         try:
             data = json.loads(Path(path).read_text())
+        except UnicodeDecodeError:
+            raise InputError(
+                f"{path} is not an orbit file: magfil orbit --save writes JSON (a branch of "
+                "magfil continue is NetCDF)."
+            ) from None
         except (OSError, ValueError) as exc:
             raise InputError(f"cannot read an orbit from {path}: {exc}.") from None
         if not isinstance(data, dict) or data.get("format") != ORBIT_FORMAT:
