@@ -18,7 +18,7 @@ import pytest
 
 from magfil import cli
 from magfil.errors import InputError
-from magfil.figures.explorer import explorer_table, write_explorer
+from magfil.figures.explorer import branch_table, explorer_table, write_explorer
 from magfil.sweep import SweepConfig, open_results, run_sweep
 
 SCREENSHOT = Path(__file__).resolve().parents[1] / "docs" / "img" / "explorer.png"
@@ -84,6 +84,58 @@ def test_a_file_that_is_not_a_result_is_refused(tmp_path, capsys):
         explorer_table(xr.Dataset({"D": ("x", [np.nan])}, coords={"sperm_number": ("x", [1.0])}))
 
 
+@pytest.fixture(scope="module")
+def branch(tmp_path_factory):
+    """A branch of magfil continue through a fold: the rotating field's synchronous gait at
+    its step-out (N = 4, Sp = 0.5, Mn from 0.0836 down through 1/12; about 7 s)."""
+    path = tmp_path_factory.mktemp("branch") / "step_out.nc"
+    argv = ["continue", "--field", "rotating", "--mn", "0.0836:0.08", "--sp", "0.5", "--links", "4"]
+    argv += ["--max-points", "14", "--rtol", "1e-9", "--tol", "1e-7", "--no-progress", "--out", str(path)]
+    assert cli.main(argv) == 0
+    return path
+
+
+def test_a_branch_page_has_its_points_their_gaits_and_the_fold(branch):
+    """The branch's points with the gait of each orbit over one period: its D that of the
+    branch, and (the synchronous gait is steady in the field's frame) each frame the first
+    turned by 2 pi / 24 more, with its end-to-end length unchanged."""
+    from magfil.orbit.storage import load_branch
+
+    points, bifurcations, _ = load_branch(branch)
+    table = branch_table([branch])
+    cols, gaits = table["columns"], table["gaits"]
+    assert table["x_label"] == "Mason number Mn" and list(table["curves"]) == ["step_out"]
+    np.testing.assert_array_equal(cols["x"], [p.parameter for p in points])
+    np.testing.assert_allclose(cols["mn"], cols["x"])
+    assert list(cols["stability"]) == ["stable" if p.stable else "unstable" for p in points]
+    assert np.max(np.abs(cols["run_D"] - cols["D"])) <= 1e-6
+    assert gaits.shape == (len(points), 24, 33, 2)
+    chord = gaits[:, :, -1] - gaits[:, :, 0]
+    turn = np.diff(np.unwrap(np.arctan2(chord[..., 1], chord[..., 0]), axis=1), axis=1)
+    np.testing.assert_allclose(turn, 2 * np.pi / 24, atol=1e-5)
+    length = np.hypot(chord[..., 0], chord[..., 1])
+    assert np.max(np.abs(length - length[:, :1])) <= 1e-6
+    # the fold, marked; the branch solid (stable) up to it and dashed (unstable) after
+    (fold,) = bifurcations
+    bifs = table["bifurcations"]
+    assert list(bifs["kind"]) == ["fold"] and list(bifs["marker"]) == ["circle"]
+    assert bifs["x"][0] == fold.parameter and abs(12 * fold.parameter - 1) <= 1e-4
+    assert [run["stable"] for run in table["lines"]] == [True, False]
+
+
+def test_cli_explores_branch_files_and_refuses_a_mix(branch, results, tmp_path, capsys):
+    out = tmp_path / "branch.html"
+    assert cli.main(["explore", str(branch), "--out", str(out)]) == 0
+    assert "1 branch(es), with gaits" in capsys.readouterr().out
+    html = out.read_text()
+    assert not re.search(r"<script[^>]+src=", html) and '"bifurcations"' in html
+    assert cli.main(["explore", str(branch), str(results)]) == 2
+    err = capsys.readouterr().err
+    assert f"{results} is not a branch file of magfil continue" in err and err.count("\n") == 1
+    assert cli.main(["explore", str(results), str(results)]) == 2
+    assert "give one sweep or design result at a time" in capsys.readouterr().err
+
+
 def _driver():
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
@@ -119,7 +171,7 @@ const view = Bokeh.index.find_one(doc.get_model_by_name('d_plot'));
 const pts = doc.get_model_by_name('points');
 const i = arguments[0];
 const box = view.canvas_view.el.getBoundingClientRect();
-return [box.left + view.frame.x_scale.compute(pts.data.sp[i]), box.top + view.frame.y_scale.compute(pts.data.D[i])];
+return [box.left + view.frame.x_scale.compute(pts.data.x[i]), box.top + view.frame.y_scale.compute(pts.data.D[i])];
 """
 
 

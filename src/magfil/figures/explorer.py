@@ -10,6 +10,11 @@ network resource: BokehJS is inlined (``bokeh.resources.INLINE``, about 1 MB of 
 A curve is the set of points along the dimension that carries ``sperm_number`` (the
 ``sperm_number`` axis of a grid, or ``frequency`` / ``point`` of a path); every other
 dimension (``m0_fraction``, ``polarity``, ``mason_number``, ...) makes separate curves.
+Branches of ``magfil continue`` (:func:`branch_table`) make the same page with the continued
+parameter across: each branch a line, solid where its gaits are stable and dashed where they
+are not, its bifurcations marked by kind, and each point's gait one period of
+:func:`~magfil.simulation.simulate` from its orbit (a gait of an unstable branch too: from
+the orbit itself, the transient it would leave on takes longer than the period shown).
 Model names a page test can query with ``Bokeh.documents[0].get_model_by_name``:
 ``"points"`` (the markers), ``"gaits"`` (the stored shapes), ``"filament"``,
 ``"midpoint"``, ``"frame"`` (the slider), ``"play"``, ``"info"``, ``"d_plot"``.
@@ -25,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..params import FilamentParams
+from ..params import FilamentParams, SolverOptions
 from .style import MODE_POINT_COLORS
 
 FRAME_MS = 80  # animation step, ms per frame (24 frames: about 2 s per cycle)
@@ -124,7 +129,127 @@ def explorer_table(ds) -> dict[str, Any]:
     for label, idx in curves.items():
         curves[label] = sorted(idx, key=lambda i: columns["sp"][i])
     columns["curve"] = labels.astype(str)
-    return {"columns": columns, "curves": curves, "gaits": gaits}
+    columns["x"] = columns["sp"]
+    return {"columns": columns, "curves": curves, "gaits": gaits, "x_label": "sperm number Sp"}
+
+
+# A branch point's gait is simulated at these: at simulate's default 1e-7, two periods from
+# an orbit near a fold (N = 8, Sp = 2.422, multiplier near 1) gave D 6e-5 off the orbit's
+GAIT_OPTIONS = SolverOptions(rtol=1e-9, atol=1e-9)
+BRANCH_MARKERS = {
+    "fold": "circle",
+    "branch_point": "square",
+    "period_doubling": "diamond",
+    "torus": "triangle",
+}
+_PARAMETER_LABEL = {"sperm_number": "sperm number Sp", "mason_number": "Mason number Mn", "m0_fraction": "M0"}
+
+
+def branch_table(paths) -> dict[str, Any]:
+    """The points of branches written by ``magfil continue`` (their files, ``paths``, all in
+    the same parameter) as the explorer's table.
+
+    Each point's gait is one field period of :func:`~magfil.simulation.simulate` from its
+    orbit (the last of ``2 m`` periods for a period-``m`` branch: the explorer shows one field
+    period), at ``GAIT_OPTIONS``: a display, whose ``D`` (column ``run_D``) agrees with the
+    branch's to about ``1e-6``. Its mode is
+    :func:`~magfil.observables.classify_mode`'s. Returns the keys of :func:`explorer_table`,
+    with one curve per file, and ``lines`` (each branch as runs of stable and unstable
+    segments) and ``bifurcations`` (columns ``x``, ``D``, ``kind``, ``marker``, ``curve``).
+    """
+    from ..orbit.storage import load_branch
+
+    parameter = None
+    rows: list[dict] = []
+    gaits, curves, lines = [], {}, []
+    bifs: dict[str, list] = {"x": [], "D": [], "kind": [], "marker": [], "curve": []}
+    for path in paths:
+        points, bifurcations, meta = load_branch(path)
+        name = meta.get("parameter")
+        if parameter is None:
+            parameter = name
+        elif name != parameter:
+            raise InputError(
+                f"the branches continue different parameters: {parameter} in {paths[0]}, {name} in {path}."
+            )
+        label = Path(path).stem
+        base = FilamentParams.from_dict(meta["params"])
+        multiple = int(meta.get("period_multiple", 1))
+        curves[label] = list(range(len(rows), len(rows) + len(points)))
+        for point in points:
+            params = base.replace(**{name: point.parameter})
+            row, gait = _branch_point(params, point, multiple)
+            rows.append(row | {"x": point.parameter, "curve": label})
+            gaits.append(gait)
+        x, y = [p.parameter for p in points], [p.observable for p in points]
+        lines += _stability_runs(label, x, y, [p.stable for p in points])
+        for b in bifurcations:
+            row = (
+                b.parameter,
+                b.observable,
+                b.kind.replace("_", " "),
+                BRANCH_MARKERS.get(b.kind, "x"),
+                label,
+            )
+            for key, value in zip(bifs, row, strict=True):
+                bifs[key].append(value)
+    if not rows:
+        raise InputError("the branch files hold no point to show.")
+    texts = ("polarity", "mode", "stability", "curve", "kind", "marker")
+    columns = {k: np.array([r[k] for r in rows], dtype=object if k in texts else float) for k in rows[0]}
+    return {
+        "columns": columns,
+        "curves": curves,
+        "gaits": np.asarray(gaits),
+        "x_label": _PARAMETER_LABEL.get(parameter, parameter),
+        "gait_title": "gait over one field period (click a point)",
+        "lines": lines,
+        "bifurcations": {k: np.array(v, dtype=object if k in texts else float) for k, v in bifs.items()},
+    }
+
+
+def _branch_point(params: FilamentParams, point, multiple: int) -> tuple[dict, np.ndarray]:
+    """The explorer's row of one branch point and its gait ``(frames, nodes, 2)`` over the last
+    field period of ``2 multiple`` periods of simulate from the orbit."""
+    from ..model import geometry
+    from ..observables import SHAPE_FRAMES, classify_mode, last_cycle_shapes
+    from ..simulation import simulate
+
+    run = simulate(
+        params,
+        periods=2 * multiple,
+        samples_per_period=2 * SHAPE_FRAMES,
+        options=GAIT_OPTIONS,
+        initial_state=geometry.pack((0.0, 0.0), point.u),
+    )
+    row = {
+        "sp": params.sperm_number,
+        "mn": params.mason_number,
+        "m0": params.m0_fraction,
+        "polarity": params.polarity,
+        "gamma": params.drag_ratio,
+        "D": point.observable,
+        "run_D": run.displacement_per_cycle(),
+        "mode": classify_mode(run),
+        "stability": "stable" if point.stable else "unstable",
+    }
+    return row, last_cycle_shapes(run)
+
+
+def _stability_runs(label, x, y, stable) -> list[dict]:
+    """The branch ``(x, y)`` as runs of segments, each ``{"label", "x", "y", "stable"}``: a
+    segment is stable where both its ends are (as :mod:`~magfil.figures.branches` draws it)."""
+    runs: list[dict] = []
+    for i in range(len(x) - 1):
+        seg_stable = bool(stable[i] and stable[i + 1])
+        if runs and runs[-1]["stable"] == seg_stable:
+            runs[-1]["x"].append(x[i + 1])
+            runs[-1]["y"].append(y[i + 1])
+        else:
+            runs.append({"label": label, "x": [x[i], x[i + 1]], "y": [y[i], y[i + 1]], "stable": seg_stable})
+    if len(x) == 1:
+        runs.append({"label": label, "x": list(x), "y": list(y), "stable": bool(stable[0])})
+    return runs
 
 
 def _fmt(value) -> str:
@@ -137,6 +262,16 @@ def _default_label(columns) -> str:
 
 def build_explorer(ds, title: str = "magfil explorer"):
     """The Bokeh layout of the explorer for the results ``ds`` (see the module docstring)."""
+    return _page(explorer_table(ds), title)
+
+
+def build_branch_explorer(paths, title: str = "magfil explorer"):
+    """The Bokeh layout of the explorer for branch files of ``magfil continue``."""
+    return _page(branch_table(paths), title)
+
+
+def _page(table: dict, title: str):
+    """The page of a table of :func:`explorer_table` or :func:`branch_table`."""
     from bokeh.layouts import column, row
     from bokeh.models import (
         ColumnDataSource,
@@ -152,7 +287,6 @@ def build_explorer(ds, title: str = "magfil explorer"):
     from bokeh.plotting import figure
     from bokeh.transform import factor_cmap
 
-    table = explorer_table(ds)
     cols = table["columns"]
     gaits = table["gaits"]
     n = len(cols["D"])
@@ -167,6 +301,8 @@ def build_explorer(ds, title: str = "magfil explorer"):
         tooltips.insert(0, ("f (Hz)", "@f{0.0000}"))
     if "speed_mm_s" in cols:
         tooltips.append(("U (mm/s)", "@speed_mm_s{0.0000}"))
+    if "stability" in cols:
+        tooltips.append(("gait", "@stability"))
     tooltips.append(("curve", "@curve"))
 
     plot = figure(
@@ -174,21 +310,28 @@ def build_explorer(ds, title: str = "magfil explorer"):
         title=title,
         width=620,
         height=460,
-        x_axis_label="sperm number Sp",
+        x_axis_label=table["x_label"],
         y_axis_label="displacement per cycle D (units of L)",
         tools="pan,wheel_zoom,box_zoom,reset,save",
     )
-    for k, (label, idx) in enumerate(table["curves"].items()):
+    colour = {label: Category10_10[k % 10] for k, label in enumerate(table["curves"])}
+    # a branch: solid where its gaits are stable, dashed where not; a sweep's curves: solid
+    runs = table.get("lines") or [
+        {"label": label, "x": cols["x"][idx], "y": cols["D"][idx], "stable": True}
+        for label, idx in table["curves"].items()
+    ]
+    for run in runs:
         plot.line(
-            cols["sp"][idx],
-            cols["D"][idx],
-            color=Category10_10[k % 10],
+            np.asarray(run["x"], dtype=float),
+            np.asarray(run["y"], dtype=float),
+            color=colour[run["label"]],
             line_width=1.5,
-            legend_label=label[:60],
+            line_dash="solid" if run["stable"] else "dashed",
+            legend_label=run["label"][:60],
         )
     modes = sorted(set(cols["mode"]))
     marker = plot.scatter(
-        "sp",
+        "x",
         "D",
         source=points,
         size=9,
@@ -200,6 +343,20 @@ def build_explorer(ds, title: str = "magfil explorer"):
         nonselection_fill_alpha=0.5,
     )
     plot.add_tools(HoverTool(renderers=[marker], tooltips=tooltips), TapTool(renderers=[marker]))
+    bifs = table.get("bifurcations")
+    if bifs is not None and len(bifs["x"]):
+        found = plot.scatter(
+            "x",
+            "D",
+            source=ColumnDataSource({k: list(v) for k, v in bifs.items()}, name="bifurcations"),
+            marker="marker",
+            size=13,
+            fill_color=None,
+            line_color="black",
+            line_width=2,
+        )
+        hover = [("bifurcation", "@kind"), ("at", "@x{0.000000}"), ("D", "@D{0.00000}"), ("curve", "@curve")]
+        plot.add_tools(HoverTool(renderers=[found], tooltips=hover))
     # Mode legend from markers with no data: a legend on the selectable renderer loses its
     # glyphs once a point is selected (Bokeh 3.9).
     for m in modes:
@@ -235,7 +392,7 @@ def build_explorer(ds, title: str = "magfil explorer"):
     h = GAIT_HALF_WIDTH
     gait_plot = figure(
         name="gait_plot",
-        title="gait over the last cycle (click a point)",
+        title=table.get("gait_title", "gait over the last cycle (click a point)"),
         width=460,
         height=460,
         x_range=Range1d(-h, h),
@@ -307,6 +464,7 @@ midpoint.data = {x: mx, y: my};
 const d = points.data;
 let text = `<b>point ${i}</b>: Sp = ${d.sp[i].toFixed(4)}, Mn = ${d.mn[i].toPrecision(4)}, M0 = ${d.m0[i].toFixed(4)}, ` +
   `${d.polarity[i]}, gamma = ${d.gamma[i].toFixed(4)}<br>D = ${d.D[i].toFixed(5)} L/cycle, ${d.mode[i]}`;
+if (d.stability !== undefined) text += `, ${d.stability} gait (${d.curve[i]})`;
 if (d.f !== undefined) text += `<br>f = ${d.f[i].toPrecision(4)} Hz, U = ${d.speed_mm_s[i].toPrecision(4)} mm/s`;
 info.text = text;
 draw(i, slider.value);
@@ -331,12 +489,15 @@ if (play.active) {{
     return row(plot, column(gait_plot, row(play, slider), info))
 
 
-def write_explorer(ds, path: str | Path, title: str = "magfil explorer") -> Path:
-    """Write the explorer of ``ds`` to one self-contained HTML file (BokehJS inlined)."""
+def write_explorer(ds, path: str | Path, title: str = "magfil explorer", branches=None) -> Path:
+    """Write the explorer of ``ds`` (or, with ``branches``, of those branch files of
+    ``magfil continue``; ``ds`` then ``None``) to one self-contained HTML file (BokehJS
+    inlined)."""
     from bokeh.embed import file_html
     from bokeh.resources import INLINE
 
-    html = file_html(build_explorer(ds, title=title), INLINE, title=title)
+    layout = build_explorer(ds, title=title) if branches is None else build_branch_explorer(branches, title)
+    html = file_html(layout, INLINE, title=title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(html, encoding="utf-8")

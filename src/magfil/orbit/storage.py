@@ -97,6 +97,18 @@ def require_same_run(path, stored: dict, meta: dict) -> None:
         )
 
 
+def is_branch_file(path) -> bool:
+    """Whether ``path`` is a readable NetCDF file of :func:`save_branch` (``False`` for any
+    other file, or none)."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            return "parameter" in ds.attrs and "bifurcation_kind" in ds.variables and "theta" in ds.variables
+    except (OSError, ValueError):
+        return False
+
+
 def load_branch(path, meta: dict | None = None):
     """``(points, bifurcations, meta)`` from a file of :func:`save_branch`.
 
