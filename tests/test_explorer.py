@@ -232,6 +232,53 @@ def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
         driver.quit()
 
 
+@pytest.mark.skipif(
+    CHROMIUM is None or CHROMEDRIVER is None,
+    reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
+)
+def test_clicking_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
+    pytest.importorskip("selenium", reason="selenium is in magfil[test]")
+    from selenium.webdriver.common.actions.action_builder import ActionBuilder
+
+    table = branch_table([branch])
+    cols, gaits = table["columns"], table["gaits"]
+    page = write_explorer(None, tmp_path / "branch.html", branches=[branch])
+    driver = _driver()
+    try:
+        driver.get(page.as_uri())
+        _wait(
+            driver,
+            "return window.Bokeh && Bokeh.documents.length > 0 && "
+            "Bokeh.index.find_one(Bokeh.documents[0].get_model_by_name('d_plot')) != null",
+        )
+        assert driver.execute_script(_MODEL + ".data.kind", "bifurcations") == ["fold"]
+        # an unstable point (past the fold) that no other marker covers
+        xy = np.array([driver.execute_script(_POSITION, i) for i in range(len(cols["x"]))])
+        gap = np.array([np.delete(np.hypot(*(xy - q).T), i).min() for i, q in enumerate(xy)])
+        gap[cols["stability"] != "unstable"] = 0
+        target = int(np.argmax(gap))
+        assert gap[target] > 12, gap  # markers are 9 px wide
+        rel = gaits[target] - gaits[target, 0, 16]
+        x, y = xy[target]
+        click = ActionBuilder(driver)
+        click.pointer_action.move_to_location(int(round(x)), int(round(y))).click()
+        click.perform()
+        _wait(driver, _MODEL + ".selected.indices.length > 0", "points", timeout=5)
+        assert driver.execute_script(_MODEL + ".selected.indices", "points") == [target]
+        np.testing.assert_allclose(
+            driver.execute_script(_MODEL + ".data.x", "filament"), rel[0, :, 0], atol=1e-6
+        )
+        np.testing.assert_allclose(
+            driver.execute_script(_MODEL + ".data.y", "filament"), rel[0, :, 1], atol=1e-6
+        )
+        info = driver.execute_script(_MODEL + ".text", "info")
+        assert f"L/cycle, {cols['mode'][target]}, unstable gait (step_out)" in info, info
+        severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert severe == [], severe
+    finally:
+        driver.quit()
+
+
 def test_a_design_result_is_one_curve_with_frequencies_and_speeds(tmp_path):
     from magfil.design import RunSettings, design_from_inputs, frequency_sweep
 

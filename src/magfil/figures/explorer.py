@@ -203,6 +203,7 @@ def branch_table(paths) -> dict[str, Any]:
         "gaits": np.asarray(gaits),
         "x_label": _PARAMETER_LABEL.get(parameter, parameter),
         "gait_title": "gait over one field period (click a point)",
+        "frame_title": "frame (of the field period)",
         "lines": lines,
         "bifurcations": {k: np.array(v, dtype=object if k in texts else float) for k, v in bifs.items()},
     }
@@ -412,7 +413,7 @@ def _page(table: dict, title: str):
         end=max(frames - 1, 1),
         value=0,
         step=1,
-        title="frame (of the last cycle)",
+        title=table.get("frame_title", "frame (of the last cycle)"),
         name="frame",
         width=300,
         disabled=not has_gaits,
@@ -464,7 +465,7 @@ midpoint.data = {x: mx, y: my};
 const d = points.data;
 let text = `<b>point ${i}</b>: Sp = ${d.sp[i].toFixed(4)}, Mn = ${d.mn[i].toPrecision(4)}, M0 = ${d.m0[i].toFixed(4)}, ` +
   `${d.polarity[i]}, gamma = ${d.gamma[i].toFixed(4)}<br>D = ${d.D[i].toFixed(5)} L/cycle, ${d.mode[i]}`;
-if (d.stability !== undefined) text += `, ${d.stability} gait (${d.curve[i]})`;
+if (d.stability !== undefined) text += `, ${d.stability[i]} gait (${d.curve[i]})`;
 if (d.f !== undefined) text += `<br>f = ${d.f[i].toPrecision(4)} Hz, U = ${d.speed_mm_s[i].toPrecision(4)} mm/s`;
 info.text = text;
 draw(i, slider.value);
