@@ -65,8 +65,9 @@ def _curve_dim(ds) -> str:
 def explorer_table(ds) -> dict[str, Any]:
     """The points of ``ds`` as flat columns, with each point's curve and gait (``None`` if absent).
 
-    Returns a dict with ``columns`` (name -> list), ``curves`` (label -> point indices in
-    ``Sp`` order) and ``gaits`` (``(P, frames, nodes, 2)`` array or ``None``).
+    Returns a dict with ``columns`` (name -> list; ``x`` is ``sp``, the page's abscissa),
+    ``curves`` (label -> point indices in ``Sp`` order), ``gaits`` (``(P, frames, nodes, 2)``
+    array or ``None``) and ``x_label``.
     """
     import xarray as xr
 
@@ -172,7 +173,7 @@ def branch_table(paths) -> dict[str, Any]:
             raise InputError(
                 f"the branches continue different parameters: {parameter} in {paths[0]}, {name} in {path}."
             )
-        label = Path(path).stem
+        label = Path(path).stem if Path(path).stem not in curves else str(path)  # two b.nc: their paths
         base = FilamentParams.from_dict(meta["params"])
         multiple = int(meta.get("period_multiple", 1))
         curves[label] = list(range(len(rows), len(rows) + len(points)))
