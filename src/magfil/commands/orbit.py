@@ -426,10 +426,14 @@ class _BranchRun:
         if points and np.isfinite(points[-1].rtol):  # resumed at the integration it had reached
             cont.options = cont.options.replace(rtol=points[-1].rtol, atol=points[-1].rtol)
         records = len(cont.tightened), len(cont.loosened)  # a switched branch's start with the main's
-        # the bar's fill is the distance covered in the parameter; its text the point reached
-        # (a rate in seconds per unit of Sp would read as noise)
+        # the bar's fill is the distance covered in the parameter from the branch's first point
+        # towards the end it heads for (a switched branch's own: meta's "toward"); its text the
+        # point reached (a rate in seconds per unit of Sp would read as noise)
+        origin = points[0].parameter if points else first.parameter
+        target = meta.get("toward", stop)
+        span = abs(target - origin) or abs(stop - start)
         bar = tqdm(
-            total=abs(stop - start),
+            total=span,
             disable=args.no_progress,
             leave=False,
             bar_format="{l_bar}{bar}| {postfix} [{elapsed}]",
@@ -443,7 +447,7 @@ class _BranchRun:
             kept[0] = len(points)
             if interrupted[0]:  # a Ctrl-C that Python dropped on its way (see _sigint_flag)
                 raise KeyboardInterrupt
-            bar.n = min(abs(point.parameter - start), abs(stop - start))
+            bar.n = min(abs(point.parameter - origin), span)
             bar.set_postfix_str(f"{name} = {point.parameter:.6g}, {len(points)} points")
             for b in found:
                 bar.write(f"{b.kind} at {name} = {b.parameter:.6f} (D = {b.observable:+.6f})")
