@@ -303,6 +303,31 @@ def test_gaits_refuse_a_single_frequency_and_the_solve_mode(capsys):
     assert code == 2 and "does not combine with --solve" in capsys.readouterr().err
 
 
+def test_the_gaits_page_shows_the_branches_in_hz_with_each_gaits_speed(tmp_path, capsys):
+    """--explore (with --gaits) writes the explorer page of the continued gaits: across, f in
+    Hz; each point's speed U = D L f (here by hand, L = 10 mm); each gait simulated over a
+    period from its orbit, with the orbit's D. Without --gaits it is refused before any run."""
+    from magfil.design.gaits import design_gaits
+    from magfil.figures.explorer import design_gaits_table
+
+    narrow = EXAMPLE | {"freq": "0.40-0.42Hz", "points": 2}
+    flags = [x for k, v in narrow.items() for x in ("--" + k, str(v))]
+    assert cli.main(["design", *flags, "--explore", str(tmp_path / "no.html")]) == 2
+    assert "it needs --gaits" in capsys.readouterr().err and not (tmp_path / "no.html").exists()
+    design = design_from_inputs(narrow)
+    gaits = design_gaits(design, 6)
+    ((_, branch),) = gaits.branches
+    table = design_gaits_table(gaits, design)
+    cols = table["columns"]
+    np.testing.assert_allclose(cols["f"], np.exp(branch.parameter), rtol=1e-12)
+    np.testing.assert_allclose(cols["speed_mm_s"], branch.observable * 10.0 * cols["f"], rtol=1e-12)
+    assert np.max(np.abs(cols["run_D"] - cols["D"])) <= 1e-6 and table["x_log"]
+    page = tmp_path / "gaits.html"
+    code = cli.main(["design", *flags, "--links", "6", "--periods", "3", "--gaits", "--explore", str(page)])
+    assert code == 0 and f"wrote gaits page {page}" in capsys.readouterr().out
+    assert '"bifurcations"' not in page.read_text() and page.stat().st_size > 1e6
+
+
 @pytest.mark.slow
 def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(capsys, tmp_path):
     """The example at N = 10 from 0.45 to 0.6 Hz: time-stepping from straight jumps from the

@@ -65,6 +65,12 @@ def register(subparsers) -> None:
         "(folds, pitchforks) in Hz and the windows where two stable gaits coexist (docs/design.md)",
     )
     p.add_argument(
+        "--explore",
+        metavar="HTML",
+        help="with --gaits: write an interactive page of the gaits' branches against f (click a "
+        "point to see its gait over one period; docs/explorer.md)",
+    )
+    p.add_argument(
         "--cache", metavar="DIR", help="point store shared by designs (default ~/.cache/magfil/points)"
     )
     p.add_argument("--processes", type=int, metavar="N", help="local processes (default: all cores)")
@@ -235,10 +241,16 @@ def _cmd_design(args) -> int:
     design.check_supported()
     if design.too_weak:
         print(_weak_warning(design), file=sys.stderr)
+    if args.explore and not args.gaits:
+        raise InputError("--explore draws the gaits' branches: it needs --gaits.")
     if args.solve is not None:
         if args.gaits:
             raise InputError("--gaits answers for a frequency range; it does not combine with --solve.")
         return _cmd_solve(args, design, settings)
+    if args.explore:
+        from ..validation import require_output_file
+
+        require_output_file("--explore", args.explore)  # refused before anything is computed
     if not args.json:
         print("\n".join(_describe(design)))
         print("dimensionless groups (seed §2.3):")
@@ -259,6 +271,7 @@ def _cmd_design(args) -> int:
         from ..figures.design import plot_design
 
         plot_design(ds, summary, args.figure, gaits=gaits)
+    page = _gaits_page(args, design, gaits) if args.explore and gaits is not None and gaits.branches else None
     failed = int((ds["status"] != "ok").sum()) + int(args.gaits and gaits is None)
     if args.json:
         rows = [
@@ -277,6 +290,8 @@ def _cmd_design(args) -> int:
             payload["out"] = args.out
         if args.figure:
             payload["figure"] = args.figure
+        if page is not None:
+            payload["explore"] = str(page)
         if gaits is not None:
             payload["gaits"] = gaits.to_dict()
         print(json.dumps(payload))
@@ -286,10 +301,18 @@ def _cmd_design(args) -> int:
         print("\n".join(_summary_lines(summary)))
         if gaits is not None:
             print("\n".join(_gait_lines(gaits)))
-        for label, path in (("results", args.out), ("figure", args.figure)):
+        for label, path in (("results", args.out), ("figure", args.figure), ("gaits page", page)):
             if path:
                 print(f"wrote {label} {path}")
     return 0 if failed == 0 else EXIT_FAILED
+
+
+def _gaits_page(args, design, gaits):
+    """The explorer page of the gaits' branches (``--explore``): its path."""
+    from ..figures.explorer import design_gaits_table, write_explorer
+
+    title = f"magfil explorer: the gaits of the design (N = {gaits.n_links})"
+    return write_explorer(None, args.explore, title=title, table=design_gaits_table(gaits, design))
 
 
 def _gaits(args, design, settings):

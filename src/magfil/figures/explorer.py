@@ -23,6 +23,7 @@ Model names a page test can query with ``Bokeh.documents[0].get_model_by_name``:
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -160,10 +161,7 @@ def branch_table(paths) -> dict[str, Any]:
     """
     from ..orbit.storage import load_branch
 
-    parameter = None
-    rows: list[dict] = []
-    gaits, curves, lines = [], {}, []
-    bifs: dict[str, list] = {"x": [], "D": [], "kind": [], "marker": [], "curve": []}
+    parameter, entries = None, []
     for path in paths:
         points, bifurcations, meta = load_branch(path)
         name = meta.get("parameter")
@@ -173,20 +171,58 @@ def branch_table(paths) -> dict[str, Any]:
             raise InputError(
                 f"the branches continue different parameters: {parameter} in {paths[0]}, {name} in {path}."
             )
-        label = Path(path).stem if Path(path).stem not in curves else str(path)  # two b.nc: their paths
         base = FilamentParams.from_dict(meta["params"])
-        multiple = int(meta.get("period_multiple", 1))
+        label = Path(path).stem if all(Path(path).stem != e[0] for e in entries) else str(path)
+        at = lambda p, base=base, name=name: base.replace(**{name: p})  # noqa: E731
+        entries.append((label, points, bifurcations, int(meta.get("period_multiple", 1)), at))
+    return _branches_table(entries, _PARAMETER_LABEL.get(parameter, parameter))
+
+
+def design_gaits_table(gaits, design) -> dict[str, Any]:
+    """The branches of :func:`~magfil.design.gaits.design_gaits` for ``design`` as the
+    explorer's table, as :func:`branch_table` does for branch files: across, the frequency in
+    Hz (column ``x`` and ``f``; the page's axis is logarithmic), and each point's speed
+    ``U = D L f`` in mm/s (``speed_mm_s``)."""
+    from ..design import physics
+    from ..design.gaits import params_at
+
+    entries = [
+        (
+            label,
+            b.points,
+            b.bifurcations,
+            b.period_multiple,
+            lambda p: params_at(design, math.exp(p), gaits.n_links),
+        )
+        for label, b in gaits.branches
+    ]
+    table = _branches_table(entries, "frequency f (Hz)", x_of=math.exp)
+    cols = table["columns"]
+    cols["f"] = cols["x"]
+    cols["speed_mm_s"] = np.array(
+        [physics.speed(d, design.length, f) * 1e3 for d, f in zip(cols["D"], cols["f"], strict=True)]
+    )
+    table["x_log"] = True
+    return table
+
+
+def _branches_table(entries, x_label: str, x_of=lambda p: p) -> dict[str, Any]:
+    """The table of ``entries`` ``(label, points, bifurcations, period multiple, at)``, with
+    ``at(parameter)`` the filament at a point and ``x_of(parameter)`` its abscissa."""
+    rows: list[dict] = []
+    gaits, curves, lines = [], {}, []
+    bifs: dict[str, list] = {"x": [], "D": [], "kind": [], "marker": [], "curve": []}
+    for label, points, bifurcations, multiple, at in entries:
         curves[label] = list(range(len(rows), len(rows) + len(points)))
         for point in points:
-            params = base.replace(**{name: point.parameter})
-            row, gait = _branch_point(params, point, multiple)
-            rows.append(row | {"x": point.parameter, "curve": label})
+            row, gait = _branch_point(at(point.parameter), point, multiple)
+            rows.append(row | {"x": x_of(point.parameter), "curve": label})
             gaits.append(gait)
-        x, y = [p.parameter for p in points], [p.observable for p in points]
+        x, y = [x_of(p.parameter) for p in points], [p.observable for p in points]
         lines += _stability_runs(label, x, y, [p.stable for p in points])
         for b in bifurcations:
             row = (
-                b.parameter,
+                x_of(b.parameter),
                 b.observable,
                 b.kind.replace("_", " "),
                 BRANCH_MARKERS.get(b.kind, "x"),
@@ -195,14 +231,14 @@ def branch_table(paths) -> dict[str, Any]:
             for key, value in zip(bifs, row, strict=True):
                 bifs[key].append(value)
     if not rows:
-        raise InputError("the branch files hold no point to show.")
+        raise InputError("the branches hold no point to show.")
     texts = ("polarity", "mode", "stability", "curve", "kind", "marker")
     columns = {k: np.array([r[k] for r in rows], dtype=object if k in texts else float) for k in rows[0]}
     return {
         "columns": columns,
         "curves": curves,
         "gaits": np.asarray(gaits),
-        "x_label": _PARAMETER_LABEL.get(parameter, parameter),
+        "x_label": x_label,
         "gait_title": "gait over one field period (click a point)",
         "frame_title": "frame (of the field period)",
         "lines": lines,
@@ -313,6 +349,7 @@ def _page(table: dict, title: str):
         width=620,
         height=460,
         x_axis_label=table["x_label"],
+        x_axis_type="log" if table.get("x_log") else "linear",
         y_axis_label="displacement per cycle D (units of L)",
         tools="pan,wheel_zoom,box_zoom,reset,save",
     )
@@ -491,15 +528,16 @@ if (play.active) {{
     return row(plot, column(gait_plot, row(play, slider), info))
 
 
-def write_explorer(ds, path: str | Path, title: str = "magfil explorer", branches=None) -> Path:
+def write_explorer(ds, path: str | Path, title: str = "magfil explorer", branches=None, table=None) -> Path:
     """Write the explorer of ``ds`` (or, with ``branches``, of those branch files of
-    ``magfil continue``; ``ds`` then ``None``) to one self-contained HTML file (BokehJS
-    inlined)."""
+    ``magfil continue``; or of a ``table`` such as :func:`design_gaits_table`'s; ``ds`` then
+    ``None``) to one self-contained HTML file (BokehJS inlined)."""
     from bokeh.embed import file_html
     from bokeh.resources import INLINE
 
-    layout = build_explorer(ds, title=title) if branches is None else build_branch_explorer(branches, title)
-    html = file_html(layout, INLINE, title=title)
+    if table is None:
+        table = explorer_table(ds) if branches is None else branch_table(branches)
+    html = file_html(_page(table, title), INLINE, title=title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(html, encoding="utf-8")
