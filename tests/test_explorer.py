@@ -164,6 +164,25 @@ def _wait(driver, script, *args, timeout=20.0):
     raise AssertionError(f"timed out waiting for: {script}")
 
 
+def _open(driver, page) -> None:
+    """Load ``page`` and wait until Bokeh has drawn its plot."""
+    driver.get(page.as_uri())
+    _wait(
+        driver,
+        "return window.Bokeh && Bokeh.documents.length > 0 && "
+        "Bokeh.index.find_one(Bokeh.documents[0].get_model_by_name('d_plot')) != null",
+    )
+
+
+def _click(driver, x, y) -> None:
+    """A real pointer click at the page's pixel ``(x, y)``."""
+    from selenium.webdriver.common.actions.action_builder import ActionBuilder
+
+    click = ActionBuilder(driver)
+    click.pointer_action.move_to_location(int(round(x)), int(round(y))).click()
+    click.perform()
+
+
 _MODEL = "return Bokeh.documents[0].get_model_by_name(arguments[0])"
 _POSITION = """
 const doc = Bokeh.documents[0];
@@ -181,8 +200,6 @@ return [box.left + view.frame.x_scale.compute(pts.data.x[i]), box.top + view.fra
 )
 def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
     pytest.importorskip("selenium", reason="selenium is in magfil[test]")
-    from selenium.webdriver.common.actions.action_builder import ActionBuilder
-
     ds = open_results(results)
     table = explorer_table(ds)
     cols, gaits = table["columns"], table["gaits"]
@@ -193,17 +210,10 @@ def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
     )
     driver = _driver()
     try:
-        driver.get(page.as_uri())
-        _wait(
-            driver,
-            "return window.Bokeh && Bokeh.documents.length > 0 && "
-            "Bokeh.index.find_one(Bokeh.documents[0].get_model_by_name('d_plot')) != null",
-        )
+        _open(driver, page)
         assert driver.execute_script(_MODEL + ".data.x.length", "filament") == 0
         x, y = driver.execute_script(_POSITION, target)
-        click = ActionBuilder(driver)
-        click.pointer_action.move_to_location(int(round(x)), int(round(y))).click()
-        click.perform()
+        _click(driver, x, y)
         _wait(driver, _MODEL + ".selected.indices.length > 0", "points", timeout=5)
         assert driver.execute_script(_MODEL + ".selected.indices", "points") == [target]
         shown_x = driver.execute_script(_MODEL + ".data.x", "filament")
@@ -238,19 +248,12 @@ def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
 )
 def test_clicking_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
     pytest.importorskip("selenium", reason="selenium is in magfil[test]")
-    from selenium.webdriver.common.actions.action_builder import ActionBuilder
-
     table = branch_table([branch])
     cols, gaits = table["columns"], table["gaits"]
     page = write_explorer(None, tmp_path / "branch.html", branches=[branch])
     driver = _driver()
     try:
-        driver.get(page.as_uri())
-        _wait(
-            driver,
-            "return window.Bokeh && Bokeh.documents.length > 0 && "
-            "Bokeh.index.find_one(Bokeh.documents[0].get_model_by_name('d_plot')) != null",
-        )
+        _open(driver, page)
         assert driver.execute_script(_MODEL + ".data.kind", "bifurcations") == ["fold"]
         # an unstable point (past the fold) that no other marker covers
         xy = np.array([driver.execute_script(_POSITION, i) for i in range(len(cols["x"]))])
@@ -260,9 +263,7 @@ def test_clicking_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
         assert gap[target] > 12, gap  # markers are 9 px wide
         rel = gaits[target] - gaits[target, 0, 16]
         x, y = xy[target]
-        click = ActionBuilder(driver)
-        click.pointer_action.move_to_location(int(round(x)), int(round(y))).click()
-        click.perform()
+        _click(driver, x, y)
         _wait(driver, _MODEL + ".selected.indices.length > 0", "points", timeout=5)
         assert driver.execute_script(_MODEL + ".selected.indices", "points") == [target]
         np.testing.assert_allclose(
