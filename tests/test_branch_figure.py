@@ -226,8 +226,10 @@ def test_cli_continue_from_an_asymmetric_gait_stops_at_the_pitchfork_and_switche
 
     out = tmp_path / "b.nc"
     args = ("continue", "--m0", "0.05", "--polarity", "opposite", "--sp", "2.425:2.418", "--links", "8")
-    done = cli(*args, "--out", str(out), "--switch", "--no-progress")
+    page = tmp_path / "b.html"
+    done = cli(*args, "--out", str(out), "--switch", "--no-progress", "--explore", str(page))
     assert done.returncode == 0, done.stderr
+    assert f"wrote {page} (the explorer of 3 branch(es))" in done.stdout and page.stat().st_size > 1e6
     points, bifurcations, meta = load_branch(out)
     assert [b.kind for b in bifurcations] == ["fold", "branch_point"], bifurcations
     fold, bp = bifurcations

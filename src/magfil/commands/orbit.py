@@ -81,6 +81,13 @@ def register(subparsers) -> None:
         "solid, unstable dashed, bifurcations marked, a time-stepping sweep's points on top",
     )
     cont.add_argument(
+        "--explore",
+        metavar="HTML",
+        default=None,
+        help="also write an interactive page of the branches (magfil explore: click a point to see "
+        "its gait over one period; docs/explorer.md)",
+    )
+    cont.add_argument(
         "--sweep-points",
         type=int,
         default=SWEEP_POINTS,
@@ -300,6 +307,7 @@ def _cmd_continue(args) -> int:
     method = _method(args)
     tol = require_positive("--tol", args.tol)
     figure = _figure_path(args)
+    page = None if args.explore is None else require_output_file("--explore", args.explore)
     bound = {}
     if args.max_spectral_radius is not None:
         bound["max_spectral_radius"] = require_positive("--max-spectral-radius", args.max_spectral_radius)
@@ -345,6 +353,7 @@ def _cmd_continue(args) -> int:
     label = f"from {SYMBOLS[name]} = {start:g}"
     main = run.branch(label, out, meta, cont, lambda: (cont, cont.start(orbit.theta, start, stop - start)))
     failed = []  # branches not switched to: the others, and the figure, go on without them
+    files = [out]  # the branches written, for --explore
     if args.switch:
         from ..orbit.continuation import ContinuationError
 
@@ -365,8 +374,15 @@ def _cmd_continue(args) -> int:
             except ContinuationError as exc:
                 failed.append(label)
                 print(f"{label}: not switched: {exc}", file=sys.stderr)
+            if path.exists():
+                files.append(path)
     if figure is not None:
         _branch_figure(args, figure, base, name, (start, stop), out, run.drawn)
+    if page is not None:
+        from ..figures.explorer import write_explorer
+
+        write_explorer(None, page, title=f"magfil explorer: {out.stem}", branches=files)
+        print(f"wrote {page} (the explorer of {len(files)} branch(es))")
     if failed:
         print(
             f"magfil continue: {len(failed)} of the branches to switch to could not be started; "
