@@ -275,3 +275,57 @@ def test_the_step_out_fold_moves_as_sp_to_the_eighth():
     assert shifts[1] / shifts[0] == pytest.approx(256, rel=0.02)
     # docs/bifurcations.md: at N = 10, Sp = 2, synchronous down to a Mason number 5 % lower
     assert shifts[2] == pytest.approx(-5.221e-2, rel=0.01)
+
+
+# ------------------------------------------------- beyond step-out: the slip orbit
+def test_beyond_step_out_the_slip_period_is_the_rigid_rods_adler_period():
+    """Beyond step-out (12 m = 0.8) the lag grows by 2 pi in the slip period, which for the
+    rod is 2 pi / sqrt(1 - (12 m)^2) = 10.472 (Adler), with the mean turning rate
+    1 - sqrt(1 - (12 m)^2) = 0.4. The filament's slip period is off by O(Sp^8) (measured
+    2.2509e-4 at Sp = 1 and 8.788e-7 at Sp = 0.5: a ratio of 256.1); the return map's trivial
+    multiplier (the shift along the orbit) is 1, from the exact variational derivative."""
+    from magfil.orbit.slip import find_slip_orbit
+
+    rod_T, rod_rate = 2 * np.pi / np.sqrt(1 - 0.8**2), 1 - np.sqrt(1 - 0.8**2)
+    off = []
+    for sp in (1.0, 0.5):
+        orbit = find_slip_orbit(rotating(sp, 0.8 / 12, "same", 0.0, 1.0))
+        assert orbit.residual <= 1e-8 and orbit.stable
+        assert np.min(np.abs(orbit.multipliers - 1)) <= 1e-7
+        off.append(orbit.slip_period / rod_T - 1)
+        assert orbit.rotation_rate == pytest.approx(rod_rate, abs=2 * off[-1])
+    assert off[0] == pytest.approx(2.2509e-4, rel=1e-3) and off[1] == pytest.approx(8.788e-7, rel=1e-2)
+    assert off[0] / off[1] == pytest.approx(256, rel=0.02)
+
+
+def test_a_slip_orbit_slips_as_time_stepping_does():
+    """N = 8, Sp = 1.5, opposite polarity, M0 = 0.3 beyond its step-out (12 m = 0.8): the
+    orbit's slip period (12.2508) and turning rate against 40 periods of simulate, whose lag
+    passes whole turns at interpolated instants, and whose angle gains the rate over them."""
+    from magfil.orbit.slip import find_slip_orbit
+
+    p = rotating(1.5, 0.8 / 12, "opposite", 0.3, 0.4, n_links=8)
+    orbit = find_slip_orbit(p)
+    run = simulate(p, periods=40, samples_per_period=200, options=SolverOptions(rtol=1e-10, atol=1e-10))
+    t, angle = np.asarray(run.times), np.mean(np.asarray(run.angles), axis=1)
+    lag = t - angle
+    turns = np.floor(lag / (2 * np.pi))
+    passes = np.flatnonzero(np.diff(turns) > 0)
+    level = (turns[passes] + 1) * 2 * np.pi
+    at = t[passes] + (level - lag[passes]) * (t[passes + 1] - t[passes]) / (lag[passes + 1] - lag[passes])
+    assert np.allclose(np.diff(at)[-3:], orbit.slip_period, rtol=1e-6, atol=0)
+    gained = np.interp(at[[-3, -1]], t, angle)
+    assert (gained[1] - gained[0]) / (at[-1] - at[-3]) == pytest.approx(orbit.rotation_rate, rel=1e-6)
+
+
+def test_a_slip_orbit_needs_a_circular_rotating_field_and_a_filament_that_slips():
+    from magfil.errors import ComputationError
+    from magfil.orbit.slip import find_slip_orbit
+
+    with pytest.raises(InputError, match="need a circular rotating field"):
+        find_slip_orbit(FilamentParams(sperm_number=1.0, n_links=4))
+    with pytest.raises(InputError, match="need a circular rotating field"):
+        find_slip_orbit(params({"kind": "rotating", "by": 0.5}))
+    # below step-out (12 m = 1.2) it keeps up: synchronous, find_orbit's gait
+    with pytest.raises(ComputationError, match="does not slip behind the field"):
+        find_slip_orbit(rotating(0.5, 0.1, "same", 0.0, 1.0))
