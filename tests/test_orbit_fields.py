@@ -329,3 +329,24 @@ def test_a_slip_orbit_needs_a_circular_rotating_field_and_a_filament_that_slips(
     # below step-out (12 m = 1.2) it keeps up: synchronous, find_orbit's gait
     with pytest.raises(ComputationError, match="does not slip behind the field"):
         find_slip_orbit(rotating(0.5, 0.1, "same", 0.0, 1.0))
+
+
+def test_cli_orbit_slip_prints_the_slip_period_and_refuses_what_does_not_apply():
+    import json
+
+    base = [sys.executable, "-m", "magfil.cli", "orbit", "--slip", "--sp", "0.5", "--links", "4"]
+    out = subprocess.run(
+        [*base, "--mn", str(0.8 / 12), "--field", "rotating", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["slip_period"] == pytest.approx(2 * np.pi / 0.6 * (1 + 8.788e-7), rel=1e-8) and data["stable"]
+    for extra, words in (
+        ([], "need a circular rotating field"),
+        (["--field", "rotating", "--save", "x.json"], "does not combine with --slip"),
+    ):
+        bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=300)
+        assert bad.returncode == 2 and words in bad.stderr and bad.stderr.count("\n") == 1, bad.stderr

@@ -40,6 +40,12 @@ def register(subparsers) -> None:
         "--period-multiple", type=int, default=1, help="orbit period in field periods (default 1)"
     )
     orbit.add_argument("--json", action="store_true", help="print one JSON object")
+    orbit.add_argument(
+        "--slip",
+        action="store_true",
+        help="beyond step-out in a circular rotating field: the gait that slips behind the field, a "
+        "periodic orbit in the field's frame (its slip period and turning rate; docs/bifurcations.md)",
+    )
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
     orbit.set_defaults(handler=_cmd_orbit)
@@ -197,6 +203,8 @@ def _cmd_orbit(args) -> int:
     from ..validation import require_output_file, require_positive
 
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
+    if args.slip:
+        return _slip(args, params)
     save = None if args.save is None else require_output_file("--save", args.save)
     guess = _load_guess(args, params)
     options = _options(args)
@@ -246,6 +254,42 @@ def _cmd_orbit(args) -> int:
         f"cost: {w.periods:g} periods + {w.variational_periods:g} variational, {w.nfev} rhs, {w.njev} jacobians, "
         f"{w.newton_iterations} Newton, {w.gmres_iterations} GMRES, {orbit.wall_seconds:.2f} s"
     )
+    return 0
+
+
+def _slip(args, params) -> int:
+    """``magfil orbit --slip``: the gait beyond step-out (:func:`~magfil.orbit.slip.find_slip_orbit`)."""
+    from ..orbit.slip import find_slip_orbit
+    from ..validation import require_positive
+
+    for flag, given in (("--save", args.save), ("--guess", args.guess)):
+        if given is not None:
+            raise InputError(f"{flag} is for gaits of the period map; it does not combine with --slip.")
+    if args.period_multiple != 1:
+        raise InputError("--period-multiple does not combine with --slip (the slip period is found).")
+    orbit = find_slip_orbit(params, options=_options(args), tol=require_positive("--tol", args.tol))
+    data = {
+        "params": params.to_dict(),
+        "slip_period": orbit.slip_period,
+        "rotation_rate": orbit.rotation_rate,
+        "residual": orbit.residual,
+        "multipliers": [[float(m.real), float(m.imag)] for m in orbit.multipliers],
+        "stable": orbit.stable,
+        "theta": orbit.theta.tolist(),
+        "wall_seconds": orbit.wall_seconds,
+    }
+    if args.json:
+        print(json.dumps(data))
+        return 0
+    print(
+        f"slips behind the field: the lag grows by 2 pi every T = {orbit.slip_period:.9g} (field period 2 pi)"
+    )
+    print(f"mean turning rate {orbit.rotation_rate:.9g} (the field's: {params.built_field().frequency:g})")
+    print(f"residual {orbit.residual:.2e}")
+    print(
+        f"Floquet multipliers (field frame, over T; the trivial 1 among them): {_format_multipliers(orbit.multipliers)}"
+    )
+    print(f"{'stable' if orbit.stable else 'unstable'}, {orbit.wall_seconds:.2f} s")
     return 0
 
 
