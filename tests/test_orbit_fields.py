@@ -329,6 +329,10 @@ def test_a_slip_orbit_needs_a_circular_rotating_field_and_a_filament_that_slips(
     # below step-out (12 m = 1.2) it keeps up: synchronous, find_orbit's gait
     with pytest.raises(ComputationError, match="does not slip behind the field"):
         find_slip_orbit(rotating(0.5, 0.1, "same", 0.0, 1.0))
+    # and so does a flexible one where the rod would slip (docs/bifurcations.md: Sp = 3, 12 m = 0.8)
+    with pytest.raises(ComputationError, match="does not slip behind the field"):
+        find_slip_orbit(rotating(3.0, 0.8 / 12, "same", 0.0, 1.0))
+    assert find_orbit(rotating(3.0, 0.8 / 12, "same", 0.0, 1.0)).stable
 
 
 def test_cli_orbit_slip_prints_the_slip_period_and_refuses_what_does_not_apply():

@@ -9,6 +9,8 @@
 * :mod:`~magfil.orbit.fold` - folds of a branch and their curves in a second parameter;
 * :mod:`~magfil.orbit.hysteresis` - the slow up/down sweep by time-stepping that shows
   which of coexisting gaits a filament is on.
+* :mod:`~magfil.orbit.slip` - beyond step-out in a rotating field, the gait that slips
+  behind the field: a periodic orbit of its own period in the field's frame.
 """
 
 from .fold import FoldPoint, locate_fold, trace_fold
