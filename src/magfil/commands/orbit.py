@@ -287,7 +287,8 @@ def _slip(args, params) -> int:
     print(f"mean turning rate {orbit.rotation_rate:.9g} (the field's: {params.built_field().frequency:g})")
     print(f"residual {orbit.residual:.2e}")
     print(
-        f"Floquet multipliers (field frame, over T; the trivial 1 among them): {_format_multipliers(orbit.multipliers)}"
+        "leading Floquet multipliers (field frame, over T; the trivial 1 among them): "
+        f"{_format_multipliers(orbit.multipliers[:6])}"
     )
     print(f"{'stable' if orbit.stable else 'unstable'}, {orbit.wall_seconds:.2f} s")
     return 0
