@@ -246,7 +246,7 @@ def test_clicking_a_point_animates_its_gait_in_chromium(results, tmp_path):
     CHROMIUM is None or CHROMEDRIVER is None,
     reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
 )
-def test_clicking_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
+def test_selecting_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
     pytest.importorskip("selenium", reason="selenium is in magfil[test]")
     table = branch_table([branch])
     cols, gaits = table["columns"], table["gaits"]
@@ -255,15 +255,14 @@ def test_clicking_a_branch_point_shows_its_gait_in_chromium(branch, tmp_path):
     try:
         _open(driver, page)
         assert driver.execute_script(_MODEL + ".data.kind", "bifurcations") == ["fold"]
-        # an unstable point (past the fold) that no other marker covers
-        xy = np.array([driver.execute_script(_POSITION, i) for i in range(len(cols["x"]))])
-        gap = np.array([np.delete(np.hypot(*(xy - q).T), i).min() for i, q in enumerate(xy)])
-        gap[cols["stability"] != "unstable"] = 0
-        target = int(np.argmax(gap))
-        assert gap[target] > 12, gap  # markers are 9 px wide
+        # its D is flat (~1e-10: the filament turns in place), so the axis is not autoscaled to
+        # the round-off; the points past the fold then lie within pixels of each other, so one
+        # is selected through the model (the sweep page's test clicks with the pointer)
+        y_range = [driver.execute_script(_MODEL + f".y_range.{end}", "d_plot") for end in ("start", "end")]
+        assert np.allclose(y_range, np.mean(cols["D"]) + np.array([-1e-3, 1e-3]), atol=1e-9)
+        target = int(np.flatnonzero(cols["stability"] == "unstable")[-1])
         rel = gaits[target] - gaits[target, 0, 16]
-        x, y = xy[target]
-        _click(driver, x, y)
+        driver.execute_script(_MODEL + ".selected.indices = [arguments[1]]", "points", target)
         _wait(driver, _MODEL + ".selected.indices.length > 0", "points", timeout=5)
         assert driver.execute_script(_MODEL + ".selected.indices", "points") == [target]
         np.testing.assert_allclose(

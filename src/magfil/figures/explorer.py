@@ -36,6 +36,9 @@ from .style import MODE_POINT_COLORS
 
 FRAME_MS = 80  # animation step, ms per frame (24 frames: about 2 s per cycle)
 GAIT_HALF_WIDTH = 0.75  # half-width of the square gait view, in units of L
+# D varying by less than this (a filament turning in a rotating field: D ~ 1e-10) is drawn
+# over +-D_FLAT_SPAN about its mean instead of autoscaled
+D_FLAT, D_FLAT_SPAN = 1e-6, 1e-3
 PARAMETERS = tuple(f.name for f in fields(FilamentParams))
 _SHOWN = {  # hover label of each column
     "sp": "Sp",
@@ -353,6 +356,9 @@ def _page(table: dict, title: str):
         y_axis_label="displacement per cycle D (units of L)",
         tools="pan,wheel_zoom,box_zoom,reset,save",
     )
+    D = np.asarray(cols["D"], dtype=float)
+    if np.ptp(D) < D_FLAT:  # autoscaled, a D that does not vary would show its round-off
+        plot.y_range = Range1d(float(D.mean()) - D_FLAT_SPAN, float(D.mean()) + D_FLAT_SPAN)
     colour = {label: Category10_10[k % 10] for k, label in enumerate(table["curves"])}
     # a branch: solid where its gaits are stable, dashed where not; a sweep's curves: solid
     runs = table.get("lines") or [
