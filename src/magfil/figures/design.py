@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .branches import stability_runs
 from .style import MODE_POINT_COLORS, use_agg
 
 SPEED_UNIT = 1e-3  # m/s per plotted unit: speeds are drawn in mm/s
@@ -51,32 +52,16 @@ def plot_design(ds, summary: dict, path: str | Path, title: str | None = None, g
 
 
 def _draw_gaits(ax, gaits, length: float) -> None:
-    """The continued branches (speed against f: stable solid, unstable dashed) and the
-    windows of two stable gaits (shaded)."""
+    """The continued branches (speed against f: stable solid, unstable dashed, a segment
+    stable where both its ends are, as :func:`~magfil.figures.branches.stability_runs` has it)
+    and the windows of two stable gaits (shaded)."""
     for i, w in enumerate(gaits.coexistence):
         ax.axvspan(w.f_lo, w.f_hi, color="0.88", lw=0, zorder=0, label="two stable gaits" if i == 0 else None)
     drawn = {True: False, False: False}
     for _, branch in gaits.branches:
         f = np.exp(branch.parameter)
         U = branch.observable * length * f / SPEED_UNIT
-        stable = branch.stable
-        start = 0
-        for k in range(1, len(f) + 1):
-            if k == len(f) or stable[k] != stable[start]:
-                end = min(k + 1, len(f))  # the segment runs to the first point of the next
-                label = (
-                    None
-                    if drawn[bool(stable[start])]
-                    else ("stable gait" if stable[start] else "unstable gait")
-                )
-                drawn[bool(stable[start])] = True
-                ax.plot(
-                    f[start:end],
-                    U[start:end],
-                    color="C0",
-                    lw=1.0,
-                    ls="-" if stable[start] else "--",
-                    zorder=1,
-                    label=label,
-                )
-                start = k
+        for seg, stable in stability_runs(branch.stable):
+            label = None if drawn[stable] else ("stable gait" if stable else "unstable gait")
+            drawn[stable] = True
+            ax.plot(f[seg], U[seg], color="C0", lw=1.0, ls="-" if stable else "--", zorder=1, label=label)

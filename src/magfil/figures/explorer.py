@@ -32,6 +32,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..params import FilamentParams, SolverOptions
+from .branches import stability_runs
 from .style import MODE_POINT_COLORS
 
 FRAME_MS = 80  # animation step, ms per frame (24 frames: about 2 s per cycle)
@@ -221,8 +222,9 @@ def _branches_table(entries, x_label: str, x_of=lambda p: p) -> dict[str, Any]:
             row, gait = _branch_point(at(point.parameter), point, multiple)
             rows.append(row | {"x": x_of(point.parameter), "curve": label})
             gaits.append(gait)
-        x, y = [x_of(p.parameter) for p in points], [p.observable for p in points]
-        lines += _stability_runs(label, x, y, [p.stable for p in points])
+        x, y = np.array([x_of(p.parameter) for p in points]), np.array([p.observable for p in points])
+        runs = stability_runs([p.stable for p in points])
+        lines += [{"label": label, "x": x[seg], "y": y[seg], "stable": stable} for seg, stable in runs]
         for b in bifurcations:
             row = (
                 x_of(b.parameter),
@@ -275,22 +277,6 @@ def _branch_point(params: FilamentParams, point, multiple: int) -> tuple[dict, n
         "stability": "stable" if point.stable else "unstable",
     }
     return row, last_cycle_shapes(run)
-
-
-def _stability_runs(label, x, y, stable) -> list[dict]:
-    """The branch ``(x, y)`` as runs of segments, each ``{"label", "x", "y", "stable"}``: a
-    segment is stable where both its ends are (as :mod:`~magfil.figures.branches` draws it)."""
-    runs: list[dict] = []
-    for i in range(len(x) - 1):
-        seg_stable = bool(stable[i] and stable[i + 1])
-        if runs and runs[-1]["stable"] == seg_stable:
-            runs[-1]["x"].append(x[i + 1])
-            runs[-1]["y"].append(y[i + 1])
-        else:
-            runs.append({"label": label, "x": [x[i], x[i + 1]], "y": [y[i], y[i + 1]], "stable": seg_stable})
-    if len(x) == 1:
-        runs.append({"label": label, "x": list(x), "y": list(y), "stable": bool(stable[0])})
-    return runs
 
 
 def _fmt(value) -> str:

@@ -92,19 +92,18 @@ def find_slip_orbit(
     """
     from scipy.optimize import root
 
-    from ..model.filament import FilamentModel
-    from .gait import _filament_flow, filament_system
+    from .gait import filament_system
     from .shooting import PeriodMap
 
     start = time.perf_counter()
     field = circular_field(params)
     w = field.frequency
-    model = FilamentModel.from_params(params)
+    system = filament_system(params)
     n = params.n_links
 
     def flow(theta0, T):
         # three instants: scikit-sundae returns every step for a span of two
-        run = _filament_flow(model, geometry.pack((0.0, 0.0), theta0), np.array([0.0, T / 2, T]), options)
+        run = system.integrate(geometry.pack((0.0, 0.0), theta0), np.array([0.0, T / 2, T]), options)
         return geometry.unpack(run.y[-1])[1]
 
     theta0, T0 = _guess(params, field) if guess is None else (np.asarray(guess[0], float), float(guess[1]))
@@ -124,8 +123,7 @@ def find_slip_orbit(
             f"the slip orbit did not converge: residual {residual:.3g} > {tol:g} ({sol.message.strip()})"
         )
     # the exact derivative of the return map (the variational equation over T)
-    system = dataclasses.replace(filament_system(params), period=T, turn=None)
-    base, M = PeriodMap(system, options).monodromy(theta)
+    base, M = PeriodMap(dataclasses.replace(system, period=T, turn=None), options).monodromy(theta)
     mu = np.linalg.eigvals(M)
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     rate = float(np.mean(base - theta) / T)
