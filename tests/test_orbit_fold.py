@@ -232,3 +232,47 @@ def test_filament_fold_is_where_the_continuation_turns_and_a_multiplier_is_one()
     # (its twin located again, through another continuation object: 5e-5 apart in one run)
     assert speeds == pytest.approx([np.linalg.norm(s[:-1]) for s in slopes], rel=1e-3)
     assert chosen is (twin_again if speeds[1] < speeds[0] else fold)
+
+
+def test_a_step_through_the_symmetric_branch_onto_the_mirror_twin_is_the_pitchfork():
+    """An asymmetric branch that passes its pitchfork within one step and, in the same step,
+    the twin's own fold shows no fold at all (the parameter's tangent has the same sign at
+    both ends), only a multiplier back inside the unit circle. Three points of the N = 8,
+    M0 = 0.05 branch (tests/data/twin_step.json, from a run on another CPU that had gone on
+    as its twin back to Sp = 2.425) where that happened: the step 32 -> 33 is found to pass
+    through the symmetric branch (twin(u) - u turns round) and the pitchfork is located on
+    it at Sp = 2.420854, D = -0.1646 (found from the symmetric side: 2.42085); the step
+    31 -> 32, on one side, is not."""
+    import json
+    from pathlib import Path
+
+    from magfil import FilamentParams
+    from magfil.orbit.continuation import BranchPoint
+    from magfil.orbit.gait import gait_family
+
+    data = json.loads((Path(__file__).parent / "data" / "twin_step.json").read_text())
+    p31, p32, p33 = (
+        BranchPoint(
+            d["parameter"],
+            np.array(d["u"]),
+            np.array(d["tangent"]),
+            np.array(d["multipliers_real"]) + 1j * np.array(d["multipliers_imag"]),
+            d["observable"],
+            d["iterations"],
+            d["step"],
+            residual=d["residual"],
+            rtol=d["rtol"],
+        )
+        for d in data["points"]
+    )
+    options = SolverOptions(rtol=1e-13, atol=1e-13)
+    base = FilamentParams(sperm_number=2.425, m0_fraction=0.05, polarity="opposite", n_links=8)
+    cont = Continuation(gait_family(base, "sperm_number", options), options=options, method="dense")
+    assert cont.detect(p32, p33) == ["branch_point"]  # no fold: the tangent's p keeps its sign
+    met = cont._through_its_twin(p32, p33, 33)
+    assert met is not None and met.kind == "branch_point" and met.meets == "mirror-symmetric"
+    assert met.parameter == pytest.approx(2.420854, abs=2e-6) and met.observable == pytest.approx(
+        -0.1646, abs=2e-4
+    )
+    assert abs(met.multiplier - 1) < 1e-3
+    assert cont._through_its_twin(p31, p32, 32) is None

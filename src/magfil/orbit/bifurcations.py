@@ -10,6 +10,7 @@ secant's arclength (``locate``, Illinois). It uses the continuation's ``correct`
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -57,11 +58,18 @@ class BifurcationLocator:
         return float(nearest - target) if target > 0 else float(-(nearest - target))
 
     def locate(
-        self, kind: str, a: BranchPoint, b: BranchPoint, index: int, before: BranchPoint | None = None
+        self,
+        kind: str,
+        a: BranchPoint,
+        b: BranchPoint,
+        index: int,
+        before: BranchPoint | None = None,
+        test=None,
     ) -> Bifurcation:
         """The bifurcation of ``kind`` between ``a`` and ``b`` by Illinois on the arclength.
 
-        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``.
+        Points in between are corrected on the hyperplane ``tau_a . (X - X_a) = s``. ``test``
+        (a function of a point) replaces ``kind``'s test function, whose zero is located.
 
         A fold flagged by secant tangents (matrix-free continuation) is bracketed with the
         true tangents at ``a`` and ``b`` instead: a secant is the direction of the step
@@ -72,7 +80,9 @@ class BifurcationLocator:
 
         Xa, Xb = (np.concatenate([pt.u, [pt.parameter]]) for pt in (a, b))
         direction = a.tangent
-        f_lo, f_hi = self.test_function(kind, a), self.test_function(kind, b)
+        if test is None:
+            test = functools.partial(self.test_function, kind)
+        f_lo, f_hi = test(a), test(b)
         if kind == "fold" and self._secant(b):
             direction = self._true_tangent(a)
             f_lo, f_hi = float(direction[-1]), float(self._true_tangent(b)[-1])
@@ -95,7 +105,7 @@ class BifurcationLocator:
             tau = self.tangent(lin, direction)
             point = self._point(X, lin, tau, it, s)
             best, lin_best = point, lin
-            f = self.test_function(kind, point)
+            f = test(point)
             if np.sign(f) == np.sign(f_lo):
                 lo, f_lo = s, f
                 if side == -1:

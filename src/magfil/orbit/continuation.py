@@ -825,6 +825,8 @@ class Continuation(BifurcationLocator):
             before = points[-2] if len(points) >= 2 else None
             found = [self.locate(k, point, new, len(points), before) for k in kinds]
             met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(points[-3:], b)), None)
+            if met is None and "branch_point" in kinds:
+                met = self._through_its_twin(point, new, len(points))
             if met is not None:  # one event: a fold or branch point found with it is the same pitchfork
                 others = [b for b in found if b is not met and b.kind not in ("fold", "branch_point")]
                 found = [replace(met, kind="branch_point", meets="mirror-symmetric"), *others]
@@ -871,6 +873,37 @@ class Continuation(BifurcationLocator):
             return False
         # a symmetric branch's points are their own twins to the noise: none of this applies
         return before > TWIN_ASYMMETRIC and at <= TWIN_FRACTION * before
+
+    def _through_its_twin(self, a: BranchPoint, b: BranchPoint, index: int) -> Bifurcation | None:
+        """The pitchfork where the step from ``a`` to ``b`` of an asymmetric branch passed
+        through the symmetric branch onto its own mirror twin, or ``None`` where it did not.
+
+        Near a pitchfork the asymmetric orbits are ``u* +- c v`` with ``v`` antisymmetric,
+        so ``twin(u) - u ~ -+2 c v`` turns round across it: the step went through where the
+        signs of ``(twin(u) - u) . (twin(u_a) - u_a)`` differ, and the pitchfork is that
+        product's zero, located as any bifurcation. The fold of the parameter at the pitchfork
+        (``_meets_its_twin``) shows only if the step does not also pass the twin's own fold,
+        which along a branch that the parameter barely moves on is as near: N = 8,
+        M0 = 0.05, opposite polarity, from Sp = 2.425 down, one step went from
+        D = -0.164184, before the pitchfork (2.420854, D = -0.164599), to D = -0.131870, past
+        the twin's fold (2.420666), with the same sign of the parameter's tangent at both."""
+        mirror = self.family.mirror
+        if mirror is None or self.half_period or self.period_multiple != 1:
+            return None
+        try:
+            ref = mirror(a.parameter, a.u) - a.u
+            if float(np.max(np.abs(ref))) <= TWIN_ASYMMETRIC:
+                return None  # a symmetric branch
+            ref = ref / np.linalg.norm(ref)
+
+            def side(q: BranchPoint) -> float:
+                return float((mirror(q.parameter, q.u) - q.u) @ ref)
+
+            if side(b) >= 0:
+                return None
+            return replace(self.locate("branch_point", a, b, index, test=side), meets="mirror-symmetric")
+        except (ComputationError, ValueError):
+            return None
 
     def _end_reason(self, end: float) -> str:
         return f"reached the end of the range, {self.family.name} = {end:g}"
