@@ -354,3 +354,62 @@ def test_cli_orbit_slip_prints_the_slip_period_and_refuses_what_does_not_apply()
     ):
         bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=300)
         assert bad.returncode == 2 and words in bad.stderr and bad.stderr.count("\n") == 1, bad.stderr
+
+
+# The step-out fold of the synchronous gait at N = 4, Sp = 1, same polarity, M0 = 0, in Mn,
+# as the continuation locates it (test_the_step_out_fold_moves_as_sp_to_the_eighth pins it)
+STEP_OUT_FOLD_SP1 = 0.08331478810
+
+
+def test_step_out_is_where_the_slip_period_diverges_as_the_inverse_square_root():
+    """Step-out seen from beyond it (docs/bifurcations.md). The slipping gait of N = 4,
+    Sp = 1 followed at slip frequencies Omega = 2 pi / T from 0.6 down to 0.06 (Mn solved
+    for) reaches, extrapolated to Omega = 0, the Mn at which the continuation finds the
+    synchronous gait's fold: another formulation (a fixed point of the period map, on the
+    other side of step-out), which it matches to 1e-8 (measured 2.4e-9; the rigid rod's 1/12
+    is 1.9e-5 away). Near it the slip period diverges as (Mn_c - Mn)^(-1/2) (measured
+    exponent -0.4993 between the last two points): a saddle-node on the invariant circle."""
+    from magfil.orbit.slip import slip_branch
+
+    branch = slip_branch(rotating(1.0, 0.8 / 12, "same", 0.0, 1.0))
+    assert branch.slip_frequency[0] == pytest.approx(0.6, abs=1e-3) and branch.slip_frequency[-1] < 0.061
+    assert all(o.stable and o.residual <= 1e-8 for o in branch.orbits)
+    assert np.all(np.diff(branch.values) > 0)  # towards step-out, Mn grows
+    assert abs(branch.step_out - STEP_OUT_FOLD_SP1) <= 1e-8 and branch.step_out_error <= 1e-8
+    assert abs(branch.step_out - 1 / 12) > 1e-6
+    T = np.array([o.slip_period for o in branch.orbits])
+    exponents = np.diff(np.log(T)) / np.diff(np.log(STEP_OUT_FOLD_SP1 - branch.values))
+    assert exponents[-1] == pytest.approx(-0.5, abs=2e-3)
+    assert np.all(np.abs(np.diff(exponents)) < 0.05)  # it tends there monotonically ...
+    assert abs(exponents[0] + 0.5) > abs(exponents[-1] + 0.5)  # ... from further off
+    # T (Mn) of each point, the rate its lag grows by, and its turning rate agree
+    for o, W in zip(branch.orbits, branch.slip_frequency, strict=True):
+        assert o.slip_period == pytest.approx(2 * np.pi / W, rel=1e-12)
+        assert o.rotation_rate == pytest.approx(1 - W, abs=1e-7)
+
+
+def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_not_apply():
+    import json
+
+    base = [sys.executable, "-m", "magfil.cli", "orbit", "--sp", "0.5", "--links", "4", "--mn", str(0.8 / 12)]
+    out = subprocess.run(
+        [*base, "--field", "rotating", "--step-out", "--points", "6", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["parameter"] == "mason_number" and len(data["points"]) == 6
+    assert all(row["stable"] for row in data["points"])
+    # the fold of the synchronous gait at Sp = 0.5 is at 12 Mn = 1 - 8.71e-7 (tests above);
+    # from 6 points the extrapolation is within the error it states (measured 4.4e-8 and 4.1e-8)
+    assert 0 < data["step_out_error"] <= 1e-7
+    assert abs(data["step_out"] - (1 - 8.71e-7) / 12) <= 2 * data["step_out_error"]
+    for extra, words in (
+        (["--field", "rotating", "--points", "6"], "--points is for --step-out"),
+        (["--field", "rotating", "--step-out", "--points", "5"], "points must be"),
+        (["--step-out"], "need a circular rotating field"),
+    ):
+        bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=300)
+        assert bad.returncode == 2 and words in bad.stderr and bad.stderr.count("\n") == 1, bad.stderr

@@ -46,6 +46,21 @@ def register(subparsers) -> None:
         help="beyond step-out in a circular rotating field: the gait that slips behind the field, a "
         "periodic orbit in the field's frame (its slip period and turning rate; docs/bifurcations.md)",
     )
+    orbit.add_argument(
+        "--step-out",
+        nargs="?",
+        const="mn",
+        default=None,
+        choices=("mn", "sp", "m0"),
+        help="follow the slipping gait (--slip) to step-out in this parameter (default mn), at "
+        "slip frequencies falling towards 0, and print where the slip period diverges",
+    )
+    orbit.add_argument(
+        "--points",
+        type=int,
+        default=None,
+        help="with --step-out: slip orbits on the way, the first included (default 9)",
+    )
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
     orbit.set_defaults(handler=_cmd_orbit)
@@ -203,8 +218,10 @@ def _cmd_orbit(args) -> int:
     from ..validation import require_output_file, require_positive
 
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
-    if args.slip:
+    if args.slip or args.step_out is not None:  # --step-out follows the slipping gait
         return _slip(args, params)
+    if args.points is not None:
+        raise InputError("--points is for --step-out.")
     save = None if args.save is None else require_output_file("--save", args.save)
     guess = _load_guess(args, params)
     options = _options(args)
@@ -267,6 +284,10 @@ def _slip(args, params) -> int:
             raise InputError(f"{flag} is for gaits of the period map; it does not combine with --slip.")
     if args.period_multiple != 1:
         raise InputError("--period-multiple does not combine with --slip (the slip period is found).")
+    if args.step_out is not None:
+        return _step_out(args, params)
+    if args.points is not None:
+        raise InputError("--points is for --step-out.")
     orbit = find_slip_orbit(params, options=_options(args), tol=require_positive("--tol", args.tol))
     data = {
         "params": params.to_dict(),
@@ -291,6 +312,57 @@ def _slip(args, params) -> int:
         f"{_format_multipliers(orbit.multipliers[:6])}"
     )
     print(f"{'stable' if orbit.stable else 'unstable'}, {orbit.wall_seconds:.2f} s")
+    return 0
+
+
+def _step_out(args, params) -> int:
+    """``magfil orbit --slip --step-out``: the slipping gait followed to step-out
+    (:func:`~magfil.orbit.slip.slip_branch`)."""
+    from ..orbit.gait import SYMBOLS
+    from ..orbit.slip import STEP_OUT_FIT, STEP_OUT_POINTS, slip_branch
+    from ..validation import require_int, require_positive
+
+    name = RANGE_FLAGS[f"--{args.step_out}"]
+    symbol = SYMBOLS[name]
+    points = require_int(
+        "--points", STEP_OUT_POINTS if args.points is None else args.points, STEP_OUT_FIT, 64
+    )
+    branch = slip_branch(
+        params, name, points=points, options=_options(args), tol=require_positive("--tol", args.tol)
+    )
+    rows = [
+        {
+            "slip_frequency": float(w),
+            name: float(v),
+            "slip_period": o.slip_period,
+            "rotation_rate": o.rotation_rate,
+            "residual": o.residual,
+            "stable": o.stable,
+        }
+        for w, v, o in zip(branch.slip_frequency, branch.values, branch.orbits, strict=True)
+    ]
+    if args.json:
+        data = {
+            "params": params.to_dict(),
+            "parameter": name,
+            "points": rows,
+            "step_out": branch.step_out,
+            "step_out_error": branch.step_out_error,
+            "wall_seconds": branch.wall_seconds,
+        }
+        print(json.dumps(data))
+        return 0
+    print(f"slip orbits towards step-out in {symbol}, each at a slip frequency Omega = 2 pi / T:")
+    print(f"  {'Omega':>10}  {symbol:>12}  {'T':>10}  {'turning rate':>12}  stable")
+    for row in rows:
+        print(
+            f"  {row['slip_frequency']:10.6f}  {row[name]:12.9f}  {row['slip_period']:10.5f}  "
+            f"{row['rotation_rate']:12.8f}  {'yes' if row['stable'] else 'no'}"
+        )
+    print(
+        f"step-out (Omega -> 0, where the slip period diverges): {symbol} = {branch.step_out:.9g} "
+        f"(extrapolation error {branch.step_out_error:.1e}); {branch.wall_seconds:.1f} s"
+    )
     return 0
 
 

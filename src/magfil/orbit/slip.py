@@ -90,44 +90,186 @@ def find_slip_orbit(
     where the filament does not slip (it is synchronous: :func:`~magfil.orbit.find_orbit`)
     or the solve does not converge.
     """
-    from scipy.optimize import root
-
-    from .gait import filament_system
-    from .shooting import PeriodMap
-
     start = time.perf_counter()
     field = circular_field(params)
-    w = field.frequency
-    system = filament_system(params)
     n = params.n_links
+    theta0, T0 = _guess(params, field) if guess is None else (np.asarray(guess[0], float), float(guess[1]))
+    section = float(np.mean(theta0))
+    flows = {}
+
+    def equations(z, options):
+        theta, T = z[:n], z[n]
+        if not T > 0:
+            return np.full(n + 1, 1e3)
+        if options not in flows:
+            flows[options] = _field_frame_flow(params, options)
+        return _slip_residual(flows[options], theta, T, field.frequency, section)
+
+    z, residual, options = _solve(equations, np.append(theta0, T0), tol, options)
+    return _slip_orbit(params, z[:n], float(z[n]), residual, options, start)
+
+
+def _field_frame_flow(params: FilamentParams, options: SolverOptions):
+    """``(theta_0, T) -> theta(T)``: the links' angles after ``T`` from ``theta_0`` at ``t = 0``."""
+    from .gait import filament_system
+
+    system = filament_system(params)
 
     def flow(theta0, T):
         # three instants: scikit-sundae returns every step for a span of two
         run = system.integrate(geometry.pack((0.0, 0.0), theta0), np.array([0.0, T / 2, T]), options)
         return geometry.unpack(run.y[-1])[1]
 
-    theta0, T0 = _guess(params, field) if guess is None else (np.asarray(guess[0], float), float(guess[1]))
-    section = float(np.mean(theta0))
+    return flow
 
-    def equations(z):
-        theta, T = z[:n], z[n]
-        if not T > 0:
-            return np.full(n + 1, 1e3)
-        return np.append(flow(theta, T) - theta - (w * T - 2 * np.pi), np.mean(theta) - section)
 
-    sol = root(equations, np.append(theta0, T0), method="hybr", options={"xtol": 1e-13})
-    theta, T = sol.x[:n], float(sol.x[n])
-    residual = float(np.max(np.abs(equations(sol.x))))
-    if not residual <= tol:
-        raise ComputationError(
-            f"the slip orbit did not converge: residual {residual:.3g} > {tol:g} ({sol.message.strip()})"
-        )
-    # the exact derivative of the return map (the variational equation over T)
-    base, M = PeriodMap(dataclasses.replace(system, period=T, turn=None), options).monodromy(theta)
+def _slip_residual(flow, theta, T: float, w: float, section: float) -> np.ndarray:
+    """The ``N + 1`` equations of the slip orbit: one turn lost to the field in ``T``, on the section."""
+    return np.append(flow(theta, T) - theta - (w * T - 2 * np.pi), np.mean(theta) - section)
+
+
+def _solve(
+    equations, z0: np.ndarray, tol: float, options: SolverOptions
+) -> tuple[np.ndarray, float, SolverOptions]:
+    """The root of ``equations(z, options)`` near ``z0`` (MINPACK's hybrid method), its
+    residual and the options it was reached with. Where the residual stalls above ``tol``
+    (the integration's error over a long slip period: ~1e-8 over 40 field periods at
+    ``rtol = 1e-11``), the integration is tightened 100x (as far as ``rtol = 1e-13``) and the
+    root solved again from there; ComputationError if it still is above."""
+    from scipy.optimize import root
+
+    from .newton import tighter
+
+    while True:
+        sol = root(equations, z0, args=(options,), method="hybr", options={"xtol": 1e-13})
+        residual = float(np.max(np.abs(equations(sol.x, options))))
+        if residual <= tol:
+            return sol.x, residual, options
+        finer = tighter(options)
+        if finer is None:
+            raise ComputationError(
+                f"the slip orbit did not converge: residual {residual:.3g} > {tol:g} ({sol.message.strip()})"
+            )
+        z0, options = sol.x, finer
+
+
+def _slip_orbit(params, theta, T: float, residual: float, options, start: float) -> SlipOrbit:
+    """The :class:`SlipOrbit` of a solved ``(theta, T)``, with its multipliers: the exact
+    derivative of the field-frame return map (the variational equation over ``T``)."""
+    from .gait import filament_system
+    from .shooting import PeriodMap
+
+    system = dataclasses.replace(filament_system(params), period=T, turn=None)
+    base, M = PeriodMap(system, options).monodromy(theta)
     mu = np.linalg.eigvals(M)
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     rate = float(np.mean(base - theta) / T)
     return SlipOrbit(params, theta, T, rate, residual, mu, time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------ towards step-out
+STEP_OUT_POINTS = 9  # slip orbits of a branch towards step-out, the first included
+STEP_OUT_RATIO = 0.75  # each at this fraction of the previous one's slip frequency
+STEP_OUT_FIT = 6  # the points nearest step-out that its extrapolation fits
+STEP_OUT_DEGREE = 4  # the degree of that fit, a polynomial in Omega^2
+
+
+@dataclass(frozen=True)
+class SlipBranch:
+    """Slip orbits towards step-out, each at a slip frequency ``Omega = 2 pi / T`` given
+    and the ``parameter`` solved for: ``orbits[i]`` has ``Omega = slip_frequency[i]`` at
+    ``parameter = values[i]``. ``step_out`` is the parameter at ``Omega -> 0``, where the
+    slip period diverges (:func:`slip_branch`), and ``step_out_error`` the difference of
+    its extrapolation from one point fewer."""
+
+    parameter: str
+    slip_frequency: np.ndarray
+    values: np.ndarray
+    orbits: tuple[SlipOrbit, ...]
+    step_out: float
+    step_out_error: float
+    wall_seconds: float
+
+
+def slip_branch(
+    params: FilamentParams,
+    parameter: str = "mason_number",
+    points: int = STEP_OUT_POINTS,
+    ratio: float = STEP_OUT_RATIO,
+    options: SolverOptions = SLIP_OPTIONS,
+    tol: float = SLIP_TOL,
+) -> SlipBranch:
+    """The slipping gait of ``params`` followed to step-out, and the step-out itself.
+
+    Step-out is a saddle-node on the invariant circle (SNIC; Strogatz, *Nonlinear Dynamics
+    and Chaos*, §4.3 and §8.4): the slip orbit's period diverges as ``(p_c - p)^(-1/2)`` where
+    the synchronous gait and the one lagging by more than 90 degrees are born in a fold of
+    the period map (docs/bifurcations.md). Near it a branch in ``p`` needs ever smaller steps;
+    in the slip frequency ``Omega = 2 pi / T`` it does not: ``p(Omega)`` is smooth in
+    ``Omega^2`` with ``p(0) = p_c``, for the rigid rod ``12 m(Omega) = sqrt(w^2 - Omega^2)``
+    (Adler). So the branch fixes ``Omega`` and solves for ``(theta_0, p)``, the same ``N + 1``
+    equations as :func:`find_slip_orbit` with ``p`` in the place of ``T``, at ``points``
+    slip frequencies falling by ``ratio`` from that of ``params``'s slip orbit; each starts
+    from the last two or three, extrapolated in ``Omega^2``. ``p_c`` is a polynomial of degree
+    ``STEP_OUT_DEGREE`` in ``Omega^2`` through the ``STEP_OUT_FIT`` points nearest step-out,
+    evaluated at 0.
+
+    ``parameter`` is one of ``"mason_number"``, ``"sperm_number"``, ``"m0_fraction"``. Each
+    point costs ``~N + 5`` integrations over its slip period, which grows as ``1 / Omega``:
+    at N = 10, 9 points to ``Omega = 0.1 Omega_start`` take ~20 s.
+    """
+    from ..validation import require_choice, require_int, require_positive
+    from .gait import CONTINUABLE
+
+    start = time.perf_counter()
+    require_choice("parameter", parameter, CONTINUABLE)
+    points = require_int("points", points, STEP_OUT_FIT, 64)
+    if not 0.0 < ratio < 1.0:
+        raise InputError(f"ratio must lie in (0, 1), got {ratio!r}.")
+    tol = require_positive("tol", tol)
+    first = find_slip_orbit(params, options=options, tol=tol)
+    w = circular_field(params).frequency
+    n = params.n_links
+    section = float(np.mean(first.theta))
+    omega = (2 * np.pi / first.slip_period) * ratio ** np.arange(points)
+    orbits, values = [first], [float(getattr(params, parameter))]
+    for W in omega[1:]:
+        T, begun = 2 * np.pi / W, time.perf_counter()
+
+        def equations(z, options, T=T):
+            try:
+                at = params.replace(**{parameter: float(z[n])})
+            except InputError:
+                return np.full(n + 1, 1e3)
+            return _slip_residual(_field_frame_flow(at, options), z[:n], T, w, section)
+
+        known = [np.append(o.theta, v) for o, v in zip(orbits, values, strict=True)]
+        guess = _extrapolated(omega[: len(orbits)] ** 2, known, W**2)
+        z, residual, reached = _solve(equations, guess, tol, options)
+        values.append(float(z[n]))
+        at = params.replace(**{parameter: values[-1]})
+        orbits.append(_slip_orbit(at, z[:n], T, residual, reached, begun))
+    values = np.array(values)
+    p_c = step_out_extrapolation(omega, values)
+    error = abs(step_out_extrapolation(omega[:-1], values[:-1]) - p_c)
+    return SlipBranch(parameter, omega, values, tuple(orbits), p_c, error, time.perf_counter() - start)
+
+
+def _extrapolated(x, rows, at: float) -> np.ndarray:
+    """The polynomial through the last (up to) three ``(x, row)`` at ``at``."""
+    x, rows = np.asarray(x[-3:]), np.asarray(rows[-3:])
+    if len(x) == 1:
+        return rows[0]
+    return np.array([np.polyval(np.polyfit(x, col, len(x) - 1), at) for col in rows.T])
+
+
+def step_out_extrapolation(omega, values) -> float:
+    """The parameter at ``Omega = 0`` from ``(Omega, p)`` of a slip branch: the polynomial
+    of degree ``STEP_OUT_DEGREE`` in ``Omega^2`` fitted to the ``STEP_OUT_FIT`` points of
+    least ``Omega`` (interpolating, where there are fewer)."""
+    order = np.argsort(omega)[:STEP_OUT_FIT]
+    x, y = np.asarray(omega)[order] ** 2, np.asarray(values)[order]
+    return float(np.polyval(np.polyfit(x, y, min(STEP_OUT_DEGREE, len(x) - 1)), 0.0))
 
 
 def _guess(params: FilamentParams, field) -> tuple[np.ndarray, float]:
