@@ -348,6 +348,7 @@ def _step_out(args, params) -> int:
             "points": rows,
             "step_out": branch.step_out,
             "step_out_error": branch.step_out_error,
+            "stopped": branch.stopped,
             "wall_seconds": branch.wall_seconds,
         }
         print(json.dumps(data))
@@ -359,6 +360,8 @@ def _step_out(args, params) -> int:
             f"  {row['slip_frequency']:10.6f}  {row[name]:12.9f}  {row['slip_period']:10.5f}  "
             f"{row['rotation_rate']:12.8f}  {'yes' if row['stable'] else 'no'}"
         )
+    if branch.stopped is not None:
+        print(f"stopped after {len(rows)} of {points} points, {branch.stopped}")
     print(
         f"step-out (Omega -> 0, where the slip period diverges): {symbol} = {branch.step_out:.9g} "
         f"(extrapolation error {branch.step_out_error:.1e}); {branch.wall_seconds:.1f} s"

@@ -189,6 +189,7 @@ class SlipBranch:
     step_out: float
     step_out_error: float
     wall_seconds: float
+    stopped: str | None = None  # why the branch ended before the points asked for
 
 
 def slip_branch(
@@ -210,7 +211,10 @@ def slip_branch(
     (Adler). So the branch fixes ``Omega`` and solves for ``(theta_0, p)``, the same ``N + 1``
     equations as :func:`find_slip_orbit` with ``p`` in the place of ``T``, at ``points``
     slip frequencies falling by ``ratio`` from that of ``params``'s slip orbit; each starts
-    from the last two or three, extrapolated in ``Omega^2``. ``p_c`` is a polynomial of degree
+    from the last two or three, extrapolated in ``Omega^2``. A point that does not converge
+    ends the branch there (``stopped`` says why) if ``STEP_OUT_FIT`` points are in hand, else
+    raises ComputationError: the integration's error grows as ``T^2`` (over 40 field periods
+    at N = 10 the residual stalls at 2.5e-8 even at ``rtol = 1e-13``). ``p_c`` is a polynomial of degree
     ``STEP_OUT_DEGREE`` in ``Omega^2`` through the ``STEP_OUT_FIT`` points nearest step-out,
     evaluated at 0.
 
@@ -232,7 +236,7 @@ def slip_branch(
     n = params.n_links
     section = float(np.mean(first.theta))
     omega = (2 * np.pi / first.slip_period) * ratio ** np.arange(points)
-    orbits, values = [first], [float(getattr(params, parameter))]
+    orbits, values, stopped = [first], [float(getattr(params, parameter))], None
     for W in omega[1:]:
         T, begun = 2 * np.pi / W, time.perf_counter()
 
@@ -245,14 +249,21 @@ def slip_branch(
 
         known = [np.append(o.theta, v) for o, v in zip(orbits, values, strict=True)]
         guess = _extrapolated(omega[: len(orbits)] ** 2, known, W**2)
-        z, residual, reached = _solve(equations, guess, tol, options)
+        try:
+            z, residual, reached = _solve(equations, guess, tol, options)
+        except ComputationError as exc:
+            if len(orbits) < STEP_OUT_FIT:
+                raise
+            stopped = f"at Omega = {W:.4g} (T = {T:.4g}): {exc}"
+            break
         values.append(float(z[n]))
         at = params.replace(**{parameter: values[-1]})
         orbits.append(_slip_orbit(at, z[:n], T, residual, reached, begun))
-    values = np.array(values)
+    values, omega = np.array(values), omega[: len(values)]
     p_c = step_out_extrapolation(omega, values)
     error = abs(step_out_extrapolation(omega[:-1], values[:-1]) - p_c)
-    return SlipBranch(parameter, omega, values, tuple(orbits), p_c, error, time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    return SlipBranch(parameter, omega, values, tuple(orbits), p_c, error, wall, stopped)
 
 
 def _extrapolated(x, rows, at: float) -> np.ndarray:
