@@ -272,6 +272,8 @@ def test_the_step_out_fold_moves_as_sp_to_the_eighth():
         (fold,) = (b for b in branch.bifurcations if b.kind == "fold")
         shifts.append(12 * net * fold.parameter - 1)
     assert shifts[0] == pytest.approx(-8.71e-7, rel=0.02) and shifts[1] == pytest.approx(-2.226e-4, rel=0.02)
+    # the fold the slip branch's step-out is checked against (fast test below), to its digits
+    assert (1 + shifts[1]) / 12 == pytest.approx(STEP_OUT_FOLD_SP1, abs=1e-10)
     assert shifts[1] / shifts[0] == pytest.approx(256, rel=0.02)
     # docs/bifurcations.md: at N = 10, Sp = 2, synchronous down to a Mason number 5 % lower
     assert shifts[2] == pytest.approx(-5.221e-2, rel=0.01)
