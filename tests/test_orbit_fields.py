@@ -415,3 +415,26 @@ def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_n
     ):
         bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=300)
         assert bad.returncode == 2 and words in bad.stderr and bad.stderr.count("\n") == 1, bad.stderr
+
+
+@pytest.mark.slow
+def test_step_out_in_the_sperm_number_is_where_the_slip_period_diverges_too():
+    """At a fixed 12 m = 0.9 (N = 4, same polarity) the rod slips, and a filament keeps up
+    from a sperm number on (it bends and meets less drag). The slipping gait followed from
+    Sp = 1 in its slip frequency reaches Sp_c = 2.22655 (its stated error 1.2e-5), the fold
+    at which the continuation finds the synchronous gait from Sp = 4 down (2.226539); Sp
+    grows steeply at first (to 2.02 by Omega = 0.75 Omega_0), so a predictor falls short and
+    points halfway are taken first (measured: two of them)."""
+    from magfil.orbit.slip import slip_branch
+
+    branch = slip_branch(rotating(1.0, 0.075, "same", 0.0, 1.0), parameter="sperm_number")
+    assert branch.stopped is None and all(o.stable for o in branch.orbits)
+    assert len(branch.orbits) > 9  # the 9 slip frequencies asked for, and points halfway to some
+    assert np.all(np.diff(branch.slip_frequency) < 0) and np.all(np.diff(branch.values) > 0)
+    base = rotating(4.0, 0.075, "same", 0.0, 1.0)
+    cont = Continuation(gait_family(base, "sperm_number", TIGHT), options=TIGHT, step=0.05, max_step=0.2)
+    found = cont.run(cont.start(find_orbit(base).theta, 4.0, -1), (4.0, 1.0), max_points=80)
+    (fold,) = found.bifurcations
+    assert fold.kind == "fold" and fold.parameter == pytest.approx(2.226539, abs=2e-6)
+    assert 0 < branch.step_out_error <= 3e-5
+    assert abs(branch.step_out - fold.parameter) <= 2 * branch.step_out_error

@@ -172,6 +172,9 @@ STEP_OUT_POINTS = 9  # slip orbits of a branch towards step-out, the first inclu
 STEP_OUT_RATIO = 0.75  # each at this fraction of the previous one's slip frequency
 STEP_OUT_FIT = 6  # the points nearest step-out that its extrapolation fits
 STEP_OUT_DEGREE = 4  # the degree of that fit, a polynomial in Omega^2
+# A point that does not converge from its predictor is tried again after one halfway to it,
+# down to steps of ratio^HALVINGS of a whole one
+HALVINGS = 4
 
 
 @dataclass(frozen=True)
@@ -235,9 +238,15 @@ def slip_branch(
     w = circular_field(params).frequency
     n = params.n_links
     section = float(np.mean(first.theta))
-    omega = (2 * np.pi / first.slip_period) * ratio ** np.arange(points)
-    orbits, values, stopped = [first], [float(getattr(params, parameter))], None
-    for W in omega[1:]:
+    targets = list((2 * np.pi / first.slip_period) * ratio ** np.arange(1, points))
+    omega, orbits, values, stopped = (
+        [2 * np.pi / first.slip_period],
+        [first],
+        [float(getattr(params, parameter))],
+        None,
+    )
+    while targets:
+        W = targets[0]
         T, begun = 2 * np.pi / W, time.perf_counter()
 
         def equations(z, options, T=T):
@@ -248,18 +257,23 @@ def slip_branch(
             return _slip_residual(_field_frame_flow(at, options), z[:n], T, w, section)
 
         known = [np.append(o.theta, v) for o, v in zip(orbits, values, strict=True)]
-        guess = _extrapolated(omega[: len(orbits)] ** 2, known, W**2)
+        guess = _extrapolated(np.array(omega) ** 2, known, W**2)
         try:
             z, residual, reached = _solve(equations, guess, tol, options)
         except ComputationError as exc:
+            if omega[-1] - W > ratio**HALVINGS * (1 - ratio) * omega[-1]:
+                targets.insert(0, 0.5 * (omega[-1] + W))  # halfway first, from a nearer predictor
+                continue
             if len(orbits) < STEP_OUT_FIT:
                 raise
             stopped = f"at Omega = {W:.4g} (T = {T:.4g}): {exc}"
             break
+        targets.pop(0)
+        omega.append(W)
         values.append(float(z[n]))
         at = params.replace(**{parameter: values[-1]})
         orbits.append(_slip_orbit(at, z[:n], T, residual, reached, begun))
-    values, omega = np.array(values), omega[: len(values)]
+    values, omega = np.array(values), np.array(omega)
     p_c = step_out_extrapolation(omega, values)
     error = abs(step_out_extrapolation(omega[:-1], values[:-1]) - p_c)
     wall = time.perf_counter() - start
