@@ -215,11 +215,12 @@ def slip_branch(
     equations as :func:`find_slip_orbit` with ``p`` in the place of ``T``, at ``points``
     slip frequencies falling by ``ratio`` from that of ``params``'s slip orbit; each starts
     from the last two or three, extrapolated in ``Omega^2``. A point that does not converge
-    ends the branch there (``stopped`` says why) if ``STEP_OUT_FIT`` points are in hand, else
-    raises ComputationError: the integration's error grows as ``T^2`` (over 40 field periods
-    at N = 10 the residual stalls at 2.5e-8 even at ``rtol = 1e-13``). ``p_c`` is a polynomial of degree
-    ``STEP_OUT_DEGREE`` in ``Omega^2`` through the ``STEP_OUT_FIT`` points nearest step-out,
-    evaluated at 0.
+    is tried again after one halfway to it (down to ``HALVINGS`` halvings; in ``Sp`` the first
+    step can double ``Sp``), and then ends the branch there (``stopped`` says why) if
+    ``STEP_OUT_FIT`` points are in hand, else raises ComputationError: the integration's error
+    grows as ``T^2`` (over 40 field periods at N = 10 the residual stalls at 2.5e-8 even at
+    ``rtol = 1e-13``). ``p_c`` is a polynomial of degree ``STEP_OUT_DEGREE`` in ``Omega^2``
+    through the ``STEP_OUT_FIT`` points nearest step-out, evaluated at 0.
 
     ``parameter`` is one of ``"mason_number"``, ``"sperm_number"``, ``"m0_fraction"``. Each
     point costs ``~N + 5`` integrations over its slip period, which grows as ``1 / Omega``:
