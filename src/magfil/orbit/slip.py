@@ -128,6 +128,13 @@ def _slip_residual(flow, theta, T: float, w: float, section: float) -> np.ndarra
     return np.append(flow(theta, T) - theta - (w * T - 2 * np.pi), np.mean(theta) - section)
 
 
+STALL_FACTOR = 1e3  # a residual this near the tolerance at the tightest integration is its noise
+
+
+class _Stalled(ComputationError):
+    """The solve stalled at the integration's noise, within ``STALL_FACTOR`` of its tolerance."""
+
+
 def _solve(
     equations, z0: np.ndarray, tol: float, options: SolverOptions
 ) -> tuple[np.ndarray, float, SolverOptions]:
@@ -147,7 +154,8 @@ def _solve(
             return sol.x, residual, options
         finer = tighter(options)
         if finer is None:
-            raise ComputationError(
+            error = _Stalled if residual <= STALL_FACTOR * tol else ComputationError
+            raise error(
                 f"the slip orbit did not converge: residual {residual:.3g} > {tol:g} ({sol.message.strip()})"
             )
         z0, options = sol.x, finer
@@ -173,7 +181,7 @@ STEP_OUT_RATIO = 0.75  # each at this fraction of the previous one's slip freque
 STEP_OUT_FIT = 6  # the points nearest step-out that its extrapolation fits
 STEP_OUT_DEGREE = 4  # the degree of that fit, a polynomial in Omega^2
 # A point that does not converge from its predictor is tried again after one halfway to it,
-# down to steps of ratio^HALVINGS of a whole one
+# down to steps of 2^-HALVINGS of a whole one; not where it stalled at the integration's noise
 HALVINGS = 4
 
 
@@ -262,7 +270,7 @@ def slip_branch(
         try:
             z, residual, reached = _solve(equations, guess, tol, options)
         except ComputationError as exc:
-            if omega[-1] - W > ratio**HALVINGS * (1 - ratio) * omega[-1]:
+            if not isinstance(exc, _Stalled) and omega[-1] - W > 0.5**HALVINGS * (1 - ratio) * omega[-1]:
                 targets.insert(0, 0.5 * (omega[-1] + W))  # halfway first, from a nearer predictor
                 continue
             if len(orbits) < STEP_OUT_FIT:
