@@ -361,7 +361,7 @@ def _step_out(args, params) -> int:
             f"{row['rotation_rate']:12.8f}  {'yes' if row['stable'] else 'no'}"
         )
     if branch.stopped is not None:
-        print(f"stopped after {len(rows)} of {points} points, {branch.stopped}")
+        print(f"stopped early, {branch.stopped}")
     print(
         f"step-out (Omega -> 0, where the slip period diverges): {symbol} = {branch.step_out:.9g} "
         f"(extrapolation error {branch.step_out_error:.1e}); {branch.wall_seconds:.1f} s"
