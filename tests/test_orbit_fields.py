@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from magfil import FilamentParams, SolverOptions, simulate
-from magfil.errors import InputError
+from magfil.errors import ComputationError, InputError
 from magfil.model import geometry
 from magfil.orbit import find_orbit
 from magfil.orbit.continuation import Continuation
@@ -438,3 +438,38 @@ def test_step_out_in_the_sperm_number_is_where_the_slip_period_diverges_too():
     assert fold.kind == "fold" and fold.parameter == pytest.approx(2.226539, abs=2e-6)
     assert 0 < branch.step_out_error <= 3e-5
     assert abs(branch.step_out - fold.parameter) <= 2 * branch.step_out_error
+
+
+def test_a_slip_branch_halves_a_step_that_fell_short_and_keeps_its_points_where_it_stalls(monkeypatch):
+    """The control of slip_branch, with its solves failing on purpose (N = 4, Sp = 0.5): a
+    point that fails from its predictor (a ComputationError) is taken again after one halfway
+    to it; one that stalls at the integration's noise ends the branch, which keeps its points
+    and extrapolates from them once it has STEP_OUT_FIT; fewer, and the error is raised."""
+    import magfil.orbit.slip as slip
+
+    real, calls = slip._solve, {"n": 0}
+
+    def failing(fail_at, stall_at):
+        def solve(equations, z0, tol, options):
+            calls["n"] += 1
+            if calls["n"] == fail_at:
+                raise ComputationError("the predictor fell short")
+            if calls["n"] >= stall_at:
+                raise slip._Stalled("stalled at the noise")
+            return real(equations, z0, tol, options)
+
+        return solve
+
+    p = rotating(0.5, 0.8 / 12, "same", 0.0, 1.0)
+    # find_slip_orbit's own solve is call 1; the branch's first target is call 2
+    monkeypatch.setattr(slip, "_solve", failing(fail_at=3, stall_at=9))
+    branch = slip.slip_branch(p, points=9)
+    W = branch.slip_frequency
+    assert len(branch.orbits) == 7 and branch.stopped is not None and "stalled at the noise" in branch.stopped
+    assert W[2] == pytest.approx(0.5 * (W[1] + 0.75**2 * W[0]), rel=1e-12)  # halfway to the failed one
+    assert W[3] == pytest.approx(0.75**2 * W[0], rel=1e-12)  # then the failed one itself
+    assert np.isfinite(branch.step_out) and abs(12 * branch.step_out - 1) < 1e-3
+    calls["n"] = 0
+    monkeypatch.setattr(slip, "_solve", failing(fail_at=0, stall_at=5))
+    with pytest.raises(ComputationError, match="stalled at the noise"):
+        slip.slip_branch(p, points=9)
