@@ -390,12 +390,13 @@ def test_step_out_is_where_the_slip_period_diverges_as_the_inverse_square_root()
         assert o.rotation_rate == pytest.approx(1 - W, abs=1e-7)
 
 
-def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_not_apply():
+def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_not_apply(tmp_path):
     import json
 
     base = [sys.executable, "-m", "magfil.cli", "orbit", "--sp", "0.5", "--links", "4", "--mn", str(0.8 / 12)]
+    figure = tmp_path / "new" / "step_out.png"
     out = subprocess.run(
-        [*base, "--field", "rotating", "--step-out", "--points", "6", "--json"],
+        [*base, "--field", "rotating", "--step-out", "--points", "6", "--json", "--figure", str(figure)],
         capture_output=True,
         text=True,
         timeout=300,
@@ -403,6 +404,7 @@ def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_n
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["parameter"] == "mason_number" and len(data["points"]) == 6
+    assert figure.stat().st_size > 10_000  # the step-out curve, its folder made
     assert all(row["stable"] for row in data["points"])
     # the fold of the synchronous gait at Sp = 0.5 is at 12 Mn = 1 - 8.71e-7 (tests above);
     # from 6 points the extrapolation is within the error it states (measured 4.4e-8 and 4.1e-8)
@@ -411,6 +413,8 @@ def test_cli_orbit_step_out_follows_the_slip_to_step_out_and_refuses_what_does_n
     for extra, words in (
         (["--field", "rotating", "--points", "6"], "--points is for --step-out"),
         (["--field", "rotating", "--step-out", "--points", "5"], "points must be"),
+        (["--field", "rotating", "--figure", "x.png"], "--figure is for --step-out"),
+        (["--field", "rotating", "--step-out", "--figure", "x.gif"], "must end in one of"),
         (["--step-out"], "need a circular rotating field"),
     ):
         bad = subprocess.run([*base, *extra], capture_output=True, text=True, timeout=300)

@@ -25,6 +25,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from magfil import FilamentParams, SolverOptions  # noqa: E402
+from magfil.figures.step_out import write_step_out_figure  # noqa: E402
 from magfil.orbit import find_orbit  # noqa: E402
 from magfil.orbit.continuation import Continuation  # noqa: E402
 from magfil.orbit.gait import gait_family  # noqa: E402
@@ -56,7 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--figure", default=None, help="write the figure here (PNG)")
     args = ap.parse_args()
-    curves = {}
+    branches = []
     print(
         f"N = {N_LINKS}, same polarity, M0 = 0 (m = Mn), slip orbits from 12 m = {START}, {POINTS} points\n"
     )
@@ -70,8 +71,7 @@ def main() -> None:
         at_fold = fold(sp)
         T = np.array([o.slip_period for o in branch.orbits])
         exponent = np.diff(np.log(T)) / np.diff(np.log(at_fold - branch.values))
-        rates = np.array([o.rotation_rate for o in branch.orbits])
-        curves[sp] = (12 * branch.values, rates, 12 * at_fold)
+        branches.append((f"Sp = {sp:g}", branch))
         print(
             f"| {sp:g} | {12 * branch.step_out:.8f} ({12 * branch.step_out_error:.1e}) | {12 * at_fold:.8f} | "
             f"{12 * (branch.step_out - at_fold):+.1e} | 1 | {exponent[-1]:.4f} | {time.perf_counter() - begun:.0f} |"
@@ -79,41 +79,9 @@ def main() -> None:
         if branch.stopped:
             print(f"\n(Sp = {sp:g}: stopped {branch.stopped})\n")
     if args.figure:
-        draw(curves, args.figure)
+        title = f"Step-out of an N = {N_LINKS} filament in a rotating field (same polarity, M0 = 0)"
+        write_step_out_figure(branches, args.figure, title)
         print(f"\nwrote {args.figure}")
-
-
-def draw(curves, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
-    x = np.linspace(0.0, 1.0, 400)
-    ax.plot(
-        np.append(x, [1.0, 1.4]),
-        np.append(1 - np.sqrt(1 - x**2), [1.0, 1.0]),
-        "k-",
-        lw=1.2,
-        label="rigid rod (Adler)",
-    )
-    colors = dict(zip(curves, ("C0", "C1", "C2"), strict=False))
-    for sp, (twelve_m, rate, twelve_mc) in curves.items():
-        ax.plot(twelve_m, rate, "o-", color=colors[sp], ms=3.5, lw=1, label=f"Sp = {sp:g}: slipping gait")
-        ax.axvline(twelve_mc, color=colors[sp], ls=":", lw=1)
-    # synchronous (rate 1) from each step-out on: the stiffest last, so each shows from its own
-    for sp, (_, _, twelve_mc) in sorted(curves.items(), reverse=True):
-        ax.plot([twelve_mc, 1.4], [1.0, 1.0], "-", color=colors[sp], lw=3)
-    ax.set_xlabel("12 m  (net magnetic moment / rotational drag, at the field's rate)")
-    ax.set_ylabel("mean turning rate / field's rate")
-    ax.set_xlim(0.25, 1.4)
-    ax.set_ylim(0.0, 1.05)
-    ax.set_title(
-        f"Step-out of an N = {N_LINKS} filament in a rotating field (thick: synchronous)", fontsize=10
-    )
-    ax.legend(loc="lower right", fontsize=8)
-    fig.savefig(path, dpi=130)
 
 
 if __name__ == "__main__":

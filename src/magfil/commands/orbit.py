@@ -61,6 +61,12 @@ def register(subparsers) -> None:
         default=None,
         help="with --step-out: slip orbits on the way, the first included (default 9)",
     )
+    orbit.add_argument(
+        "--figure",
+        default=None,
+        help="with --step-out: draw the turning rate against the parameter, either side of step-out "
+        "(.png, .pdf or .svg)",
+    )
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
     orbit.set_defaults(handler=_cmd_orbit)
@@ -220,8 +226,9 @@ def _cmd_orbit(args) -> int:
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
     if args.slip or args.step_out is not None:  # --step-out follows the slipping gait
         return _slip(args, params)
-    if args.points is not None:
-        raise InputError("--points is for --step-out.")
+    for flag, given in (("--points", args.points), ("--figure", args.figure)):
+        if given is not None:
+            raise InputError(f"{flag} is for --step-out.")
     save = None if args.save is None else require_output_file("--save", args.save)
     guess = _load_guess(args, params)
     options = _options(args)
@@ -286,8 +293,9 @@ def _slip(args, params) -> int:
         raise InputError("--period-multiple does not combine with --slip (the slip period is found).")
     if args.step_out is not None:
         return _step_out(args, params)
-    if args.points is not None:
-        raise InputError("--points is for --step-out.")
+    for flag, given in (("--points", args.points), ("--figure", args.figure)):
+        if given is not None:
+            raise InputError(f"{flag} is for --step-out.")
     orbit = find_slip_orbit(params, options=_options(args), tol=require_positive("--tol", args.tol))
     data = {
         "params": params.to_dict(),
@@ -327,6 +335,7 @@ def _step_out(args, params) -> int:
     points = require_int(
         "--points", STEP_OUT_POINTS if args.points is None else args.points, STEP_OUT_FIT, 64
     )
+    figure = None if args.figure is None else _figure_file(args.figure)
     branch = slip_branch(
         params, name, points=points, options=_options(args), tol=require_positive("--tol", args.tol)
     )
@@ -341,6 +350,10 @@ def _step_out(args, params) -> int:
         }
         for w, v, o in zip(branch.slip_frequency, branch.values, branch.orbits, strict=True)
     ]
+    if figure is not None:
+        from ..figures.step_out import write_step_out_figure
+
+        write_step_out_figure([(f"N = {params.n_links}, Sp = {params.sperm_number:g}", branch)], figure)
     if args.json:
         data = {
             "params": params.to_dict(),
@@ -366,6 +379,8 @@ def _step_out(args, params) -> int:
         f"step-out (Omega -> 0, where the slip period diverges): {symbol} = {branch.step_out:.9g} "
         f"(extrapolation error {branch.step_out_error:.1e}); {branch.wall_seconds:.1f} s"
     )
+    if figure is not None:
+        print(f"wrote {figure}")
     return 0
 
 
@@ -679,20 +694,28 @@ SWEEP_PERIODS = 25  # periods of each of its runs: the seed's protocol for D
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def _figure_path(args):
-    """``--figure`` as a Path (None if not given), its sweep options checked first."""
+def _figure_file(value):
+    """``--figure`` as a Path with one of ``FIGURE_SUFFIXES``, its folder made (else InputError)."""
     from pathlib import Path
 
-    from ..validation import require_int, require_output_file
+    from ..validation import require_output_file
+
+    path = Path(value)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(
+            f"--figure {value} must end in one of {', '.join(FIGURE_SUFFIXES)}, got {path.suffix or 'none'}."
+        )
+    return require_output_file("--figure", path)
+
+
+def _figure_path(args):
+    """``--figure`` as a Path (None if not given), its sweep options checked first."""
+
+    from ..validation import require_int
 
     if args.figure is None:
         return None
-    path = Path(args.figure)
-    if path.suffix.lower() not in FIGURE_SUFFIXES:
-        raise InputError(
-            f"--figure {args.figure} must end in one of {', '.join(FIGURE_SUFFIXES)}, got {path.suffix or 'none'}."
-        )
-    require_output_file("--figure", path)
+    path = _figure_file(args.figure)
     require_int("--sweep-points", args.sweep_points, 0)
     require_int("--sweep-periods", args.sweep_periods, 2)
     return path
