@@ -463,4 +463,8 @@ def test_the_m0_03_branch_climbs_without_a_turn(row_start, rtol, tol):
     i = int(np.flatnonzero(D >= 0)[0])
     zero = p[i - 1] + (p[i] - p[i - 1]) * (-D[i - 1]) / (D[i] - D[i - 1])
     assert abs(zero - published) <= 5e-6, (zero, published)
-    assert bool(other.tightened) == (rtol > 1e-13)  # the default run tightens on its own
+    # The default run tightens on its own where its corrector stalls at the period map's noise
+    # (it did on the machines before 2026-12-21, not on an AMD EPYC): either way no point is
+    # accepted above the tolerance at the rtol it was corrected at without having tightened.
+    assert not (rtol <= 1e-13 and other.tightened)  # nothing is tighter than 1e-13
+    assert other.tightened or all(pt.residual <= tol for pt in points)
