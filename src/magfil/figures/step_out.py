@@ -38,10 +38,13 @@ def draw_step_out(ax, branches) -> None:
     rising = branches[0][1].values[-1] > branches[0][1].values[0]
     lo = float(ends.min()) - (0.05 if rising else 0.25) * span
     hi = float(ends.max()) + (0.25 if rising else 0.05) * span
-    for k, (_, branch) in enumerate(branches):  # synchronous beyond step-out: rate 1
-        beyond = hi if branch.values[-1] > branch.values[0] else lo
-        synchronous = "synchronous gait (rate 1)" if k == 0 else None
-        ax.plot([branch.step_out, beyond], [1.0, 1.0], "-", color=f"C{k}", lw=3, alpha=0.7, label=synchronous)
+    # synchronous beyond step-out, at rate 1: the longest line first, so each shows from its own start
+    order = sorted(range(len(branches)), key=lambda k: branches[k][1].step_out, reverse=not rising)
+    for k in order:
+        branch = branches[k][1]
+        beyond = hi if rising else lo
+        synchronous = "synchronous gait (rate 1)" if k == order[0] else None
+        ax.plot([branch.step_out, beyond], [1.0, 1.0], "-", color=f"C{k}", lw=3, label=synchronous)
     parameter = branches[0][1].parameter
     if parameter == "mason_number":
         net = net_moment_fraction(branches[0][1].orbits[0].params)
