@@ -823,10 +823,18 @@ class Continuation(BifurcationLocator):
             if "branch_point" in kinds and self._secant(new) and self._fold_behind_the_secant(point, new):
                 kinds.remove("branch_point")
             before = points[-2] if len(points) >= 2 else None
+            # a branch point flagged where the step went through the symmetric branch is that
+            # pitchfork, located on the twin test instead (detect flags no fold beside it)
+            met = self._through_its_twin(point, new, len(points)) if "branch_point" in kinds else None
+            if met is not None:
+                kinds.remove("branch_point")
             found = [self.locate(k, point, new, len(points), before) for k in kinds]
-            met = next((b for b in found if b.kind == "fold" and self._meets_its_twin(points[-3:], b)), None)
-            if met is None and "branch_point" in kinds:
-                met = self._through_its_twin(point, new, len(points))
+            if met is None:
+                met = next(
+                    (b for b in found if b.kind == "fold" and self._meets_its_twin(points[-3:], b)), None
+                )
+            else:
+                found.append(met)
             if met is not None:  # one event: a fold or branch point found with it is the same pitchfork
                 others = [b for b in found if b is not met and b.kind not in ("fold", "branch_point")]
                 found = [replace(met, kind="branch_point", meets="mirror-symmetric"), *others]

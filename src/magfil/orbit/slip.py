@@ -248,12 +248,7 @@ def slip_branch(
     n = params.n_links
     section = float(np.mean(first.theta))
     targets = list((2 * np.pi / first.slip_period) * ratio ** np.arange(1, points))
-    omega, orbits, values, stopped = (
-        [2 * np.pi / first.slip_period],
-        [first],
-        [float(getattr(params, parameter))],
-        None,
-    )
+    orbits, stopped = [first], None
     while targets:
         W = targets[0]
         T, begun = 2 * np.pi / W, time.perf_counter()
@@ -265,8 +260,9 @@ def slip_branch(
                 return np.full(n + 1, 1e3)
             return _slip_residual(_field_frame_flow(at, options), z[:n], T, w, section)
 
+        omega, values = _slip_frequencies(orbits), _values(orbits, parameter)
         known = [np.append(o.theta, v) for o, v in zip(orbits, values, strict=True)]
-        guess = _extrapolated(np.array(omega) ** 2, known, W**2)
+        guess = _extrapolated(omega**2, known, W**2)
         try:
             z, residual, reached = _solve(equations, guess, tol, options)
         except ComputationError as exc:
@@ -278,15 +274,23 @@ def slip_branch(
             stopped = f"at Omega = {W:.4g} (T = {T:.4g}): {exc}"
             break
         targets.pop(0)
-        omega.append(W)
-        values.append(float(z[n]))
-        at = params.replace(**{parameter: values[-1]})
+        at = params.replace(**{parameter: float(z[n])})
         orbits.append(_slip_orbit(at, z[:n], T, residual, reached, begun))
-    values, omega = np.array(values), np.array(omega)
+    omega, values = _slip_frequencies(orbits), _values(orbits, parameter)
     p_c = step_out_extrapolation(omega, values)
     error = abs(step_out_extrapolation(omega[:-1], values[:-1]) - p_c)
     wall = time.perf_counter() - start
     return SlipBranch(parameter, omega, values, tuple(orbits), p_c, error, wall, stopped)
+
+
+def _slip_frequencies(orbits) -> np.ndarray:
+    """``Omega = 2 pi / T`` of each orbit."""
+    return np.array([2 * np.pi / o.slip_period for o in orbits])
+
+
+def _values(orbits, parameter: str) -> np.ndarray:
+    """The ``parameter`` of each orbit's filament."""
+    return np.array([float(getattr(o.params, parameter)) for o in orbits])
 
 
 def _extrapolated(x, rows, at: float) -> np.ndarray:
