@@ -421,3 +421,98 @@ def steadier_twin(continuation_at: Callable, q0: float, fold, towards: float):
     twin = mirror_twin(continuation_at(q0), fold)
     speeds = [float(np.linalg.norm(slope_in_q(continuation_at, q0, f, towards)[:-1])) for f in (fold, twin)]
     return (twin if speeds[1] < speeds[0] else fold), twin, speeds[0], speeds[1]
+
+
+# The asymmetric samples' spacing along the critical vector (unit norm), at every N: their
+# four pairs reach s = 0.005. N = 40, M0 = 0.12 (c2 = -1.702e-3): at 0.0025 the c6 term shows
+# (c2 off by 4.8e-5, stated 5.3e-5); at 0.000625 and 0.00125 c2 agrees to 1.6e-6.
+CRITICALITY_SPACING = 0.00125
+# Their correctors to 1e-12 at rtol = 1e-13: at s = 0.00125, c2 s^2 is 2.7e-9 of Sp; at the
+# orbits' rtol = 1e-11 the samples' Sp scatter by 3e-10 (c2 off by 1e-4 at N = 40).
+CRITICALITY_OPTIONS = SolverOptions(rtol=1e-13, atol=1e-13)
+CRITICALITY_TOL = 1e-12
+CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
+
+
+def pitchfork_criticality(gait: SymmetricGait, p_name: str = "sperm_number", spacing: float | None = None):
+    """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork at the symmetric ``gait``.
+
+    ``gait`` is the symmetric gait at the pitchfork (e.g. a point of :func:`trace_zero` on
+    :func:`symmetric_test` ``"pitchfork"``), ``p_name`` the parameter it was located in. The
+    symmetric branch's tangent and stable side come from the symmetric gaits
+    ``CRITICALITY_FD`` either side (``G``'s multiplier through -1), the critical vector from
+    Arnoldi on ``P`` (its Ritz vector nearest +1), and the asymmetric samples from the
+    Newton-Picard continuation in ``p`` (:func:`sp_continuation`), corrected to
+    ``CRITICALITY_TOL`` at ``CRITICALITY_OPTIONS``; ``spacing`` defaults to
+    ``CRITICALITY_SPACING``.
+    """
+    from .continuation import Continuation
+    from .criticality import pitchfork_criticality as criticality
+    from .gait import gait_family
+    from .shooting import arnoldi_multipliers
+
+    params = gait.params
+    p = float(getattr(params, p_name))
+    if spacing is None:
+        spacing = CRITICALITY_SPACING
+    sides = [
+        symmetric_gait(params.replace(**{p_name: p + d}), guess=gait.theta)
+        for d in (CRITICALITY_FD, -CRITICALITY_FD)
+    ]
+    tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
+    stable_side = 1 if sides[0].flip > sides[1].flip else -1
+    pmap = PeriodMap(filament_system(params), ORBIT_OPTIONS)
+    u = gait.theta
+    Pu = pmap(u)
+    mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
+    k = int(np.argmin(np.abs(mu - 1.0)))
+    opts = dict(options=CRITICALITY_OPTIONS, tol=CRITICALITY_TOL)
+    if p_name == "sperm_number":
+        cont = sp_continuation(params, **opts)
+    else:
+        cont = Continuation(gait_family(params, p_name, options=CRITICALITY_OPTIONS), method="krylov", **opts)
+    return criticality(cont.correct, u, p, np.real(vec[:, k]), tangent, stable_side, spacing)
+
+
+def degenerate_pitchfork_in(
+    base: FilamentParams,
+    q_values,
+    p_window: tuple[float, float],
+    q_name: str = "m0_fraction",
+    tol: float | None = None,
+    on_point: Callable | None = None,
+):
+    """The degenerate pitchfork of ``base``'s symmetric gait in ``(Sp, q)``: the zero of the
+    pitchfork's ``c2`` (:func:`~magfil.orbit.criticality.degenerate_pitchfork`).
+
+    At each ``q`` the pitchfork is located in Sp (``mu + 1`` of ``G``, Illinois, to
+    ``TRACE_TOL``), the first one by a scan of ``p_window``, each next one from the secant
+    through the two nearest in ``q`` already found; then :func:`pitchfork_criticality`.
+    ``on_point(q, criticality)`` is called after each. Returns the
+    :class:`~magfil.orbit.criticality.DegeneratePitchfork`.
+    """
+    from .criticality import ROOT_TOL, degenerate_pitchfork
+
+    evaluate = symmetric_test("pitchfork", base, q_name=q_name)
+    found: list[tuple[float, float, SymmetricGait]] = []  # (q, Sp*, gait)
+
+    def criticality_at(q: float):
+        if not found:
+            a, fa, sa, b, fb, sb, _ = _scan(evaluate, q, p_window, 0.01)
+        else:
+            near = sorted(found, key=lambda f: abs(f[0] - q))[:2]
+            guess = near[0][2]
+            a = near[0][1]
+            if len(near) == 2 and near[1][0] != near[0][0]:
+                a += (near[0][1] - near[1][1]) / (near[0][0] - near[1][0]) * (q - near[0][0])
+            b = a + 1e-3 * max(1.0, abs(a))
+            fa, sa = evaluate(a, q, guess)
+            fb, sb = evaluate(b, q, sa)
+        sp, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
+        found.append((q, sp, gait))
+        crit = pitchfork_criticality(gait)
+        if on_point:
+            on_point(q, crit)
+        return crit
+
+    return degenerate_pitchfork(criticality_at, q_values, tol=ROOT_TOL if tol is None else tol)

@@ -1,0 +1,124 @@
+"""A pitchfork's normal-form coefficient and the degenerate pitchfork (magfil.orbit.criticality).
+
+Truth: the normal form ``x' = mu x + lambda x^3 - x^5`` (driven as a ``2 pi``-periodic
+system, as in tests/test_orbit_fold.py), whose asymmetric equilibria lie on
+``mu = -lambda x^2 + x^4``: ``c2 = -lambda``, ``c4 = 1`` exactly, the pitchfork at
+``mu = 0``, stable below it; subcritical for ``lambda > 0``, and the degenerate pitchfork at
+``lambda = 0``. Then the filament (N = 10), where the symmetry acts nonlinearly (half a
+period on, mirrored), checked against its Floquet multipliers and its fold.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from magfil import FilamentParams
+from magfil.errors import ComputationError
+from magfil.orbit.criticality import degenerate_pitchfork, pitchfork_criticality
+from test_orbit_fold import normal_form, orbit_y
+
+PITCHFORK = np.array([0.0, orbit_y(0.0)])  # (x, y(0)) on the symmetric orbit x = 0
+CRITICAL = np.array([1.0, 0.0])  # M = diag(1, e^{-2 pi}) there
+SYMMETRIC_TANGENT = np.array([0.0, 0.0, 1.0])  # x = 0 for every mu
+
+
+def criticality(lam: float, spacing: float = 0.05, **kw):
+    return pitchfork_criticality(
+        normal_form(lam).correct, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, spacing, **kw
+    )
+
+
+@pytest.mark.parametrize("lam", [0.4, -0.3])
+def test_the_normal_forms_coefficients_and_kind(lam):
+    crit = criticality(lam)
+    assert crit.coefficient == pytest.approx(-lam, abs=1e-7)
+    assert crit.quartic == pytest.approx(1.0, abs=1e-5)
+    assert abs(crit.parameter) <= 1e-9  # the pitchfork, from the pair alone
+    assert crit.error <= 1e-6
+    assert crit.kind == ("subcritical" if lam > 0 else "supercritical")
+    # the samples lie where asked, both sides, on the pair mu = -lam x^2 + x^4
+    assert np.allclose(np.abs(crit.amplitudes), np.tile(0.05 * np.arange(1, 5), 2), atol=1e-12)
+    s = crit.amplitudes
+    assert np.allclose(crit.parameters, -lam * s**2 + s**4, atol=1e-9)
+    assert crit.corrector_solves == 8
+
+
+def test_a_leaning_critical_vector_rescales_c2_but_keeps_its_sign():
+    """``c2`` is the coefficient in ``s``, the coordinate along the critical direction: one
+    leaning on ``y`` (1, 0.3) measures ``s = x / sqrt(1.09) + O(x^2)``, so ``c2 = -1.09 lambda``
+    to O(s^2), and only its sign (the kind) and its zero are invariants."""
+    for lam in (0.4, -0.3):
+        lean = pitchfork_criticality(
+            normal_form(lam).correct, PITCHFORK, 0.0, np.array([1.0, 0.3]), SYMMETRIC_TANGENT, -1, 0.05
+        )
+        assert lean.coefficient == pytest.approx(-1.09 * lam, rel=1e-2)
+        assert lean.kind == criticality(lam).kind
+
+
+def test_the_degenerate_pitchfork_is_the_zero_of_c2():
+    calls = []
+
+    def at(lam):
+        calls.append(lam)
+        return criticality(lam)
+
+    found = degenerate_pitchfork(at, [0.3, 0.2, -0.1])
+    assert abs(found.q) <= 1e-7
+    assert abs(found.parameter) <= 1e-9
+    assert found.bracket[0] <= found.q <= found.bracket[1]
+    assert found.error <= 1e-5
+    assert len(calls) <= 6  # c2 is linear in lambda: regula falsi lands on the first secant
+
+
+def test_no_sign_change_is_one_clear_error():
+    with pytest.raises(ComputationError, match="keeps its sign"):
+        degenerate_pitchfork(lambda lam: criticality(lam), [0.3, 0.2])
+
+
+def test_a_sample_that_does_not_converge_names_the_spacing():
+    def never(X, row, offset):
+        return None
+
+    with pytest.raises(ComputationError, match="smaller spacing than 0.05"):
+        pitchfork_criticality(never, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05)
+
+
+# ---- the filament, N = 10, opposite polarity (docs/bifurcations.md, *The degenerate pitchfork*)
+
+
+def _pitchfork(m0: float):
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+
+    base = FilamentParams(n_links=10, m0_fraction=m0, polarity="opposite", sperm_number=2.0)
+    return trace_zero(symmetric_test("pitchfork", base), [m0], (2.1, 2.2), scan_step=0.01).states[0]
+
+
+@pytest.mark.parametrize("m0, kind", [(0.0725, "subcritical"), (0.075, "supercritical")])
+def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, kind):
+    """The kind from c2 against the Floquet multipliers of the asymmetric orbits themselves:
+    a subcritical pair is unstable (its multiplier nearest 1 above 1), a supercritical one
+    stable. The multipliers from the dense variational monodromy (exact to ~1e-9; the
+    multiplier is 1 + O(c2 s^2), ~1e-7 here)."""
+    from magfil.orbit import find_orbit
+    from magfil.orbit.modemap import CRITICALITY_OPTIONS
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+
+    gait = _pitchfork(m0)
+    crit = filament_criticality(gait)
+    assert crit.kind == kind
+    assert crit.error <= 0.05 * abs(crit.coefficient)
+    # p* from the pair against the pitchfork's test function (located to 1e-5)
+    assert abs(crit.parameter - gait.params.sperm_number) <= 1e-5
+    # the symmetry's nonlinear action: the odd part is O(s^3) (the smallest pair's, ~1e-10,
+    # is left out: it is within 1e-11 of the samples' noise)
+    cubic = (crit.odd / crit.amplitudes[:4] ** 3)[1:]
+    assert np.ptp(cubic) <= 0.1 * np.max(np.abs(cubic)), cubic
+    # the largest sample's orbit, solved afresh at its Sp: not mirror-symmetric, and its
+    # multiplier nearest 1 on the side of 1 that the kind says
+    k = int(np.argmax(crit.amplitudes))
+    params = gait.params.replace(sperm_number=float(crit.parameters[k]))
+    orbit = find_orbit(params, guess=crit.states[k][:-1], method="dense", options=CRITICALITY_OPTIONS)
+    assert np.max(np.abs(orbit.theta - crit.states[k][:-1])) <= 1e-6
+    mu = orbit.multipliers[np.argmin(np.abs(orbit.multipliers - 1.0))].real
+    assert (mu > 1.0) == (kind == "subcritical"), mu
