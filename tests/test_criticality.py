@@ -122,3 +122,64 @@ def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, kind):
     assert np.max(np.abs(orbit.theta - crit.states[k][:-1])) <= 1e-6
     mu = orbit.multipliers[np.argmin(np.abs(orbit.multipliers - 1.0))].real
     assert (mu > 1.0) == (kind == "subcritical"), mu
+
+
+# ---- the page's numbers (docs/bifurcations.md, *The degenerate pitchfork, located directly*)
+
+
+def _output():
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "scripts" / "output" / "degenerate_pitchfork.json"
+    return json.loads(path.read_text())
+
+
+def test_the_pages_degenerate_pitchforks_are_the_scripts_output():
+    """Both tables of the page against docs/scripts/degenerate_pitchfork.py's output file, the
+    folds it says lie past M0* (above their pitchfork's Sp) against the fold traces' files,
+    and the 1/N extrapolation the text quotes."""
+    import re
+
+    from test_pinned_bifurcations import PAGE, doc_table
+
+    out = {r["links"]: r for r in _output()["rows"]}
+    located = doc_table("| N | M0* (zero of c2)")
+    against = {int(r[0]): r for r in doc_table("| N | last fold: M0 (A)")}
+    assert [int(r[0]) for r in located] == sorted(out) == sorted(against) == [10, 20, 40, 100]
+    for r in located:
+        row = out[int(r[0])]
+        assert float(r[1]) == round(row["degenerate_m0"], 6)
+        assert float(r[2]) == pytest.approx(row["error"], rel=0.05)
+        assert float(r[3]) == round(row["sp"], 6)
+        assert float(against[int(r[0])][5]) == float(r[1])
+        assert float(against[int(r[0])][6]) == round(row["fold_trace"]["end_below"], 5)
+        # the first bracket's c2, as printed
+        for cell in r[4].split(", "):
+            m0, c2 = (float(x) for x in cell.split(": "))
+            (e,) = [e for e in row["evaluations"] if e["m0"] == m0]
+            assert c2 == pytest.approx(e["c2"], rel=0.01), (m0, c2, e["c2"])
+        # the fold trace's last folds past M0*: c2 > 0 there is what makes them the pitchfork
+        past = row["fold_trace"]["past"]
+        assert past and all(q > row["degenerate_m0"] and above > 0 for q, above in past)
+        assert float(against[int(r[0])][1].split()[0]) == row["fold_trace"]["last_fold"] == past[-1][0]
+    text = PAGE.read_text(encoding="utf-8")
+    for ex in _output()["extrapolations"]:
+        a, b = ex["links"]
+        assert f"{ex['m0_inf']:.4f}" in text and f"{ex['c']:.3f}" in text, ex
+        assert ex["m0_inf"] == pytest.approx(0.137, abs=1e-3)
+    assert re.search(r"M0\* = 0\.1304 at N = 100, 0\.1054 at\s+N = 20", text)
+
+
+@pytest.mark.slow
+def test_the_degenerate_pitchfork_at_n10_is_where_the_page_puts_it():
+    """The zero of c2 at N = 10 recomputed from the script's bracket (~1 minute), to the page's
+    6 decimals plus the stated error."""
+    from magfil.orbit.modemap import degenerate_pitchfork_in
+    from test_pinned_bifurcations import doc_table
+
+    (row,) = [r for r in doc_table("| N | M0* (zero of c2)") if r[0] == "10"]
+    base = FilamentParams(n_links=10, m0_fraction=0.07, polarity="opposite", sperm_number=2.0)
+    found = degenerate_pitchfork_in(base, [0.07, 0.0725, 0.075], (2.10, 2.20))
+    assert abs(found.q - float(row[1])) <= 5e-7 + float(row[2]), (found.q, row[1])
+    assert abs(found.parameter - float(row[3])) <= 1e-5

@@ -123,6 +123,7 @@ def test_cli_orbit_takes_the_field_and_heads_of_magfil_run(tmp_path):
     assert again.returncode == 2 and "--period-multiple" in again.stderr
 
 
+@pytest.mark.slow  # 40-50 s; the SBT model's own tests (tests/test_sbt.py) stay in the default run
 def test_a_slender_body_gait_is_shot_matrix_free_and_moves_as_time_stepping_does():
     """Slender-body hydrodynamics: "auto" takes Krylov at every N (its exact Jacobian is a
     difference of N + 2 mobility solves, which a dense monodromy needs at every right-hand

@@ -211,17 +211,18 @@ def test_fold_of_the_asymmetric_branch_at_n100(m0):
 @pytest.mark.slow
 def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     """docs/bifurcations.md: the N = 100 fold curve from M0 = 0.12 through the closing rows
-    of its table (the last two at the run's halvings), each fold's Sp to 1e-6 of the page's,
-    the last fold still asymmetric (A >= 0.005, the run's cut), and A^2 ~ (M0* - M0) through
-    the last two folds zero within 1e-4 of the page's M0* (its *against N* table)."""
+    of its table below the degenerate pitchfork (the zero of the pitchfork's c2; the rows
+    past it are the pitchfork itself), each fold's Sp to 1e-6 of the page's, the last fold
+    still asymmetric (A >= 0.005, the run's cut), and A^2 ~ (M0* - M0) through the last two
+    folds zero where the page's table says (1e-4) and within 1e-3 of the zero of c2."""
     from magfil.orbit.fold import degenerate_end, trace_fold
     from magfil.orbit.modemap import sp_continuation
 
-    published = next(end for n, _, end in _degenerate_rows() if n == 100)
+    located = _located_rows()[100]
     closes = re.search(r"The wedge closes at M0\* = ([0-9.]+) at N = 100", PAGE.read_text(encoding="utf-8"))
-    assert abs(float(closes.group(1)) - published) <= 1e-4  # the text says what the table does
+    assert abs(float(closes.group(1)) - located["m0"]) <= 5e-5  # the text says what the table does
     folds = _folds(100)
-    closing = [m0 for m0 in folds if m0 not in SUBCRITICAL_N100]
+    closing = [m0 for m0 in folds if m0 not in SUBCRITICAL_N100 and m0 < located["m0"]]
     assert closing and min(closing) > max(SUBCRITICAL_N100)
     start_m0 = max(SUBCRITICAL_N100)
     params = opposite(100, start_m0, folds[start_m0][1])
@@ -237,7 +238,24 @@ def test_folds_at_n100_where_the_wedge_closes_by_the_fold_curve():
     ]
     assert A[0] > A[1] >= 0.005, A
     end = degenerate_end(curve.q[-2:], A, count=2)[0]
-    assert abs(end - published) <= 1e-4, (end, published)
+    assert abs(end - located["end_below"]) <= 1e-4, (end, located["end_below"])
+    assert abs(end - located["m0"]) <= 1e-3, (end, located["m0"])
+
+
+def _located_rows():
+    """``{N: {"m0": zero of c2, "end_below": A^2 through the last two folds below it}}`` of
+    the page's table of the degenerate pitchfork located directly."""
+    rows = doc_table("| N | M0* (zero of c2)")
+    return {
+        int(r[0]): {"m0": float(r[1]), "error": float(r[2]), "sp": float(r[3])} | _end_below(int(r[0]))
+        for r in rows
+    }
+
+
+def _end_below(n: int) -> dict:
+    rows = doc_table("| N | last fold: M0 (A)")
+    (row,) = [r for r in rows if int(r[0]) == n]
+    return {"end_below": float(row[6].split()[0])}
 
 
 def _degenerate_rows():
@@ -251,21 +269,24 @@ def _degenerate_rows():
 @pytest.mark.parametrize(("n", "last", "published"), [r for r in _degenerate_rows() if r[0] != 100])
 def test_the_degenerate_pitchfork_against_n(n, last, published):
     """The page's table (N = 100: the test above), by the committed run's own path
-    (``output/fold_curve_end_n{N}.json``): the pitchfork at M0 = 0.05, the switch to its
-    asymmetric branch and its fold, then the fold traced through the run's accepted M0
-    (halvings included) with its cut on A (>= 0.005; near the end the fold and the
-    pitchfork lie 1e-7 apart in Sp, and a trace from elsewhere lands on the pitchfork at
-    N = 10). Each fold's Sp within 1e-6 of the run's, the last at the page's M0, and the
-    end extrapolated by A^2 through the last two folds within 1e-4 of the page's."""
+    (``output/fold_curve_end_n{N}.json``) up to the degenerate pitchfork (the zero of c2):
+    the pitchfork at M0 = 0.05, the switch to its asymmetric branch and its fold, then the
+    fold traced through the run's accepted M0 below that zero (halvings included; this
+    machine may halve at others) with its cut on A (>= 0.005). Each fold's Sp within 1e-6
+    of the run's at every M0 both have, A^2 through the last two folds zero where the page
+    says (1e-4) and within 1e-3 of the zero of c2. The run's own end (``published``, through
+    a last "fold" past that zero, which is the pitchfork) is what its file holds."""
     import json
 
     from magfil.orbit.fold import degenerate_end, trace_fold
     from magfil.orbit.modemap import sp_continuation, symmetric_test, trace_zero
 
     run = json.loads((PAGE.parent / "scripts" / "output" / f"fold_curve_end_n{n}.json").read_text())
+    located = _located_rows()[n]
     committed = [(r["m0"], r["fold"]) for r in run["rows"]]
-    assert committed[0][0] == 0.05 and committed[-1][0] == last
+    assert committed[0][0] == 0.05 and committed[-1][0] == last > located["m0"]
     assert abs(run["degenerate_m0_last2"] - published) <= 5e-6  # the page prints the run's value
+    below = [(q, sp) for q, sp in committed if q < located["m0"]]
     pf = trace_zero(symmetric_test("pitchfork", opposite(n, 0.05, 2.0)), [0.05], (2.25, 2.5), scan_step=0.01)
     params = opposite(n, 0.05, pf.p[0])
     start, _ = fold_off_pitchfork(params, pf.states[0], 0.05)  # the script's switch amplitude
@@ -275,20 +296,22 @@ def test_the_degenerate_pitchfork_against_n(n, last, published):
 
     curve = trace_fold(
         lambda q: sp_continuation(opposite(n, q, 2.0)),  # as the script's base(n, q)
-        [q for q, _ in committed],
+        [q for q, _ in below],
         start,
         accept=fold_not_pitchfork,
     )
-    assert curve.q == [q for q, _ in committed], curve.stop_reason
-    for (q, sp), fold in zip(committed, curve.folds, strict=True):
-        assert abs(fold.parameter - sp) <= FOLD_LOCATED, (q, fold.parameter, sp)
+    assert curve.q[-1] == below[-1][0] and {q for q, _ in below} <= set(curve.q), curve.stop_reason
+    mine = dict(zip(curve.q, curve.folds, strict=True))
+    for q, sp in below:
+        assert abs(mine[q].parameter - sp) <= FOLD_LOCATED, (q, mine[q].parameter, sp)
     A = [
         _asymmetry(opposite(n, q, f.parameter), f.u)
         for q, f in zip(curve.q[-2:], curve.folds[-2:], strict=True)
     ]
     assert A[0] > A[1] >= 0.005, A
     end = degenerate_end(curve.q[-2:], A, count=2)[0]
-    assert abs(end - published) <= 1e-4, (end, published)
+    assert abs(end - located["end_below"]) <= 1e-4, (end, located["end_below"])
+    assert abs(end - located["m0"]) <= 1e-3, (end, located["m0"])
 
 
 def _asymmetry(params: FilamentParams, u) -> float:
@@ -373,6 +396,7 @@ def test_the_bench_rows_are_found():
     assert len(_bench_rows()) == 4
 
 
+@pytest.mark.slow  # 25-30 s; the N = 20 folds stay in the default run
 def test_n100_fold_by_the_continuation_itself_and_no_branch_point_beside_it():
     """A second route to the N = 100, M0 = 0.1 fold: pseudo-arclength continuation off the
     pitchfork with secant tangents, the fold located by Illinois on the tangent's Sp

@@ -12,7 +12,7 @@ folds), read from its output files, and ``M0*(N) = M0*_inf - c / N`` through eac
 
 Run: ``python docs/scripts/degenerate_pitchfork.py [--links 10,20,40,100]`` (about 6 minutes
 on one core, most of it at N = 100). Writes ``docs/scripts/output/degenerate_pitchfork.json``
-and ``.md`` and the figure ``docs/degenerate_pitchfork.png``.
+and ``.md`` and the figure ``docs/degenerate_pitchfork.png`` (``--replot``: only the tables and figure, from the JSON).
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from magfil import FilamentParams  # noqa: E402
+from magfil.orbit.fold import degenerate_end  # noqa: E402
 from magfil.orbit.modemap import degenerate_pitchfork_in  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -44,22 +45,41 @@ START = {
 }
 
 
-def trace_end(n: int):
-    """``(last fold's M0, M0* by A^2 through the last two folds)`` of fold_curve.py's run."""
+def trace_against(n: int, q_star: float) -> dict:
+    """What docs/scripts/fold_curve.py's run at ``n`` says beside ``q_star``: its last fold,
+    its own end (``A^2`` through its last two folds), the folds past ``q_star`` (M0, fold Sp
+    minus its pitchfork's), and ``A^2`` through its last two folds below ``q_star``."""
     name = f"fold_curve_end_n{n}.json" if n != 100 else "fold_curve_n100.json"
     path = HERE / "output" / name
     if not path.exists():
-        return None, None
+        return {}
     run = json.loads(path.read_text())
-    return run["rows"][-1]["m0"], run.get("degenerate_m0_last2")
+    rows = run["rows"]
+    below = [r for r in rows if r["m0"] < q_star]
+    end_below = degenerate_end([r["m0"] for r in below[-2:]], [r["asymmetry"] for r in below[-2:]], count=2)[
+        0
+    ]
+    return {
+        "last_fold": rows[-1]["m0"],
+        "end": run.get("degenerate_m0_last2"),
+        "past": [[r["m0"], r["fold"] - r["pitchfork"]] for r in rows if r["m0"] >= q_star],
+        "end_below": end_below,
+        "last_two_below": [r["m0"] for r in below[-2:]],
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--links", default="10,20,40,100")
     ap.add_argument("--figure", type=Path, default=HERE.parent / "degenerate_pitchfork.png")
+    ap.add_argument(
+        "--replot", action="store_true", help="only rewrite the tables and figure from the output JSON"
+    )
     args = ap.parse_args()
-    rows, lines = [], []
+    if args.replot:
+        report(json.loads((HERE / "output" / "degenerate_pitchfork.json").read_text())["rows"], args)
+        return
+    rows = []
     for n in (int(x) for x in args.links.split(",")):
         q_values, window = START[n]
         base = FilamentParams(n_links=n, m0_fraction=q_values[0], polarity="opposite", sperm_number=2.0)
@@ -84,7 +104,6 @@ def main() -> None:
             )
 
         found = degenerate_pitchfork_in(base, q_values, window, on_point=show)
-        last_fold, trace = trace_end(n)
         rows.append(
             {
                 "links": n,
@@ -93,26 +112,44 @@ def main() -> None:
                 "sp": found.parameter,
                 "evaluations": evaluated,
                 "seconds": time.perf_counter() - t0,
-                "fold_trace_last_fold": last_fold,
-                "fold_trace_end": trace,
             }
         )
         print(f"N = {n}: M0* = {found.q:.6f} +- {found.error:.1e}, Sp* = {found.parameter:.6f}", flush=True)
 
-    lines.append(
-        "| N | M0* (zero of c2) | its error | Sp there | c2 evaluations | s | fold trace: last fold | its A^2 end |"
-    )
-    lines.append("|---|---|---|---|---|---|---|---|")
+    report(rows, args)
+
+
+def report(rows, args) -> None:
+    """The tables (printed, and written with the rows to the output files) and the figure."""
+    lines = [
+        "| N | M0* (zero of c2) | its error | Sp there | c2 evaluations | s | fold trace: last fold "
+        "| its A^2 end | its folds past M0* (M0: fold Sp - pitchfork Sp) | A^2 through its last two folds below M0* |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        last = "" if r["fold_trace_last_fold"] is None else f"{r['fold_trace_last_fold']:g}"
-        end = "" if r["fold_trace_end"] is None else f"{r['fold_trace_end']:.5f}"
+        r["fold_trace"] = t = trace_against(r["links"], r["degenerate_m0"])
+        past = ", ".join(f"{q:g}: {d:+.1e}" for q, d in t.get("past", []))
+        below = f"{t['end_below']:.5f} ({', '.join(f'{q:g}' for q in t['last_two_below'])})" if t else ""
         lines.append(
             f"| {r['links']} | {r['degenerate_m0']:.6f} | {r['error']:.1e} | {r['sp']:.6f} | "
-            f"{len(r['evaluations'])} | {r['seconds']:.0f} | {last} | {end} |"
+            f"{len(r['evaluations'])} | {r['seconds']:.0f} | {t.get('last_fold', '')} | "
+            f"{t['end']:.5f} | {past} | {below} |"
+            if t
+            else f"| {r['links']} | {r['degenerate_m0']:.6f} | {r['error']:.1e} | {r['sp']:.6f} | "
+            f"{len(r['evaluations'])} | {r['seconds']:.0f} | | | | |"
         )
-    lines.append("")
-    lines.append("| N pair | c | M0*_inf |")
-    lines.append("|---|---|---|")
+    lines += [
+        "",
+        "| N | M0 | pitchfork Sp* (from the pair) | c2 | its error | c4 | kind |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for e in r["evaluations"]:
+            lines.append(
+                f"| {r['links']} | {e['m0']:.7f} | {e['pitchfork']:.8f} | {e['c2']:+.4e} | "
+                f"{e['c2_error']:.1e} | {e['c4']:+.3g} | {e['kind']} |"
+            )
+    lines += ["", "| N pair | c | M0*_inf |", "|---|---|---|"]
     extrapolations = []
     for a, b in zip(rows, rows[1:], strict=False):
         c = (b["degenerate_m0"] - a["degenerate_m0"]) / (1 / a["links"] - 1 / b["links"])
@@ -125,10 +162,15 @@ def main() -> None:
     out.with_suffix(".json").write_text(
         json.dumps({"rows": rows, "extrapolations": extrapolations}, indent=1) + "\n"
     )
+    links = ",".join(str(r["links"]) for r in rows)
     out.with_suffix(".md").write_text(
-        f"`python docs/scripts/degenerate_pitchfork.py --links {args.links}`\n\n{table}\n"
+        f"`python docs/scripts/degenerate_pitchfork.py --links {links}`\n\n{table}\n"
     )
+    draw(rows, args.figure)
 
+
+def draw(rows, path: Path) -> None:
+    """c2 against M0 for each N, its zero starred."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for r in rows:
         pts = sorted((e["m0"], e["c2"]) for e in r["evaluations"])
@@ -136,12 +178,12 @@ def main() -> None:
         ax.plot([r["degenerate_m0"]], [0.0], "k*", ms=8)
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel("M0")
-    ax.set_ylabel("c2 (Sp = Sp* + c2 s^2 + ...)")
-    ax.set_title("The pitchfork's cubic coefficient: subcritical below 0, supercritical above")
+    ax.set_ylabel("c2 in Sp = Sp* + c2 s^2 + c4 s^4")
+    ax.set_title("The pitchfork's cubic coefficient (< 0: subcritical)", fontsize=10)
     ax.legend(frameon=False)
     fig.tight_layout()
-    fig.savefig(args.figure, dpi=110)
-    print(f"figure: {args.figure}")
+    fig.savefig(path, dpi=110)
+    print(f"figure: {path}")
 
 
 if __name__ == "__main__":

@@ -126,6 +126,20 @@ def trace_map(n: int, m0_range: tuple[float, float], m0: float, step: float):
     return curves
 
 
+def curves_from(path: Path):
+    """The curves of a run's output file, from its progress lines (``<!-- kind: M0 = q, Sp = p -->``)."""
+    import re
+
+    points = {kind: {} for kind in WINDOWS}
+    for kind, q, p in re.findall(r"<!-- (\w+): M0 = ([0-9.]+), Sp = ([0-9.]+) -->", path.read_text()):
+        points[kind][float(q)] = float(p)
+    curves = {}
+    for kind, pts in points.items():
+        q = np.array(sorted(pts))
+        curves[kind] = (q, np.array([pts[x] for x in q]), np.full(q.size, np.nan))
+    return curves
+
+
 def draw(curves, n: int, figure: Path = FIGURE) -> None:
     fig, ax = plt.subplots(figsize=(6.0, 4.2), constrained_layout=True)
     q_r, p_r, _ = curves["reversal"]
@@ -145,24 +159,32 @@ def draw(curves, n: int, figure: Path = FIGURE) -> None:
     folds = FIGURE.parent / "scripts" / "output" / f"fold_curve_n{n}.json"
     if folds.exists():  # written by fold_curve.py: the other edge of the bistable wedge
         record = json.loads(folds.read_text())
-        q_f = np.array([r["m0"] for r in record["rows"]])
-        p_f = np.array([r["fold"] for r in record["rows"]])
+        # the end: the zero of the pitchfork's cubic coefficient where degenerate_pitchfork.py
+        # has it for this N (the fold trace's last folds past it are the pitchfork itself),
+        # else the fold trace's own, through its last two folds
+        q_star, how = record.get("degenerate_m0_last2", record["degenerate_m0"]), "A^2"
+        located = FIGURE.parent / "scripts" / "output" / "degenerate_pitchfork.json"
+        if located.exists():
+            for r in json.loads(located.read_text())["rows"]:
+                if r["links"] == n:
+                    q_star, how = r["degenerate_m0"], "c2 = 0"
+        rows = [r for r in record["rows"] if r["m0"] < q_star]
+        q_f = np.array([r["m0"] for r in rows])
+        p_f = np.array([r["fold"] for r in rows])
         # the wedge's other edge: the fold run's own pitchforks (to 1e-7), not this map's
-        p_pf = np.array([r["pitchfork"] for r in record["rows"]])
+        p_pf = np.array([r["pitchfork"] for r in rows])
         p_pf = np.where(np.isfinite(p_pf), p_pf, np.interp(q_f, q_p, p_p))
         ax.fill_betweenx(q_f, p_f, p_pf, color="tab:purple", alpha=0.6, lw=0)
         ax.plot(
             p_f, q_f, "-", color="tab:purple", lw=0.8, label="fold of the asymmetric gait (bistable wedge)"
         )
-        # the end through the last two folds where the run has it (fold_curve.py)
-        q_star = record.get("degenerate_m0_last2", record["degenerate_m0"])
         ax.plot(
             np.interp(q_star, q_p, p_p),
             q_star,
             "*",
             color="k",
             ms=9,
-            label=f"degenerate pitchfork, M0 = {q_star:.4f}",
+            label=f"degenerate pitchfork ({how}), M0 = {q_star:.4f}",
         )
         width = float(np.max(p_pf - p_f))
         ax.annotate(
@@ -187,9 +209,17 @@ def main() -> None:
     ap.add_argument("--m0-step", type=float, default=0.025)
     ap.add_argument("--skip-map", action="store_true")
     ap.add_argument(
+        "--replot-from",
+        type=Path,
+        help="redraw the map from a run's output (its progress lines, Sp to 5 decimals) instead of tracing it",
+    )
+    ap.add_argument(
         "--figure", type=Path, default=FIGURE, help="the map's figure (default docs/mode_map.png)"
     )
     args = ap.parse_args()
+    if args.replot_from:
+        draw(curves_from(args.replot_from), args.map_links, args.figure)
+        return
     links = [int(x) for x in args.links.split(",") if x]
     if links:
         against_n(links, args.m0)
