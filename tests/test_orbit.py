@@ -915,7 +915,9 @@ def test_half_period_continuation_gives_the_period_maps_orbits_for_half_the_peri
         assert np.max(np.abs(point.multipliers[:2] - dense.multipliers[:2])) <= 2e-5
 
 
-@pytest.mark.parametrize("method", ["krylov", pytest.param("dense", marks=pytest.mark.slow)])  # dense: 30-35 s
+@pytest.mark.parametrize(
+    "method", ["krylov", pytest.param("dense", marks=pytest.mark.slow)]
+)  # dense: 30-35 s
 def test_half_period_continuation_locates_the_pitchfork_where_G_has_minus_one(method):
     """On G the symmetry-breaking pitchfork is regular (G - I is invertible, G has -1); the
     branch point reported (a multiplier of P through +1) is where the symmetric gait's
@@ -1084,7 +1086,8 @@ def test_a_line_search_that_cannot_descend_says_whether_it_met_the_noise(size, w
 
 
 @pytest.mark.parametrize(
-    ("rtol", "tol"), [("1e-10", "5e-10"), pytest.param("1e-11", "1e-7", marks=pytest.mark.slow)]  # 25 s
+    ("rtol", "tol"),
+    [("1e-10", "5e-10"), pytest.param("1e-11", "1e-7", marks=pytest.mark.slow)],  # 25 s
 )
 def test_cli_continue_reports_its_tightening_and_notes_points_at_the_noise(tmp_path, rtol, tol):
     """--tol at what --rtol resolves (first case: the noise is ~2e-9 at N = 6): the
