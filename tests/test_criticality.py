@@ -183,3 +183,41 @@ def test_the_degenerate_pitchfork_at_n10_is_where_the_page_puts_it():
     found = degenerate_pitchfork_in(base, [0.07, 0.0725, 0.075], (2.10, 2.20))
     assert abs(found.q - float(row[1])) <= 5e-7 + float(row[2]), (found.q, row[1])
     assert abs(found.parameter - float(row[3])) <= 1e-5
+
+
+def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(capsys):
+    """``magfil orbit --pitchfork``: N = 10 either side of the degenerate pitchfork (M0* =
+    0.0736, the page's), the same kind and c2 as the API; refusals one line, exit 2 (bad
+    input) or 1 (no pitchfork in the window)."""
+    import json
+
+    from magfil import cli
+
+    base = ["orbit", "--polarity", "opposite", "--links", "10", "--pitchfork", "0.02"]
+    assert cli.main([*base, "--m0", "0.0725", "--sp", "2.14", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["kind"] == "subcritical" and data["stable_side"] == "below" and data["c2"] < 0
+    assert abs(data["pitchfork"] - data["pitchfork_from_pair"]) <= 1e-5
+    assert data["c2_error"] <= 0.05 * abs(data["c2"])
+    assert cli.main([*base, "--m0", "0.075", "--sp", "2.12"]) == 0
+    text = capsys.readouterr().out
+    assert "supercritical" in text and "continuous" in text and "c2 = +4.2" in text
+    refusals = [
+        (
+            ["orbit", "--polarity", "opposite", "--links", "6", "--sp", "1.5", "--pitchfork", "0.02"],
+            1,
+            "no pitchfork",
+        ),
+        (["orbit", "--sp", "2", "--links", "10", "--pitchfork", "-1"], 2, "--pitchfork must be > 0"),
+        (["orbit", "--sp", "2", "--links", "10", "--pitchfork", "--slip"], 2, "--slip does not combine"),
+        (
+            ["orbit", "--sp", "2", "--links", "10", "--pitchfork", "--period-multiple", "2"],
+            2,
+            "period-multiple",
+        ),
+        (["orbit", "--sp", "2", "--links", "10", "--field", "rotating", "--pitchfork"], 2, "mirror image"),
+    ]
+    for argv, code, words in refusals:
+        assert cli.main(argv) == code, argv
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1, err

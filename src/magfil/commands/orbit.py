@@ -23,7 +23,7 @@ import math
 import signal
 import sys
 
-from ..errors import InputError, MagfilError
+from ..errors import ComputationError, InputError, MagfilError
 
 # The parameter behind each flag that may be a range in ``magfil continue``.
 RANGE_FLAGS = {"--sp": "sperm_number", "--m0": "m0_fraction", "--mn": "mason_number"}
@@ -66,6 +66,17 @@ def register(subparsers) -> None:
         default=None,
         help="with --step-out: draw the turning rate against the parameter, either side of step-out "
         "(.png, .pdf or .svg)",
+    )
+    orbit.add_argument(
+        "--pitchfork",
+        nargs="?",
+        type=float,
+        const=0.1,
+        default=None,
+        metavar="HALF_WIDTH",
+        help="locate the mirror-symmetric gait's pitchfork within HALF_WIDTH (default 0.1) of --sp "
+        "and say whether it is subcritical (bistable, hysteretic) or supercritical, from its cubic "
+        "normal-form coefficient c2 (docs/bifurcations.md)",
     )
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
@@ -224,6 +235,8 @@ def _cmd_orbit(args) -> int:
     from ..validation import require_output_file, require_positive
 
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
+    if args.pitchfork is not None:
+        return _pitchfork(args, params)
     if args.slip or args.step_out is not None:  # --step-out follows the slipping gait
         return _slip(args, params)
     for flag, given in (("--points", args.points), ("--figure", args.figure)):
@@ -278,6 +291,92 @@ def _cmd_orbit(args) -> int:
         f"cost: {w.periods:g} periods + {w.variational_periods:g} variational, {w.nfev} rhs, {w.njev} jacobians, "
         f"{w.newton_iterations} Newton, {w.gmres_iterations} GMRES, {orbit.wall_seconds:.2f} s"
     )
+    return 0
+
+
+def _pitchfork(args, params) -> int:
+    """``magfil orbit --pitchfork``: the symmetric gait's pitchfork near ``--sp`` and its kind
+    (:func:`~magfil.orbit.modemap.pitchfork_criticality`)."""
+    import time
+
+    from ..orbit.gait import mirror_symmetric_field
+    from ..orbit.modemap import TRACE_TOL, _scan, _zero_in_p, pitchfork_criticality, symmetric_test
+    from ..validation import require_positive
+
+    for flag, given in (
+        ("--slip", args.slip or None),
+        ("--step-out", args.step_out),
+        ("--points", args.points),
+        ("--figure", args.figure),
+        ("--save", args.save),
+        ("--guess", args.guess),
+    ):
+        if given is not None:
+            raise InputError(f"{flag} does not combine with --pitchfork.")
+    if args.period_multiple != 1:
+        raise InputError(
+            "--period-multiple does not combine with --pitchfork (the symmetric gait has period 1)."
+        )
+    half = require_positive("--pitchfork", args.pitchfork)
+    if not mirror_symmetric_field(params):
+        raise InputError(
+            "--pitchfork needs a field that is its own mirror image half a period on (the oscillating "
+            "fields); the symmetric gait and its pitchfork are defined by that symmetry."
+        )
+    start = time.perf_counter()
+    sp = params.sperm_number
+    window = (max(sp - half, 1e-3), sp + half)
+    evaluate = symmetric_test("pitchfork", params, q_name="m0_fraction")
+    q = params.m0_fraction
+    try:
+        a, fa, sa, b, fb, sb, _ = _scan(evaluate, q, window, min(0.01, half / 4))
+    except ComputationError as exc:
+        if "does not change sign" not in str(exc):
+            raise
+        raise ComputationError(
+            f"the symmetric gait has no pitchfork (no multiplier of its half-period map through -1) "
+            f"for Sp in [{window[0]:g}, {window[1]:g}]; move --sp or widen --pitchfork."
+        ) from None
+    sp_star, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
+    crit = pitchfork_criticality(gait)
+    seconds = time.perf_counter() - start
+    data = {
+        "params": params.to_dict(),
+        "pitchfork": sp_star,
+        "pitchfork_from_pair": crit.parameter,
+        "c2": crit.coefficient,
+        "c2_error": crit.error,
+        "c4": crit.quartic,
+        "kind": crit.kind,
+        "stable_side": "below" if crit.stable_side < 0 else "above",
+        "drift": gait.drift,
+        "wall_seconds": seconds,
+    }
+    if args.json:
+        print(json.dumps(data))
+        return 0
+    side = "below" if crit.stable_side < 0 else "above"
+    print(
+        f"pitchfork of the mirror-symmetric gait at Sp = {sp_star:.7f} (to {TRACE_TOL:g}; from the "
+        f"asymmetric pair: {crit.parameter:.8f}), D = {gait.drift:+.6f} there; the symmetric gait is "
+        f"stable {side} it"
+    )
+    print(
+        f"along the asymmetric pair Sp = Sp* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
+        f"(error {crit.error:.1e}), c4 = {crit.quartic:+.3g}"
+    )
+    if crit.kind == "subcritical":
+        print(
+            "subcritical: the asymmetric pair opens towards the stable side and turns back at a fold; "
+            "both gaits are stable between them (bistable, hysteretic)"
+        )
+    else:
+        print("supercritical: the asymmetric pair takes over the stability; the transition is continuous")
+    if abs(crit.coefficient) <= 3 * crit.error:
+        print(
+            "c2 is within 3x its error of 0: this M0 is at a degenerate pitchfork, the kind is not resolved"
+        )
+    print(f"{seconds:.1f} s")
     return 0
 
 
