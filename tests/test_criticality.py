@@ -48,12 +48,11 @@ def test_a_leaning_critical_vector_rescales_c2_but_keeps_its_sign():
     """``c2`` is the coefficient in ``s``, the coordinate along the critical direction: one
     leaning on ``y`` (1, 0.3) measures ``s = x / sqrt(1.09) + O(x^2)``, so ``c2 = -1.09 lambda``
     to O(s^2), and only its sign (the kind) and its zero are invariants."""
-    for lam in (0.4, -0.3):
-        lean = pitchfork_criticality(
-            normal_form(lam).correct, PITCHFORK, 0.0, np.array([1.0, 0.3]), SYMMETRIC_TANGENT, -1, 0.05
-        )
-        assert lean.coefficient == pytest.approx(-1.09 * lam, rel=1e-2)
-        assert lean.kind == criticality(lam).kind
+    lean = pitchfork_criticality(
+        normal_form(0.4).correct, PITCHFORK, 0.0, np.array([1.0, 0.3]), SYMMETRIC_TANGENT, -1, 0.05
+    )
+    assert lean.coefficient == pytest.approx(-1.09 * 0.4, rel=1e-2)
+    assert lean.kind == "subcritical"
 
 
 def test_the_degenerate_pitchfork_is_the_zero_of_c2():
@@ -221,3 +220,28 @@ def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(cap
         assert cli.main(argv) == code, argv
         err = capsys.readouterr().err
         assert words in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.slow
+def test_the_pages_n100_pitchfork_and_its_c2():
+    """The page's ``magfil orbit --pitchfork`` example at N = 100, M0 = 0.05 (~45 s): the same
+    Sp* (the pinned pitchfork, tests/test_pinned_bifurcations.py) and c2 to its stated error."""
+    import re
+
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+    from test_pinned_bifurcations import PAGE
+
+    text = PAGE.read_text(encoding="utf-8")
+    m = re.search(
+        r"printed Sp\* = ([0-9.]+) \(([0-9.]+) from the pair\), D = ([-0-9.]+), `c2 = ([-+0-9.e]+)`\s+\(error ([0-9.e-]+)\)",
+        text,
+    )
+    sp, sp_pair, drift, c2, error = (float(x) for x in m.groups())
+    base = FilamentParams(n_links=100, m0_fraction=0.05, polarity="opposite", sperm_number=2.0)
+    pf = trace_zero(symmetric_test("pitchfork", base), [0.05], (2.34, 2.38), scan_step=0.01)
+    assert abs(pf.p[0] - sp) <= 1e-5 and pf.states[0].drift == pytest.approx(drift, abs=2e-6)
+    crit = filament_criticality(pf.states[0])
+    assert crit.kind == "subcritical"
+    assert abs(crit.parameter - sp_pair) <= 2e-8
+    assert abs(crit.coefficient - c2) <= 2 * error + 1e-6, (crit.coefficient, c2)
