@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ComputationError
+from .fold import _interpolate
 
 AMPLITUDES = 4  # pairs of samples, at s = h, 2h, ..., on both sides
 ROOT_TOL = 1e-5  # |q - q*| at which the degenerate pitchfork is accepted
@@ -113,7 +114,7 @@ def pitchfork_criticality(
             if len(nodes) == 1:
                 pred = X0 + s * V / (row @ V)
             else:
-                pred = _quadratic(nodes[-3:], values[-3:], s)
+                pred = _interpolate(nodes[-3:], values[-3:], s)
             out = correct(pred, row, s - row @ (pred - X0))
             solves += 1
             if out is None:
@@ -147,18 +148,6 @@ def pitchfork_criticality(
         solves,
         np.array(states),
     )
-
-
-def _quadratic(nodes, values, s):
-    """Lagrange interpolation (at most quadratic) of ``values`` at ``s``."""
-    out = np.zeros_like(values[0])
-    for i, (si, Xi) in enumerate(zip(nodes, values, strict=True)):
-        weight = 1.0
-        for j, sj in enumerate(nodes):
-            if j != i:
-                weight *= (s - sj) / (si - sj)
-        out = out + weight * Xi
-    return out
 
 
 @dataclass
