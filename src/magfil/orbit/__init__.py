@@ -7,6 +7,9 @@
 * :mod:`~magfil.orbit.modemap` - symmetric gaits by half-period shooting and two-parameter
   curves of their transitions (reversal, pitchfork);
 * :mod:`~magfil.orbit.fold` - folds of a branch and their curves in a second parameter;
+* :mod:`~magfil.orbit.criticality` - whether a pitchfork is sub- or supercritical (its cubic
+  normal-form coefficient, from the asymmetric pair), and the degenerate pitchfork where
+  that changes (:func:`~magfil.orbit.modemap.degenerate_pitchfork_in` for the filament);
 * :mod:`~magfil.orbit.hysteresis` - the slow up/down sweep by time-stepping that shows
   which of coexisting gaits a filament is on.
 * :mod:`~magfil.orbit.slip` - beyond step-out in a rotating field, the gait that slips
