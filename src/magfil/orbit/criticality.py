@@ -100,6 +100,8 @@ def pitchfork_criticality(
     ComputationError
         If a corrector fails (e.g. ``spacing`` reaches past the pair's fold).
     """
+    if count < 4:
+        raise ValueError(f"count must be at least 4 pairs of samples (c2, c4 and c6 are fitted), got {count}.")
     u = np.asarray(u, dtype=float)
     X0 = np.concatenate([u, [float(p)]])
     V = np.concatenate([np.asarray(critical, float), [0.0]])
@@ -136,7 +138,7 @@ def pitchfork_criticality(
     x = (amplitudes[:k] / spacing) ** 2
     even = 0.5 * (parameters[:k] + parameters[k:])
     fit = np.linalg.lstsq(np.vander(x, 3, increasing=True), even, rcond=None)[0]
-    finer = np.linalg.lstsq(np.vander(x, min(4, k), increasing=True), even, rcond=None)[0]
+    finer = np.linalg.lstsq(np.vander(x, 4, increasing=True), even, rcond=None)[0]
     return Criticality(
         float(fit[0]),
         float(fit[1] / spacing**2),
