@@ -101,7 +101,9 @@ def pitchfork_criticality(
         If a corrector fails (e.g. ``spacing`` reaches past the pair's fold).
     """
     if count < 4:
-        raise ValueError(f"count must be at least 4 pairs of samples (c2, c4 and c6 are fitted), got {count}.")
+        raise ValueError(
+            f"count must be at least 4 pairs of samples (c2, c4 and c6 are fitted), got {count}."
+        )
     u = np.asarray(u, dtype=float)
     X0 = np.concatenate([u, [float(p)]])
     V = np.concatenate([np.asarray(critical, float), [0.0]])
