@@ -172,7 +172,15 @@ SUBCRITICAL_N20 = [
 ]
 
 
-@pytest.mark.parametrize("m0", SUBCRITICAL_N20)
+# The default run checks the table's ends (the widest wedge and the narrowest still reached
+# from the pitchfork); the rows between are the slow suite's (~35 s).
+@pytest.mark.parametrize(
+    "m0",
+    [
+        m0 if m0 in (min(SUBCRITICAL_N20), max(SUBCRITICAL_N20)) else pytest.param(m0, marks=pytest.mark.slow)
+        for m0 in SUBCRITICAL_N20
+    ],
+)
 def test_fold_of_the_asymmetric_branch_at_n20(m0):
     _check_fold(20, m0)
 
