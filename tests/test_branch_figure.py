@@ -212,6 +212,10 @@ def test_cli_continue_from_a_guess_follows_the_gait_the_straight_start_does_not_
     assert other.returncode == 2 and "differs in guess" in other.stderr
 
 
+# 50-70 s; its step through the symmetric branch is checked in the default run, independent
+# of where a CPU's round-off puts the steps, from that run's three points
+# (tests/test_orbit_fold.py::test_a_step_through_the_symmetric_branch_onto_the_mirror_twin_is_the_pitchfork)
+@pytest.mark.slow
 def test_cli_continue_from_an_asymmetric_gait_stops_at_the_pitchfork_and_switches_to_the_symmetric_one(
     tmp_path,
 ):
