@@ -300,7 +300,7 @@ def _pitchfork(args, params) -> int:
     import time
 
     from ..orbit.gait import mirror_symmetric_field
-    from ..orbit.modemap import TRACE_TOL, _scan, _zero_in_p, pitchfork_criticality, symmetric_test
+    from ..orbit.modemap import TRACE_TOL, pitchfork_criticality, symmetric_test, trace_zero
     from ..validation import require_positive
 
     for flag, given in (
@@ -326,18 +326,16 @@ def _pitchfork(args, params) -> int:
     start = time.perf_counter()
     sp = params.sperm_number
     window = (max(sp - half, 1e-3), sp + half)
-    evaluate = symmetric_test("pitchfork", params, q_name="m0_fraction")
     q = params.m0_fraction
-    try:
-        a, fa, sa, b, fb, sb, _ = _scan(evaluate, q, window, min(0.01, half / 4))
-    except ComputationError as exc:
-        if "does not change sign" not in str(exc):
-            raise
-        raise ComputationError(
-            f"the symmetric gait has no pitchfork (no multiplier of its half-period map through -1) "
-            f"for Sp in [{window[0]:g}, {window[1]:g}]; move --sp or widen --pitchfork."
-        ) from None
-    sp_star, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
+    curve = trace_zero(symmetric_test("pitchfork", params), [q], window, scan_step=min(0.01, half / 4))
+    if not curve.p:
+        if "does not change sign" in curve.stop_reason:
+            raise ComputationError(
+                f"the symmetric gait has no pitchfork (no multiplier of its half-period map through -1) "
+                f"for Sp in [{window[0]:g}, {window[1]:g}]; move --sp or widen --pitchfork."
+            )
+        raise ComputationError(f"the pitchfork was not located: {curve.stop_reason}")
+    sp_star, gait = curve.p[0], curve.states[0]
     crit = pitchfork_criticality(gait)
     seconds = time.perf_counter() - start
     data = {

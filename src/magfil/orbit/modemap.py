@@ -434,29 +434,26 @@ CRITICALITY_TOL = 1e-12
 CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
 
 
-def pitchfork_criticality(gait: SymmetricGait, p_name: str = "sperm_number", spacing: float | None = None):
-    """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork at the symmetric ``gait``.
+def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None):
+    """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in Sp at the symmetric ``gait``.
 
     ``gait`` is the symmetric gait at the pitchfork (e.g. a point of :func:`trace_zero` on
-    :func:`symmetric_test` ``"pitchfork"``), ``p_name`` the parameter it was located in. The
-    symmetric branch's tangent and stable side come from the symmetric gaits
-    ``CRITICALITY_FD`` either side (``G``'s multiplier through -1), the critical vector from
-    Arnoldi on ``P`` (its Ritz vector nearest +1), and the asymmetric samples from the
-    Newton-Picard continuation in ``p`` (:func:`sp_continuation`), corrected to
-    ``CRITICALITY_TOL`` at ``CRITICALITY_OPTIONS``; ``spacing`` defaults to
-    ``CRITICALITY_SPACING``.
+    :func:`symmetric_test` ``"pitchfork"``). The symmetric branch's tangent and stable side
+    come from the symmetric gaits ``CRITICALITY_FD`` either side in Sp (``G``'s multiplier
+    through -1), the critical vector from Arnoldi on ``P`` (its Ritz vector nearest +1), and
+    the asymmetric samples from the Newton-Picard continuation in Sp
+    (:func:`sp_continuation`), corrected to ``CRITICALITY_TOL`` at ``CRITICALITY_OPTIONS``;
+    ``spacing`` defaults to ``CRITICALITY_SPACING``.
     """
-    from .continuation import Continuation
     from .criticality import pitchfork_criticality as criticality
-    from .gait import gait_family
     from .shooting import arnoldi_multipliers
 
     params = gait.params
-    p = float(getattr(params, p_name))
+    p = params.sperm_number
     if spacing is None:
         spacing = CRITICALITY_SPACING
     sides = [
-        symmetric_gait(params.replace(**{p_name: p + d}), guess=gait.theta)
+        symmetric_gait(params.replace(sperm_number=p + d), guess=gait.theta)
         for d in (CRITICALITY_FD, -CRITICALITY_FD)
     ]
     tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
@@ -466,11 +463,7 @@ def pitchfork_criticality(gait: SymmetricGait, p_name: str = "sperm_number", spa
     Pu = pmap(u)
     mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
     k = int(np.argmin(np.abs(mu - 1.0)))
-    opts = dict(options=CRITICALITY_OPTIONS, tol=CRITICALITY_TOL)
-    if p_name == "sperm_number":
-        cont = sp_continuation(params, **opts)
-    else:
-        cont = Continuation(gait_family(params, p_name, options=CRITICALITY_OPTIONS), method="krylov", **opts)
+    cont = sp_continuation(params, options=CRITICALITY_OPTIONS, tol=CRITICALITY_TOL)
     return criticality(cont.correct, u, p, np.real(vec[:, k]), tangent, stable_side, spacing)
 
 
