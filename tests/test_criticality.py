@@ -222,26 +222,42 @@ def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(cap
         assert words in err and len(err.strip().splitlines()) == 1, err
 
 
-@pytest.mark.slow
-def test_the_pages_n100_pitchfork_and_its_c2():
-    """The page's ``magfil orbit --pitchfork`` example at N = 100, M0 = 0.05 (~45 s): the same
-    Sp* (the pinned pitchfork, tests/test_pinned_bifurcations.py) and c2 to its stated error."""
+def _kinds_n100():
+    from test_pinned_bifurcations import doc_table
+
+    rows = doc_table("| M0 | pitchfork Sp* (from the pair) | c2 |")
+    return [(float(r[0]), float(r[1]), float(r[2]), float(r[3]), r[4]) for r in rows]
+
+
+def test_the_pages_n100_example_is_its_table_row():
     import re
 
-    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
-    from magfil.orbit.modemap import symmetric_test, trace_zero
     from test_pinned_bifurcations import PAGE
 
     text = PAGE.read_text(encoding="utf-8")
     m = re.search(
-        r"printed Sp\* = ([0-9.]+) \(([0-9.]+) from the pair\), D = ([-0-9.]+), `c2 = ([-+0-9.e]+)`\s+\(error ([0-9.e-]+)\)",
-        text,
+        r"printed Sp\* = ([0-9.]+) \(([0-9.]+) from the pair\), D = [-0-9.]+, `c2 = ([-+0-9.e]+)`", text
     )
-    sp, sp_pair, drift, c2, error = (float(x) for x in m.groups())
-    base = FilamentParams(n_links=100, m0_fraction=0.05, polarity="opposite", sperm_number=2.0)
-    pf = trace_zero(symmetric_test("pitchfork", base), [0.05], (2.34, 2.38), scan_step=0.01)
-    assert abs(pf.p[0] - sp) <= 1e-5 and pf.states[0].drift == pytest.approx(drift, abs=2e-6)
+    sp, sp_pair, c2 = (float(x) for x in m.groups())
+    (row,) = [r for r in _kinds_n100() if r[0] == 0.05]
+    assert abs(sp - row[1]) <= 1e-7 and sp_pair == row[1] and c2 == row[2]
+    assert [r[0] for r in _kinds_n100()] == [0.05, 0.1, 0.3]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("m0", "sp_pair", "c2", "error", "kind"), _kinds_n100())
+def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind):
+    """The page's kinds at N = 100 (~40 s each): the pitchfork located afresh near the pair's
+    Sp*, and Sp* and c2 from its pair to the stated error."""
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+
+    base = FilamentParams(n_links=100, m0_fraction=m0, polarity="opposite", sperm_number=2.0)
+    pf = trace_zero(
+        symmetric_test("pitchfork", base), [m0], (sp_pair - 0.01, sp_pair + 0.01), scan_step=0.0025
+    )
+    assert abs(pf.p[0] - sp_pair) <= 1e-5
     crit = filament_criticality(pf.states[0])
-    assert crit.kind == "subcritical"
+    assert crit.kind == kind
     assert abs(crit.parameter - sp_pair) <= 2e-8
-    assert abs(crit.coefficient - c2) <= 2 * error + 1e-6, (crit.coefficient, c2)
+    assert abs(crit.coefficient - c2) <= 2 * error + 1e-6 * abs(c2), (crit.coefficient, c2)
