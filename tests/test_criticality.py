@@ -248,7 +248,9 @@ def test_the_pages_n100_example_is_its_table_row():
 @pytest.mark.parametrize(("m0", "sp_pair", "c2", "error", "kind"), _kinds_n100())
 def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind):
     """The page's kinds at N = 100 (~40 s each): the pitchfork located afresh near the pair's
-    Sp*, and Sp* and c2 from its pair to the stated error."""
+    Sp*, and Sp* from its pair to 2e-8, and c2 to its fit error plus the 1e-3 relative that
+    the coordinate s moves it by with where the test function puts the pitchfork (the page:
+    two runs at M0 = 0.1, 4e-4 apart)."""
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
@@ -260,4 +262,4 @@ def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind)
     crit = filament_criticality(pf.states[0])
     assert crit.kind == kind
     assert abs(crit.parameter - sp_pair) <= 2e-8
-    assert abs(crit.coefficient - c2) <= 2 * error + 1e-6 * abs(c2), (crit.coefficient, c2)
+    assert abs(crit.coefficient - c2) <= 2 * error + 1e-3 * abs(c2), (crit.coefficient, c2)

@@ -361,7 +361,7 @@ def _pitchfork(args, params) -> int:
     )
     print(
         f"along the asymmetric pair Sp = Sp* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
-        f"(error {crit.error:.1e}), c4 = {crit.quartic:+.3g}"
+        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}"
     )
     if crit.kind == "subcritical":
         print(
@@ -372,7 +372,7 @@ def _pitchfork(args, params) -> int:
         print("supercritical: the asymmetric pair takes over the stability; the transition is continuous")
     if abs(crit.coefficient) <= 3 * crit.error:
         print(
-            "c2 is within 3x its error of 0: this M0 is at a degenerate pitchfork, the kind is not resolved"
+            "c2 is within 3x its fit error of 0: this M0 is at a degenerate pitchfork, the kind is not resolved"
         )
     print(f"{seconds:.1f} s")
     return 0
