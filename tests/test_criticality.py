@@ -215,6 +215,12 @@ def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(cap
             "period-multiple",
         ),
         (["orbit", "--sp", "2", "--links", "10", "--field", "rotating", "--pitchfork"], 2, "mirror image"),
+        (
+            ["orbit", "--sp", "2", "--links", "10", "--pitchfork", "--rtol", "1e-9"],
+            2,
+            "--rtol does not combine",
+        ),
+        (["orbit", "--sp", "2", "--links", "10", "--pitchfork", "--method", "dense"], 2, "--method does not"),
     ]
     for argv, code, words in refusals:
         assert cli.main(argv) == code, argv

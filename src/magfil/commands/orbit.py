@@ -317,6 +317,16 @@ def _pitchfork(args, params) -> int:
         raise InputError(
             "--period-multiple does not combine with --pitchfork (the symmetric gait has period 1)."
         )
+    for flag, given, default in (
+        ("--rtol", args.rtol, 1e-11),
+        ("--tol", args.tol, 1e-8),
+        ("--method", args.method, "auto"),
+    ):
+        if given != default:
+            raise InputError(
+                f"{flag} does not combine with --pitchfork: its orbits use their own tolerances (the "
+                "symmetric gaits at rtol 1e-11, the asymmetric pair's samples corrected to 1e-12 at 1e-13)."
+            )
     half = require_positive("--pitchfork", args.pitchfork)
     if not mirror_symmetric_field(params):
         raise InputError(
