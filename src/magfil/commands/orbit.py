@@ -29,6 +29,13 @@ from ..errors import ComputationError, InputError, MagfilError
 RANGE_FLAGS = {"--sp": "sperm_number", "--m0": "m0_fraction", "--mn": "mason_number"}
 
 
+# the orbit commands' integration and residual defaults (--rtol, --tol, --method): the orbits'
+# own (magfil.orbit.gait.ORBIT_OPTIONS, ORBIT_TOL)
+DEFAULT_RTOL = 1e-11
+DEFAULT_TOL = 1e-8
+DEFAULT_METHOD = "auto"
+
+
 def register(subparsers) -> None:
     orbit = subparsers.add_parser(
         "orbit",
@@ -156,12 +163,14 @@ def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
     p.add_argument(
         "--rtol",
         type=float,
-        default=1e-11,
+        default=DEFAULT_RTOL,
         help="integration rtol = atol (default 1e-11); tightened 100x, down to 1e-13, where "
         "the period map's noise reaches --tol (magfil continue loosens it back after 20 points)",
     )
-    p.add_argument("--tol", type=float, default=1e-8, help="residual max|P(theta) - theta| (default 1e-8)")
-    p.add_argument("--method", default="auto", help="'auto', 'dense' or 'krylov' (default auto)")
+    p.add_argument(
+        "--tol", type=float, default=DEFAULT_TOL, help="residual max|P(theta) - theta| (default 1e-8)"
+    )
+    p.add_argument("--method", default=DEFAULT_METHOD, help="'auto', 'dense' or 'krylov' (default auto)")
     from ..cli import _add_field_args  # the field and heads as magfil run takes them
 
     _add_field_args(p)
@@ -318,9 +327,9 @@ def _pitchfork(args, params) -> int:
             "--period-multiple does not combine with --pitchfork (the symmetric gait has period 1)."
         )
     for flag, given, default in (
-        ("--rtol", args.rtol, 1e-11),
-        ("--tol", args.tol, 1e-8),
-        ("--method", args.method, "auto"),
+        ("--rtol", args.rtol, DEFAULT_RTOL),
+        ("--tol", args.tol, DEFAULT_TOL),
+        ("--method", args.method, DEFAULT_METHOD),
     ):
         if given != default:
             raise InputError(
@@ -348,6 +357,7 @@ def _pitchfork(args, params) -> int:
     sp_star, gait = curve.p[0], curve.states[0]
     crit = pitchfork_criticality(gait)
     seconds = time.perf_counter() - start
+    side = "below" if crit.stable_side < 0 else "above"
     data = {
         "params": params.to_dict(),
         "pitchfork": sp_star,
@@ -356,14 +366,13 @@ def _pitchfork(args, params) -> int:
         "c2_error": crit.error,
         "c4": crit.quartic,
         "kind": crit.kind,
-        "stable_side": "below" if crit.stable_side < 0 else "above",
+        "stable_side": side,
         "drift": gait.drift,
         "wall_seconds": seconds,
     }
     if args.json:
         print(json.dumps(data))
         return 0
-    side = "below" if crit.stable_side < 0 else "above"
     print(
         f"pitchfork of the mirror-symmetric gait at Sp = {sp_star:.7f} (to {TRACE_TOL:g}; from the "
         f"asymmetric pair: {crit.parameter:.8f}), D = {gait.drift:+.6f} there; the symmetric gait is "

@@ -58,10 +58,18 @@ class Criticality:
     quartic: float  # c4
     error: float  # |c2 - c2 with c6 fitted too|
     amplitudes: np.ndarray  # (2 k,) the samples' s, +-h ... +-k h
-    parameters: np.ndarray  # (2 k,) their p
     stable_side: int  # +1: the symmetric branch is stable for p > p*, -1: for p < p*
-    corrector_solves: int
     states: np.ndarray  # (2 k, n + 1) the samples' (u, p): orbits of the asymmetric pair
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """``(2 k,)`` the samples' p."""
+        return self.states[:, -1]
+
+    @property
+    def corrector_solves(self) -> int:
+        """One per sample (a failed one raises)."""
+        return len(self.states)
 
     @property
     def kind(self) -> str:
@@ -111,7 +119,7 @@ def pitchfork_criticality(
     row = V - (V @ t) * t
     row /= np.linalg.norm(row)
     s_values = spacing * np.arange(1, count + 1)
-    amplitudes, parameters, states, solves = [], [], [], 0
+    amplitudes, states = [], []
     for side in (1.0, -1.0):
         nodes, values = [0.0], [X0]
         for s in side * s_values:
@@ -120,7 +128,6 @@ def pitchfork_criticality(
             else:
                 pred = _interpolate(nodes[-3:], values[-3:], s)
             out = correct(pred, row, s - row @ (pred - X0))
-            solves += 1
             if out is None:
                 raise ComputationError(
                     f"the asymmetric orbit at s = {s:.3g} off the pitchfork at p = {p:.7g} did not "
@@ -130,9 +137,9 @@ def pitchfork_criticality(
             nodes.append(float(row @ (X - X0)))
             values.append(X)
             amplitudes.append(nodes[-1])
-            parameters.append(float(X[-1]))
             states.append(X)
-    amplitudes, parameters = np.array(amplitudes), np.array(parameters)
+    amplitudes, states = np.array(amplitudes), np.array(states)
+    parameters = states[:, -1]
     k = count
     # in x = (s / spacing)^2, so that the columns are of one size (in s^2 the s^6 column is
     # 1e-14 of the first and lstsq's cut-off drops it); the hyperplanes hold s exactly, so
@@ -147,10 +154,8 @@ def pitchfork_criticality(
         float(fit[2] / spacing**4),
         float(abs(finer[1] - fit[1]) / spacing**2),
         amplitudes,
-        parameters,
         int(stable_side),
-        solves,
-        np.array(states),
+        states,
     )
 
 

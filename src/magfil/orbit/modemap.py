@@ -327,19 +327,25 @@ def asymmetric_start(params: FilamentParams, gait: SymmetricGait, amplitude: flo
     :class:`~magfil.orbit.continuation.Continuation` to use (default: :func:`sp_continuation`). Returns ``(continuation of the new branch, its point)``.
     """
     from .continuation import Bifurcation
-    from .shooting import arnoldi_multipliers
 
     if continuation is None:
         continuation = sp_continuation(params)
+    mu, vec = critical_vector(params, gait.theta)
+    bif = Bifurcation("branch_point", params.sperm_number, gait.theta, gait.drift, mu, 0, vec)
+    return continuation.switch_branch(bif, amplitude)
+
+
+def critical_vector(params: FilamentParams, u):
+    """``(multiplier, Ritz vector)`` of the period map ``P`` at ``u`` nearest +1: at a pitchfork
+    of the symmetric gait, the direction in which the mirror pair leaves (Arnoldi on
+    difference products, 4 multipliers)."""
+    from .shooting import arnoldi_multipliers
+
     pmap = PeriodMap(filament_system(params), ORBIT_OPTIONS)
-    u = gait.theta
     Pu = pmap(u)
     mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
     k = int(np.argmin(np.abs(mu - 1.0)))
-    bif = Bifurcation(
-        "branch_point", params.sperm_number, u, gait.drift, complex(mu[k]), 0, np.real(vec[:, k])
-    )
-    return continuation.switch_branch(bif, amplitude)
+    return complex(mu[k]), np.real(vec[:, k])
 
 
 def fold_off_pitchfork(
@@ -446,7 +452,6 @@ def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None):
     ``spacing`` defaults to ``CRITICALITY_SPACING``.
     """
     from .criticality import pitchfork_criticality as criticality
-    from .shooting import arnoldi_multipliers
 
     params = gait.params
     p = params.sperm_number
@@ -458,13 +463,9 @@ def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None):
     ]
     tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
     stable_side = 1 if sides[0].flip > sides[1].flip else -1
-    pmap = PeriodMap(filament_system(params), ORBIT_OPTIONS)
-    u = gait.theta
-    Pu = pmap(u)
-    mu, _, vec = arnoldi_multipliers(lambda v: pmap.jvp_fd(u, v, Pu), u.size, 4, vectors=True)
-    k = int(np.argmin(np.abs(mu - 1.0)))
+    _, critical = critical_vector(params, gait.theta)
     cont = sp_continuation(params, options=CRITICALITY_OPTIONS, tol=CRITICALITY_TOL)
-    return criticality(cont.correct, u, p, np.real(vec[:, k]), tangent, stable_side, spacing)
+    return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing)
 
 
 def degenerate_pitchfork_in(
