@@ -120,6 +120,13 @@ def register(subparsers) -> None:
         "(each to its own file beside --out: NAME_switch1.nc, ...)",
     )
     cont.add_argument(
+        "--criticality",
+        action="store_true",
+        help="also classify each pitchfork of the mirror-symmetric gait as sub- or supercritical "
+        "by its coefficient c2 (8 tight orbits of the asymmetric pair each; docs/bifurcations.md); "
+        "adds it to a branch file already written",
+    )
+    cont.add_argument(
         "--figure",
         default=None,
         help="also draw D against the parameter to this file (.png, .pdf or .svg): stable parts "
@@ -365,6 +372,7 @@ def _pitchfork(args, params) -> int:
         "c2": crit.coefficient,
         "c2_error": crit.error,
         "c4": crit.quartic,
+        "amplitude_coefficient": crit.amplitude_coefficient,
         "kind": crit.kind,
         "stable_side": side,
         "drift": gait.drift,
@@ -380,7 +388,8 @@ def _pitchfork(args, params) -> int:
     )
     print(
         f"along the asymmetric pair Sp = Sp* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
-        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}"
+        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}; per squared amplitude along the unit "
+        f"critical vector {crit.amplitude_coefficient:+.4e}"
     )
     if crit.kind == "subcritical":
         print(
@@ -640,8 +649,13 @@ def _cmd_continue(args) -> int:
             f"the rest is kept in {out} and beside it.",
             file=sys.stderr,
         )
-        return 1
-    return 0
+    if run.unclassified:
+        print(
+            f"magfil continue: {len(run.unclassified)} pitchfork(s) could not be classified; the branches "
+            f"are kept in {out} (and beside it), and the same command tries them again.",
+            file=sys.stderr,
+        )
+    return 1 if failed or run.unclassified else 0
 
 
 SWITCH_AMPLITUDE = 1e-2  # distance of a switched branch's first point along the critical eigenvector
@@ -668,6 +682,7 @@ class _BranchRun:
         self.n_multipliers, self.figure, self.base = n_multipliers, figure, base
         self.out = out  # the main branch's file, beside which the figure's sweep is kept
         self.drawn = []  # (label, Branch) of every branch so far
+        self.unclassified = []  # --criticality: the pitchforks that could not be classified
 
     def branch(self, label, out, meta, cont, first_point):
         """Continue (or resume, if ``out`` exists) one branch with ``cont``; a new one starts
@@ -748,6 +763,10 @@ class _BranchRun:
             raise
         finally:
             bar.close()
+        if args.criticality:
+            self.classify(
+                bifurcations, meta, lambda: save_branch(out, points, bifurcations, meta, self.n_multipliers)
+            )
         stable = sum(p.stable for p in points)
         print(
             f"{label}: {len(points)} points ({resumed} resumed), {stable} stable, {name} from "
@@ -755,9 +774,12 @@ class _BranchRun:
         )
         print(f"stopped: {branch.stop_reason}")
         for b in bifurcations:
+            kind = ""
+            if b.criticality:
+                kind = f"  {b.criticality} (c2 = {b.c2:+.4e}, fit error {b.c2_error:.1e})"
             print(
                 f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  "
-                f"multiplier {_format_multipliers([b.multiplier])}"
+                f"multiplier {_format_multipliers([b.multiplier])}{kind}"
             )
         for where, rtol in cont.tightened[records[0] :]:
             print(
@@ -772,6 +794,52 @@ class _BranchRun:
         done = Branch(name, 1, tuple(points), tuple(bifurcations), None, branch.stop_reason)
         self.drawn.append((label, done))
         return done
+
+    def classify(self, bifurcations, meta, save) -> None:
+        """``--criticality``: classify in place each pitchfork of the mirror-symmetric gait in
+        ``bifurcations`` not yet classified, saving after each; one that cannot be is
+        reported and counted in ``self.unclassified``."""
+        from dataclasses import replace
+
+        from ..orbit.gait import SYMBOLS
+        from ..orbit.modemap import pitchfork_criticality, symmetric_gait
+
+        name = self.name
+        for i, b in enumerate(bifurcations):
+            # on the symmetric branch (continued on G) or where an asymmetric one met it
+            pitchfork = b.kind == "branch_point" and (
+                meta.get("half_period") or b.meets == "mirror-symmetric"
+            )
+            if not pitchfork or b.criticality:
+                continue
+            where = f"the branch point at {SYMBOLS[name]} = {b.parameter:.6g}"
+            try:
+                gait = symmetric_gait(self.base.replace(**{name: b.parameter}), guess=b.u)
+                if not abs(gait.flip) < PITCHFORK_FLIP:
+                    print(
+                        f"{where} is not a pitchfork of the mirror-symmetric gait (its half-period map's "
+                        f"multiplier is {gait.flip - 1:+.4f} there, not -1): not classified",
+                        file=sys.stderr,
+                    )
+                    continue
+                crit = pitchfork_criticality(gait, parameter=name)
+            except MagfilError as exc:
+                self.unclassified.append(where)
+                print(f"{where}: not classified: {exc}", file=sys.stderr)
+                continue
+            bifurcations[i] = replace(
+                b,
+                criticality=crit.kind,
+                c2=crit.coefficient,
+                c2_error=crit.error,
+                amplitude_coefficient=crit.amplitude_coefficient,
+            )
+            save()
+
+
+# |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
+# gait below which it is its pitchfork (the located points' are ~1e-5)
+PITCHFORK_FLIP = 0.05
 
 
 @contextlib.contextmanager

@@ -180,6 +180,12 @@ class Bifurcation:
     # "mirror-symmetric" at a branch point where an asymmetric branch met the symmetric one
     # (Continuation._meets_its_twin): the branch to switch to is the symmetric one
     meets: str = ""
+    # a pitchfork of the mirror-symmetric gait, classified (magfil continue --criticality,
+    # orbit.modemap.pitchfork_criticality): "subcritical" or "supercritical", "" if not
+    criticality: str = ""
+    c2: float = float("nan")  # p - p* = c2 s^2 along the asymmetric pair
+    c2_error: float = float("nan")  # its fit error
+    amplitude_coefficient: float = float("nan")  # c2 per squared amplitude along the unit critical vector
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,10 @@ class Criticality:
     amplitudes: np.ndarray  # (2 k,) the samples' s, +-h ... +-k h
     stable_side: int  # +1: the symmetric branch is stable for p > p*, -1: for p < p*
     states: np.ndarray  # (2 k, n + 1) the samples' (u, p): orbits of the asymmetric pair
+    # s per unit amplitude along the unit critical vector: the hyperplanes' normal is that
+    # vector made orthogonal to the symmetric branch's tangent, which depends on the
+    # parameter crossed
+    scale: float = 1.0
 
     @property
     def parameters(self) -> np.ndarray:
@@ -70,6 +74,15 @@ class Criticality:
     def corrector_solves(self) -> int:
         """One per sample (a failed one raises)."""
         return len(self.states)
+
+    @property
+    def amplitude_coefficient(self) -> float:
+        """``c2 scale^2``: ``p - p*`` per squared amplitude ``a`` of the pair along the unit
+        critical vector (``X = X* + a v + O(a^2)``). Unlike ``c2`` it does not depend on
+        the tangent the hyperplanes were made orthogonal to, so the coefficients of one
+        pitchfork crossed in two parameters ``p`` and ``q`` are related by the pitchfork
+        curve's slope alone: ``a_q = -a_p / (dp*/dq)``."""
+        return self.coefficient * self.scale**2
 
     @property
     def kind(self) -> str:
@@ -156,6 +169,7 @@ def pitchfork_criticality(
         amplitudes,
         int(stable_side),
         states,
+        float(row @ V / np.linalg.norm(V)),
     )
 
 

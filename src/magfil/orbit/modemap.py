@@ -440,31 +440,45 @@ CRITICALITY_TOL = 1e-12
 CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
 
 
-def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None):
-    """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in Sp at the symmetric ``gait``.
+def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None, parameter: str = "sperm_number"):
+    """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in ``parameter`` (Sp,
+    M0 or Mn) at the symmetric ``gait``.
 
     ``gait`` is the symmetric gait at the pitchfork (e.g. a point of :func:`trace_zero` on
-    :func:`symmetric_test` ``"pitchfork"``). The symmetric branch's tangent and stable side
-    come from the symmetric gaits ``CRITICALITY_FD`` either side in Sp (``G``'s multiplier
+    :func:`symmetric_test` ``"pitchfork"``, or one re-solved at a pitchfork that
+    ``magfil continue`` located). The symmetric branch's tangent and stable side come from the
+    symmetric gaits ``CRITICALITY_FD`` either side in ``parameter`` (``G``'s multiplier
     through -1), the critical vector from Arnoldi on ``P`` (its Ritz vector nearest +1), and
-    the asymmetric samples from the Newton-Picard continuation in Sp
-    (:func:`sp_continuation`), corrected to ``CRITICALITY_TOL`` at ``CRITICALITY_OPTIONS``;
-    ``spacing`` defaults to ``CRITICALITY_SPACING``.
+    the asymmetric samples from the continuation's corrector in ``parameter``, at
+    ``CRITICALITY_TOL`` and ``CRITICALITY_OPTIONS``; ``spacing`` defaults to
+    ``CRITICALITY_SPACING``.
+
+    The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
+    of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
+    side, whichever way the curve is crossed. The coefficient does: in ``q`` it is
+    ``-c2 / (dp*/dq)`` of the one in ``p``, with ``p*(q)`` the pitchfork curve.
     """
+    from .continuation import Continuation
     from .criticality import pitchfork_criticality as criticality
+    from .gait import gait_family
 
     params = gait.params
-    p = params.sperm_number
+    p = float(getattr(params, parameter))
     if spacing is None:
         spacing = CRITICALITY_SPACING
     sides = [
-        symmetric_gait(params.replace(sperm_number=p + d), guess=gait.theta)
+        symmetric_gait(params.replace(**{parameter: p + d}), guess=gait.theta)
         for d in (CRITICALITY_FD, -CRITICALITY_FD)
     ]
     tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
     stable_side = 1 if sides[0].flip > sides[1].flip else -1
     _, critical = critical_vector(params, gait.theta)
-    cont = sp_continuation(params, options=CRITICALITY_OPTIONS, tol=CRITICALITY_TOL)
+    cont = Continuation(
+        gait_family(params, parameter, CRITICALITY_OPTIONS),
+        options=CRITICALITY_OPTIONS,
+        method="krylov",
+        tol=CRITICALITY_TOL,
+    )
     return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing)
 
 

@@ -67,6 +67,19 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
             "bifurcation_theta": (("bifurcation", "link"), bif_u),
             "bifurcation_eigenvector": (("bifurcation", "link"), bif_v),
             "bifurcation_meets": ("bifurcation", np.array([b.meets for b in bifurcations], dtype=object)),
+            "bifurcation_criticality": (
+                "bifurcation",
+                np.array([b.criticality for b in bifurcations], dtype=object),
+            ),
+            "bifurcation_c2": ("bifurcation", np.array([b.c2 for b in bifurcations], dtype=float)),
+            "bifurcation_c2_error": (
+                "bifurcation",
+                np.array([b.c2_error for b in bifurcations], dtype=float),
+            ),
+            "bifurcation_amplitude_coefficient": (
+                "bifurcation",
+                np.array([b.amplitude_coefficient for b in bifurcations], dtype=float),
+            ),
         },
         coords={"point": np.arange(len(points)), "link": np.arange(1, n + 1)},
     )
@@ -146,10 +159,23 @@ def load_branch(path, meta: dict | None = None):
             index=int(ds["bifurcation_index"][j]),
             eigenvector=_eigenvector(ds, j),
             meets=str(ds["bifurcation_meets"].values[j]) if "bifurcation_meets" in ds else "",
+            **_criticality(ds, j),
         )
         for j in range(ds.sizes.get("bifurcation", 0))
     ]
     return points, bifurcations, stored
+
+
+def _criticality(ds, j: int) -> dict:
+    """The stored classification of pitchfork ``j`` (none in a file from before it was stored)."""
+    if "bifurcation_criticality" not in ds:
+        return {}
+    return {
+        "criticality": str(ds["bifurcation_criticality"].values[j]),
+        "c2": float(ds["bifurcation_c2"][j]),
+        "c2_error": float(ds["bifurcation_c2_error"][j]),
+        "amplitude_coefficient": float(ds["bifurcation_amplitude_coefficient"][j]),
+    }
 
 
 def _eigenvector(ds, j: int) -> np.ndarray | None:
