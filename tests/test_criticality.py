@@ -55,6 +55,27 @@ def test_a_leaning_critical_vector_rescales_c2_but_keeps_its_sign():
     assert lean.kind == "subcritical"
 
 
+def test_a_leaning_tangent_changes_c2_but_not_the_amplitude_coefficient():
+    """The hyperplanes' normal is the critical vector made orthogonal to the tangent given:
+    with a tangent leaning on ``x`` (0.5, 0, 1) it is (0.8, 0, -0.4) / |.|, so
+    ``s = x sqrt(0.8) + O(x^2)``, ``c2 = -1.25 lambda``, and ``scale = sqrt(0.8)``; the
+    coefficient per squared amplitude along the critical vector is ``-lambda`` either way.
+    The ``O(x^2)`` (the parameter in the normal) puts ``s^6`` terms in the even part, which
+    the fit error states: at spacing 0.05 c2 is off by 1.5e-3 (stated 1.4e-3), at 0.01 by
+    3.3e-6."""
+
+    def lean(spacing):
+        tangent = np.array([0.5, 0.0, 1.0])
+        return pitchfork_criticality(normal_form(0.4).correct, PITCHFORK, 0.0, CRITICAL, tangent, -1, spacing)
+
+    fine, coarse = lean(0.01), lean(0.05)
+    assert fine.scale == pytest.approx(np.sqrt(0.8), abs=1e-12)
+    assert fine.coefficient == pytest.approx(-1.25 * 0.4, rel=2e-5)
+    assert fine.amplitude_coefficient == pytest.approx(-0.4, rel=2e-5)
+    assert abs(coarse.coefficient + 0.5) <= 1.5 * coarse.error
+    assert criticality(0.4).scale == 1.0 and fine.kind == "subcritical"
+
+
 def test_the_degenerate_pitchfork_is_the_zero_of_c2():
     calls = []
 
@@ -121,6 +142,81 @@ def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, kind):
     assert np.max(np.abs(orbit.theta - crit.states[k][:-1])) <= 1e-6
     mu = orbit.multipliers[np.argmin(np.abs(orbit.multipliers - 1.0))].real
     assert (mu > 1.0) == (kind == "subcritical"), mu
+
+
+def test_one_pitchfork_crossed_in_m0_and_in_sp():
+    """N = 10, M0 = 0.05: the pitchfork of the symmetric gait at Sp* = 2.4083, classified by
+    crossing it in Sp and in M0. The kind is the same (which side of the pitchfork curve the
+    pair lies on, which side the symmetric gait is stable on). The coefficients per squared
+    amplitude, ``dp = a_p A^2`` and ``dq = a_q A^2`` on the same pair, are related by the
+    curve ``Sp*(M0)`` alone: ``a_q = -a_p / (dSp*/dM0)``, the slope from the pitchfork
+    located in Sp at M0 +- 5e-4 (its O(h^2) error: 3.6e-5 of the ratio, 1.8e-4 at 1e-3).
+    ``c2`` itself differs by the factor 3.7 the two tangents' hyperplanes put on ``s``."""
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+
+    h = 5e-4
+    base = FilamentParams(n_links=10, m0_fraction=0.05, polarity="opposite", sperm_number=2.4)
+    curve = trace_zero(
+        symmetric_test("pitchfork", base), [0.05 - h, 0.05, 0.05 + h], (2.3, 2.5), scan_step=0.01
+    )
+    slope = (curve.p[2] - curve.p[0]) / (2 * h)
+    gait = curve.states[1]
+    in_sp = filament_criticality(gait)
+    in_m0 = filament_criticality(gait, parameter="m0_fraction")
+    assert in_sp.kind == in_m0.kind == "subcritical"
+    assert abs(in_m0.parameter - 0.05) <= 1e-6  # the pitchfork, located from the pair in M0
+    assert in_m0.amplitude_coefficient == pytest.approx(-in_sp.amplitude_coefficient / slope, rel=2e-4)
+    assert abs(in_m0.coefficient / (-in_sp.coefficient / slope) - 1) > 1  # s is not the same
+
+
+def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, monkeypatch):
+    """``magfil continue --criticality`` (N = 10, across the pitchfork at Sp = 2.4083): the
+    kind and c2 of ``magfil orbit --pitchfork``, stored in the branch file and printed; added
+    to a file written without it; a classification that fails is one line, exit 1, the
+    branch kept, and the same command classifies it."""
+    import magfil.orbit.modemap as modemap
+    from magfil import cli
+    from magfil.orbit.storage import load_branch
+
+    out = tmp_path / "branch.nc"
+    argv = [
+        "continue", "--m0", "0.05", "--polarity", "opposite", "--sp", "2.406:2.410", "--links", "10",
+        "--step", "0.005", "--max-step", "0.01", "--no-progress", "--out", str(out),
+    ]  # fmt: skip
+    assert cli.main(argv) == 0
+    (b,) = load_branch(out)[1]
+    assert b.kind == "branch_point" and b.criticality == "" and np.isnan(b.c2)
+    capsys.readouterr()
+
+    def fails(gait, parameter):
+        raise ComputationError("the asymmetric orbit at s = 0.005 off the pitchfork did not converge")
+
+    monkeypatch.setattr(modemap, "pitchfork_criticality", fails)
+    assert cli.main([*argv, "--criticality"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "not classified: the asymmetric orbit" in err[0] and "tries them again" in err[1]
+    points, (b,), _ = load_branch(out)
+    assert len(points) == 7 and b.criticality == ""
+    monkeypatch.undo()
+
+    assert cli.main([*argv, "--criticality"]) == 0
+    text = capsys.readouterr().out
+    points, (b,), _ = load_branch(out)
+    assert len(points) == 7  # resumed, not continued again
+    # the pitchfork as magfil orbit --pitchfork locates it (the test function, to 1e-7; the
+    # continuation's to 1e-5): c2 moves by less than its own reproducibility
+    base = FilamentParams(n_links=10, m0_fraction=0.05, polarity="opposite", sperm_number=2.4)
+    located = modemap.trace_zero(
+        modemap.symmetric_test("pitchfork", base), [0.05], (2.4, 2.42), scan_step=0.01
+    )
+    assert abs(located.p[0] - b.parameter) <= 1e-5
+    direct = modemap.pitchfork_criticality(located.states[0])
+    assert b.criticality == direct.kind == "subcritical"
+    assert b.c2 == pytest.approx(direct.coefficient, rel=1e-3)
+    assert b.amplitude_coefficient == pytest.approx(direct.amplitude_coefficient, rel=1e-3)
+    assert b.c2_error <= 1e-3 * abs(b.c2)
+    assert f"subcritical (c2 = {b.c2:+.4e}" in text
 
 
 # ---- the page's numbers (docs/bifurcations.md, *The degenerate pitchfork, located directly*)
