@@ -47,19 +47,26 @@ def test_the_normal_forms_coefficients_and_kind(lam):
 def test_a_leaning_critical_vector_rescales_c2_but_keeps_its_sign():
     """``c2`` is the coefficient in ``s``, the coordinate along the critical direction: one
     leaning on ``y`` (1, 0.3) measures ``s = x / sqrt(1.09) + O(x^2)``, so ``c2 = -1.09 lambda``
-    to O(s^2), and only its sign (the kind) and its zero are invariants."""
+    to O(s^2); its sign (the kind) and its zero do not move, nor does the coefficient per
+    squared amplitude, which is measured on the pair's orbits themselves."""
     lean = pitchfork_criticality(
         normal_form(0.4).correct, PITCHFORK, 0.0, np.array([1.0, 0.3]), SYMMETRIC_TANGENT, -1, 0.05
     )
     assert lean.coefficient == pytest.approx(-1.09 * 0.4, rel=1e-2)
     assert lean.kind == "subcritical"
+    # per squared amplitude (half the distance between the pair's orbits): -lambda again
+    fine = pitchfork_criticality(
+        normal_form(0.4).correct, PITCHFORK, 0.0, np.array([1.0, 0.3]), SYMMETRIC_TANGENT, -1, 0.01
+    )
+    assert fine.scale == pytest.approx(1 / np.sqrt(1.09), rel=1e-4)
+    assert fine.amplitude_coefficient == pytest.approx(-0.4, rel=2e-5)
 
 
 def test_a_leaning_tangent_changes_c2_but_not_the_amplitude_coefficient():
     """The hyperplanes' normal is the critical vector made orthogonal to the tangent given:
     with a tangent leaning on ``x`` (0.5, 0, 1) it is (0.8, 0, -0.4) / |.|, so
     ``s = x sqrt(0.8) + O(x^2)``, ``c2 = -1.25 lambda``, and ``scale = sqrt(0.8)``; the
-    coefficient per squared amplitude along the critical vector is ``-lambda`` either way.
+    coefficient per squared amplitude (``A = |x|`` here) is ``-lambda`` either way.
     The ``O(x^2)`` (the parameter in the normal) puts ``s^6`` terms in the even part, which
     the fit error states: at spacing 0.05 c2 is off by 1.5e-3 (stated 1.4e-3), at 0.01 by
     3.3e-6."""
@@ -69,11 +76,11 @@ def test_a_leaning_tangent_changes_c2_but_not_the_amplitude_coefficient():
         return pitchfork_criticality(normal_form(0.4).correct, PITCHFORK, 0.0, CRITICAL, tangent, -1, spacing)
 
     fine, coarse = lean(0.01), lean(0.05)
-    assert fine.scale == pytest.approx(np.sqrt(0.8), abs=1e-12)
+    assert fine.scale == pytest.approx(np.sqrt(0.8), rel=1e-5)
     assert fine.coefficient == pytest.approx(-1.25 * 0.4, rel=2e-5)
     assert fine.amplitude_coefficient == pytest.approx(-0.4, rel=2e-5)
     assert abs(coarse.coefficient + 0.5) <= 1.5 * coarse.error
-    assert criticality(0.4).scale == 1.0 and fine.kind == "subcritical"
+    assert criticality(0.4).scale == pytest.approx(1.0, abs=1e-12) and fine.kind == "subcritical"
 
 
 def test_the_degenerate_pitchfork_is_the_zero_of_c2():

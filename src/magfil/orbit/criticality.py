@@ -60,9 +60,9 @@ class Criticality:
     amplitudes: np.ndarray  # (2 k,) the samples' s, +-h ... +-k h
     stable_side: int  # +1: the symmetric branch is stable for p > p*, -1: for p < p*
     states: np.ndarray  # (2 k, n + 1) the samples' (u, p): orbits of the asymmetric pair
-    # s per unit amplitude along the unit critical vector: the hyperplanes' normal is that
-    # vector made orthogonal to the symmetric branch's tangent, which depends on the
-    # parameter crossed
+    # s per unit amplitude A, half the distance between the pair's two orbits at one |s| (at
+    # t = 0, Euclidean in the state): s / A at s -> 0, fitted in s^2. The hyperplanes' s
+    # depends on the critical vector and on the tangent it was made orthogonal to; A on neither
     scale: float = 1.0
 
     @property
@@ -77,11 +77,13 @@ class Criticality:
 
     @property
     def amplitude_coefficient(self) -> float:
-        """``c2 scale^2``: ``p - p*`` per squared amplitude ``a`` of the pair along the unit
-        critical vector (``X = X* + a v + O(a^2)``). Unlike ``c2`` it does not depend on
-        the tangent the hyperplanes were made orthogonal to, so the coefficients of one
-        pitchfork crossed in two parameters ``p`` and ``q`` are related by the pitchfork
-        curve's slope alone: ``a_q = -a_p / (dp*/dq)``."""
+        """``c2 scale^2``: ``p - p*`` per squared amplitude ``A`` of the pair, half the
+        distance between its two orbits at one parameter (their states at ``t = 0``,
+        Euclidean; ``A = |a|`` for ``X = X* +- a v + O(a^2)`` with ``|v| = 1``). Unlike ``c2``
+        it depends neither on the critical vector used nor on the tangent the hyperplanes
+        were made orthogonal to, so the coefficients of one pitchfork crossed in two
+        parameters ``p`` and ``q`` are related by the pitchfork curve's slope alone:
+        ``a_q = -a_p / (dp*/dq)``."""
         return self.coefficient * self.scale**2
 
     @property
@@ -161,6 +163,10 @@ def pitchfork_criticality(
     even = 0.5 * (parameters[:k] + parameters[k:])
     fit = np.linalg.lstsq(np.vander(x, 3, increasing=True), even, rcond=None)[0]
     finer = np.linalg.lstsq(np.vander(x, 4, increasing=True), even, rcond=None)[0]
+    # the two orbits at +-s: u* +- a v + a^2 w + O(a^3) on either side, with s = sigma a +
+    # O(a^2), so half their distance is s / sigma (1 + O(s^2))
+    half = 0.5 * np.linalg.norm(states[:k, :-1] - states[k:, :-1], axis=1)
+    sigma = np.linalg.lstsq(np.vander(x, 2, increasing=True), amplitudes[:k] / half, rcond=None)[0][0]
     return Criticality(
         float(fit[0]),
         float(fit[1] / spacing**2),
@@ -169,7 +175,7 @@ def pitchfork_criticality(
         amplitudes,
         int(stable_side),
         states,
-        float(row @ V / np.linalg.norm(V)),
+        float(sigma),
     )
 
 
