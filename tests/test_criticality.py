@@ -157,8 +157,9 @@ def test_one_pitchfork_crossed_in_m0_and_in_sp():
     pair lies on, which side the symmetric gait is stable on). The coefficients per squared
     amplitude, ``dp = a_p A^2`` and ``dq = a_q A^2`` on the same pair, are related by the
     curve ``Sp*(M0)`` alone: ``a_q = -a_p / (dSp*/dM0)``, the slope from the pitchfork
-    located in Sp at M0 +- 5e-4 (its O(h^2) error: 3.6e-5 of the ratio, 1.8e-4 at 1e-3).
-    ``c2`` itself differs by the factor 3.7 the two tangents' hyperplanes put on ``s``."""
+    located in Sp at M0 +- 5e-4 (the ratio off by 2.4e-6; by 1.5e-4 with the slope from +-1e-3,
+    its finite-difference error). ``c2`` itself differs by the factor 3.7 the two tangents'
+    hyperplanes put on ``s``."""
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
@@ -173,7 +174,7 @@ def test_one_pitchfork_crossed_in_m0_and_in_sp():
     in_m0 = filament_criticality(gait, parameter="m0_fraction")
     assert in_sp.kind == in_m0.kind == "subcritical"
     assert abs(in_m0.parameter - 0.05) <= 1e-6  # the pitchfork, located from the pair in M0
-    assert in_m0.amplitude_coefficient == pytest.approx(-in_sp.amplitude_coefficient / slope, rel=2e-4)
+    assert in_m0.amplitude_coefficient == pytest.approx(-in_sp.amplitude_coefficient / slope, rel=5e-5)
     assert abs(in_m0.coefficient / (-in_sp.coefficient / slope) - 1) > 1  # s is not the same
 
 
@@ -335,7 +336,7 @@ def _kinds_n100():
     from test_pinned_bifurcations import doc_table
 
     rows = doc_table("| M0 | pitchfork Sp* (from the pair) | c2 |")
-    return [(float(r[0]), float(r[1]), float(r[2]), float(r[3]), r[4]) for r in rows]
+    return [(float(r[0]), float(r[1]), float(r[2]), float(r[3]), r[4], float(r[6])) for r in rows]
 
 
 def test_the_pages_n100_example_is_its_table_row():
@@ -353,13 +354,29 @@ def test_the_pages_n100_example_is_its_table_row():
     assert [r[0] for r in _kinds_n100()] == [0.05, 0.1, 0.3]
 
 
+def test_the_pages_amplitude_coefficients_are_the_runs_output():
+    """The table's last column against the commands' JSON (output/pitchfork_kinds_n100.jsonl):
+    the same pitchforks, kinds and ``a`` to the 4 digits printed."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "scripts" / "output" / "pitchfork_kinds_n100.jsonl"
+    runs = [json.loads(line) for line in path.read_text().splitlines()]
+    assert len(runs) == len(_kinds_n100())
+    for run, (m0, sp_pair, c2, _, kind, a) in zip(runs, _kinds_n100(), strict=True):
+        assert run["params"]["m0_fraction"] == m0 and run["params"]["n_links"] == 100
+        assert run["kind"] == kind and abs(run["pitchfork_from_pair"] - sp_pair) <= 1e-8
+        assert float(f"{run['amplitude_coefficient']:.3e}") == a
+        assert run["c2"] == pytest.approx(c2, rel=1e-3)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(("m0", "sp_pair", "c2", "error", "kind"), _kinds_n100())
-def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind):
+@pytest.mark.parametrize(("m0", "sp_pair", "c2", "error", "kind", "a"), _kinds_n100())
+def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind, a):
     """The page's kinds at N = 100 (~40 s each): the pitchfork located afresh near the pair's
-    Sp*, and Sp* from its pair to 2e-8, and c2 to its fit error plus the 1e-3 relative that
-    the coordinate s moves it by with where the test function puts the pitchfork (the page:
-    two runs at M0 = 0.1, 4e-4 apart)."""
+    Sp*, and Sp* from its pair to 2e-8, and c2 and a to the fit error plus the 1e-3 relative
+    that they move by from run to run (the page: five runs at M0 = 0.1, c2 1.3e-3 apart, a
+    3.9e-4)."""
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
@@ -371,4 +388,5 @@ def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind)
     crit = filament_criticality(pf.states[0])
     assert crit.kind == kind
     assert abs(crit.parameter - sp_pair) <= 2e-8
-    assert abs(crit.coefficient - c2) <= 2 * error + 1e-3 * abs(c2), (crit.coefficient, c2)
+    assert abs(crit.coefficient - c2) <= 2 * error + 1.5e-3 * abs(c2), (crit.coefficient, c2)
+    assert abs(crit.amplitude_coefficient - a) <= 2 * error * crit.scale**2 + 1e-3 * abs(a)
