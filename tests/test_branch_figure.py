@@ -57,6 +57,36 @@ def test_draw_branches_dashes_exactly_the_unstable_part_and_marks_the_bifurcatio
     plt.close(fig)
 
 
+def test_a_classified_pitchfork_is_filled_by_its_kind():
+    """``magfil continue --criticality``: black for subcritical, grey for supercritical, each
+    in the legend as a pitchfork of that kind; an unclassified branch point stays open."""
+    from magfil.figures.branches import draw_branches
+    from magfil.figures.style import use_agg
+
+    plt = use_agg()
+    sp = np.linspace(1.0, 2.0, 4)
+    kinds = [("subcritical", 1.2), ("supercritical", 1.5), ("", 1.8)]
+    branch = SimpleNamespace(
+        parameter=sp,
+        observable=sp,
+        stable=np.ones(4, bool),
+        bifurcations=[
+            SimpleNamespace(kind="branch_point", parameter=p, observable=p, criticality=c) for c, p in kinds
+        ],
+    )
+    fig, ax = plt.subplots()
+    draw_branches(ax, [("a branch", branch)])
+    marks = {
+        line.get_xdata()[0]: line.get_markerfacecolor()
+        for line in ax.lines
+        if line.get_marker() == "s" and len(line.get_xdata()) == 1
+    }
+    assert marks == {1.2: "k", 1.5: "0.65", 1.8: "none"}
+    labels = ax.get_legend_handles_labels()[1]
+    assert {"pitchfork, subcritical", "pitchfork, supercritical", "branch point"} <= set(labels)
+    plt.close(fig)
+
+
 def test_a_sweep_resumed_from_its_file_gives_the_uninterrupted_sweep(tmp_path):
     """Stopped after 3 of its 4 runs and resumed from what save_sweep kept, the sweep ends
     as the one run through: each run starts from the state the previous one ended in."""

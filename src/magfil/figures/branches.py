@@ -2,7 +2,9 @@
 
 The figure of ``magfil continue --figure`` and of ``docs/scripts/bifurcations.py``: each
 branch as a line, solid where it is stable and dashed where it is not (a segment is solid
-only if both its ends are stable), its bifurcation points marked by kind, and - on top -
+only if both its ends are stable), its bifurcation points marked by kind (a pitchfork
+classified by ``magfil continue --criticality`` filled: black if subcritical, grey if
+supercritical), and - on top -
 the time-stepping sweep's points (:func:`magfil.orbit.sweep_up_down`), up and down.
 """
 
@@ -16,6 +18,8 @@ from .style import use_agg
 
 # marker of each bifurcation kind (magfil.orbit.bifurcations)
 MARKERS = {"fold": "o", "branch_point": "s", "period_doubling": "D", "torus": "^"}
+# face of a pitchfork that magfil continue --criticality classified (open: not classified)
+PITCHFORK_FACES = {"subcritical": "k", "supercritical": "0.65"}
 SWEEP_STYLE = {"up": ("^", "C2"), "down": ("v", "C3")}  # marker and colour of a sweep direction
 
 
@@ -46,7 +50,7 @@ def draw_branches(ax, branches, sweep=(), colours=None) -> None:
                 *zip(*pts, strict=True), marker, color=colour, ms=3.5, mfc="none", ls="none",
                 label=f"simulate, swept {direction}", zorder=3,
             )  # fmt: skip
-    kinds = set()
+    kinds, classified = set(), set()
     for k, (label, branch) in enumerate(branches):
         colour = colours[k] if colours else f"C{k}"
         x, y = np.asarray(branch.parameter), np.asarray(branch.observable)
@@ -56,10 +60,18 @@ def draw_branches(ax, branches, sweep=(), colours=None) -> None:
         if x.size == 1:
             ax.plot(x, y, "o" if branch.stable[0] else "x", color=colour, ms=3)
         for b in branch.bifurcations:
-            ax.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc="none", ms=7, zorder=4)
-            kinds.add(b.kind)
+            face = PITCHFORK_FACES.get(getattr(b, "criticality", ""), "none")
+            ax.plot(b.parameter, b.observable, MARKERS[b.kind], color="k", mfc=face, ms=7, zorder=4)
+            if face == "none":
+                kinds.add(b.kind)
+            else:
+                classified.add(b.criticality)
     for kind in (k for k in MARKERS if k in kinds):
         ax.plot([], [], MARKERS[kind], color="k", mfc="none", label=kind.replace("_", " "))
+    for kind in (k for k in PITCHFORK_FACES if k in classified):
+        ax.plot(
+            [], [], MARKERS["branch_point"], color="k", mfc=PITCHFORK_FACES[kind], label=f"pitchfork, {kind}"
+        )
     ax.plot([], [], "-", color="0.4", label="stable")
     ax.plot([], [], "--", color="0.4", label="unstable")
     ax.axhline(0, color="0.8", lw=0.8, zorder=0)
