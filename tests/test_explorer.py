@@ -123,6 +123,17 @@ def test_a_branch_page_has_its_points_their_gaits_and_the_fold(branch):
     assert [run["stable"] for run in table["lines"]] == [True, False]
 
 
+def test_a_classified_pitchfork_shows_its_kind_on_the_page():
+    from types import SimpleNamespace
+
+    from magfil.figures.explorer import bifurcation_text
+
+    sub = SimpleNamespace(kind="branch_point", criticality="subcritical", c2=-0.056272)
+    assert bifurcation_text(sub) == "pitchfork, subcritical (c2 = -5.627e-02)"
+    assert bifurcation_text(SimpleNamespace(kind="branch_point", criticality="")) == "branch point"
+    assert bifurcation_text(SimpleNamespace(kind="period_doubling")) == "period doubling"
+
+
 def test_cli_explores_branch_files_and_refuses_a_mix(branch, results, tmp_path, capsys):
     out = tmp_path / "branch.html"
     assert cli.main(["explore", str(branch), "--out", str(out)]) == 0

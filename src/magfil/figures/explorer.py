@@ -210,6 +210,15 @@ def design_gaits_table(gaits, design) -> dict[str, Any]:
     return table
 
 
+def bifurcation_text(b) -> str:
+    """A bifurcation's kind as the page shows it: with its criticality where ``magfil
+    continue --criticality`` classified it (``pitchfork, subcritical (c2 = -5.63e-02)``)."""
+    criticality = getattr(b, "criticality", "")
+    if criticality:
+        return f"pitchfork, {criticality} (c2 = {b.c2:+.3e})"
+    return b.kind.replace("_", " ")
+
+
 def _branches_table(entries, x_label: str, x_of=lambda p: p) -> dict[str, Any]:
     """The table of ``entries`` ``(label, points, bifurcations, period multiple, at)``, with
     ``at(parameter)`` the filament at a point and ``x_of(parameter)`` its abscissa."""
@@ -229,7 +238,7 @@ def _branches_table(entries, x_label: str, x_of=lambda p: p) -> dict[str, Any]:
             row = (
                 x_of(b.parameter),
                 b.observable,
-                b.kind.replace("_", " "),
+                bifurcation_text(b),
                 BRANCH_MARKERS.get(b.kind, "x"),
                 label,
             )
