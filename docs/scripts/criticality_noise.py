@@ -8,16 +8,17 @@ a, scale, Sp* from the pair, seconds so far); ~2 minutes.
 Run: ``python docs/scripts/criticality_noise.py > docs/scripts/output/criticality_noise.txt``
 """
 
-import time, json
+import time
+
 import numpy as np
-from magfil.params import FilamentParams
+
 from magfil.orbit.modemap import (
-    trace_zero,
-    symmetric_test,
     pitchfork_criticality,
     symmetric_gait,
-    critical_vector,
+    symmetric_test,
+    trace_zero,
 )
+from magfil.params import FilamentParams
 
 base = FilamentParams(sperm_number=1.89, m0_fraction=0.1, polarity="opposite", n_links=100)
 ev = symmetric_test("pitchfork", base)
