@@ -22,8 +22,13 @@ wedge). This script
 6. writes ``docs/scripts/output/fold_curve_n{N}.json`` (read by mode_map.py for the bistable
    wedge) and the figure ``docs/fold_curve.png``.
 
+With ``--c2-check`` an extremum is also refused where the pitchfork at its M0 is not
+subcritical (the sign of its ``c2``, ``magfil.orbit.modemap.pitchfork_criticality``): past the
+degenerate pitchfork the extremum found is the pitchfork itself, which the asymmetry test lets
+through near the end.
+
 Run: ``python docs/scripts/fold_curve.py [--links 20] [--m0 0.05] [--m0-values 0.05,0.075,...]
-[--m0-below 0.045,0.04,...]``
+[--m0-below 0.045,0.04,...] [--c2-check]``
 (minutes on one core). Prints Markdown tables.
 """
 
@@ -48,6 +53,7 @@ from magfil.orbit.fold import degenerate_end, trace_fold  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system, gait_family  # noqa: E402
 from magfil.orbit.modemap import (  # noqa: E402
     fold_off_pitchfork,
+    pitchfork_criticality,
     sp_continuation,
     steadier_twin,
     symmetric_test,
@@ -102,6 +108,13 @@ def main() -> None:
         default=MIN_ASYMMETRY,
         help="A below which an extremum is taken for the pitchfork and the trace stops",
     )
+    ap.add_argument(
+        "--c2-check",
+        action="store_true",
+        help="also refuse an extremum where the pitchfork at that M0 is not subcritical (c2 of "
+        "magfil.orbit.modemap.pitchfork_criticality): past the degenerate pitchfork the extremum "
+        "is the pitchfork itself, which the asymmetry alone lets through within ~1e-3 of the end",
+    )
     ap.add_argument("--figure", default=str(HERE.parent / "fold_curve.png"))
     args = ap.parse_args()
     n = args.links
@@ -127,7 +140,31 @@ def main() -> None:
         # past the degenerate pitchfork locate_fold lands on the pitchfork (A ~ 0): not a fold
         A = asymmetry(base(n, q).replace(sperm_number=f.parameter), f.u)
         print(f"<!-- M0 = {q:.5g}: extremum Sp = {f.parameter:.7f}, asymmetry {A:.2e} -->", flush=True)
-        return A >= args.min_asymmetry
+        if A < args.min_asymmetry:
+            return False
+        if not args.c2_check:
+            return True
+        # the pitchfork beside it (the fold lies below it by the wedge, < 6e-3; past the end
+        # the extremum is the pitchfork itself), and which way it opens there
+        at_q = base(n, q)
+        located = trace_zero(
+            symmetric_test("pitchfork", at_q),
+            [q],
+            (f.parameter - 0.005, f.parameter + 0.02),
+            scan_step=0.0025,
+        )
+        if not located.p:
+            print(
+                f"<!-- M0 = {q:.5g}: no pitchfork beside the extremum: {located.stop_reason} -->", flush=True
+            )
+            return False
+        crit = pitchfork_criticality(located.states[0])
+        print(
+            f"<!-- M0 = {q:.5g}: pitchfork Sp = {located.p[0]:.7f}, c2 = {crit.coefficient:+.3e} "
+            f"(fit error {crit.error:.1e}), {crit.kind} -->",
+            flush=True,
+        )
+        return crit.kind == "subcritical"
 
     m0s = [float(x) for x in args.m0_values.split(",")]
     # trace the twin of the mirror pair whose shape at t = 0 moves the less with M0
