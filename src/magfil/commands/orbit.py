@@ -388,8 +388,8 @@ def _pitchfork(args, params) -> int:
     )
     print(
         f"along the asymmetric pair Sp = Sp* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
-        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}; per squared amplitude along the unit "
-        f"critical vector {crit.amplitude_coefficient:+.4e}"
+        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}; per squared amplitude (half the distance "
+        f"between the pair's orbits) {crit.amplitude_coefficient:+.4e}"
     )
     if crit.kind == "subcritical":
         print(
