@@ -274,6 +274,31 @@ def test_the_pages_degenerate_pitchforks_are_the_scripts_output():
     assert re.search(r"M0\* = 0\.1304 at N = 100, 0\.1054 at\s+N = 20", text)
 
 
+@pytest.mark.parametrize("n", [10, 20])
+def test_the_trace_with_the_c2_check_ends_below_the_zero_of_c2(n):
+    """``fold_curve.py --c2-check`` (output/fold_curve_end_c2_n{N}): every fold it kept lies
+    below M0* (the zero of c2, degenerate_pitchfork.json), the supercritical extremum it
+    refused is the one the page names, and the page's ends are the file's."""
+    import json
+    import re
+    from pathlib import Path
+
+    from test_pinned_bifurcations import PAGE
+
+    out = Path(__file__).resolve().parents[1] / "docs" / "scripts" / "output"
+    run = json.loads((out / f"fold_curve_end_c2_n{n}.json").read_text())
+    star = {r["links"]: r["degenerate_m0"] for r in _output()["rows"]}[n]
+    last = run["rows"][-1]["m0"]
+    assert all(r["m0"] < star for r in run["rows"]) and star - last < 1e-4
+    log = (out / f"fold_curve_end_c2_n{n}.md").read_text()
+    refused = re.findall(r"M0 = ([0-9.]+): pitchfork Sp = [0-9.]+, c2 = (\+[0-9.e-]+) .*supercritical", log)
+    assert refused and all(float(q) > star for q, _ in refused)
+    text = " ".join(PAGE.read_text(encoding="utf-8").split())
+    section = text[text.index("**The trace with a `c2` check**") :][:1500]
+    assert f"c2 = {refused[0][1]}" in section and f"{last:.6g}" in section
+    assert f"{run['degenerate_m0_last2']:.5f}" in section and f"{run['degenerate_m0']:.4f}" in section
+
+
 @pytest.mark.slow
 def test_the_degenerate_pitchfork_at_n10_is_where_the_page_puts_it():
     """The zero of c2 at N = 10 recomputed from the script's bracket (~1 minute), to the page's
