@@ -1,0 +1,125 @@
+"""Where the symmetric gait's pitchfork turns supercritical as the Mason number grows, at M0 = 0.05.
+
+Opposite polarity, M0 = 0.05, gamma = 2. The same measurement as
+docs/scripts/degenerate_pitchfork.py, with the Mason number in place of M0: at each Mn the
+pitchfork of the mirror-symmetric gait is located in Sp and its cubic coefficient ``c2`` (and
+the coefficient per squared amplitude ``a``) measured from the asymmetric pair
+(magfil.orbit.criticality); ``Mn*`` is the zero of ``c2(Mn)`` by regula falsi (Illinois),
+the pitchfork re-located at each Mn from the secant through the two nearest
+(magfil.orbit.modemap.degenerate_pitchfork_in with ``q_name="mason_number"``). The Mn are
+stepped by 0.1 from 1 until ``c2`` changes sign: a step of 0.5 leaves the symmetric gait's
+Newton without a guess near enough (N = 10, Mn 1 -> 1.5).
+
+Run: ``python docs/scripts/degenerate_pitchfork_mn.py [--links 10,20,40,100]`` (minutes on one
+core, most of it at N = 100). Writes ``docs/scripts/output/degenerate_pitchfork_mn.json`` and
+``.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from magfil import FilamentParams  # noqa: E402
+from magfil.orbit.modemap import degenerate_pitchfork_in  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+M0 = 0.05
+MN_VALUES = [round(1.0 + 0.1 * k, 1) for k in range(21)]  # 1, 1.1, ..., 3
+WINDOW = (2.25, 2.5)  # Sp scanned for the first pitchfork, at Mn = 1
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--links", default="10,20,40,100")
+    args = ap.parse_args()
+    rows = []
+    for n in (int(x) for x in args.links.split(",")):
+        base = FilamentParams(
+            n_links=n, m0_fraction=M0, mason_number=1.0, polarity="opposite", sperm_number=2.0
+        )
+        t0 = time.perf_counter()
+        evaluated = []
+
+        def show(q, crit, evaluated=evaluated, t0=t0, n=n):
+            evaluated.append(
+                {
+                    "mn": q,
+                    "pitchfork": crit.parameter,
+                    "c2": crit.coefficient,
+                    "c2_error": crit.error,
+                    "a": crit.amplitude_coefficient,
+                    "kind": crit.kind,
+                }
+            )
+            print(
+                f"  N = {n}, Mn = {q:.7f}: Sp* {crit.parameter:.8f}, c2 {crit.coefficient:+.4e} "
+                f"({crit.error:.1e}), a {crit.amplitude_coefficient:+.4e}, {crit.kind} "
+                f"({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
+
+        found = degenerate_pitchfork_in(base, MN_VALUES, WINDOW, q_name="mason_number", on_point=show)
+        rows.append(
+            {
+                "links": n,
+                "degenerate_mn": found.q,
+                "error": found.error,
+                "sp": found.parameter,
+                "bracket": list(found.bracket),
+                "evaluations": evaluated,
+                "seconds": time.perf_counter() - t0,
+            }
+        )
+        print(f"N = {n}: Mn* = {found.q:.6f} +- {found.error:.1e}, Sp* = {found.parameter:.6f}", flush=True)
+    report(rows, args.links)
+
+
+def report(rows, links: str) -> None:
+    lines = [
+        f"At M0 = {M0}, opposite polarity: the zero of c2(Mn) (the degenerate pitchfork)",
+        "",
+        "| N | Mn* (zero of c2) | its error | Sp there | c2 evaluations | s |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['links']} | {r['degenerate_mn']:.6f} | {r['error']:.1e} | {r['sp']:.6f} | "
+        f"{len(r['evaluations'])} | {r['seconds']:.0f} |"
+        for r in rows
+    ]
+    lines += [
+        "",
+        "| N | Mn | pitchfork Sp* (from the pair) | c2 | its error | a | kind |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for e in sorted(r["evaluations"], key=lambda e: e["mn"]):
+            lines.append(
+                f"| {r['links']} | {e['mn']:.7f} | {e['pitchfork']:.8f} | {e['c2']:+.4e} | "
+                f"{e['c2_error']:.1e} | {e['a']:+.4e} | {e['kind']} |"
+            )
+    lines += ["", "| N pair | c | Mn*_inf |", "|---|---|---|"]
+    extrapolations = []
+    for a, b in zip(rows, rows[1:], strict=False):
+        c = (b["degenerate_mn"] - a["degenerate_mn"]) / (1 / a["links"] - 1 / b["links"])
+        inf = b["degenerate_mn"] + c / b["links"]
+        extrapolations.append({"links": [a["links"], b["links"]], "c": c, "mn_inf": inf})
+        lines.append(f"| {a['links']}, {b['links']} | {c:.4f} | {inf:.5f} |")
+    table = "\n".join(lines)
+    print(table)
+    out = HERE / "output" / "degenerate_pitchfork_mn"
+    out.with_suffix(".json").write_text(
+        json.dumps({"rows": rows, "extrapolations": extrapolations}, indent=1) + "\n"
+    )
+    out.with_suffix(".md").write_text(
+        f"`python docs/scripts/degenerate_pitchfork_mn.py --links {links}`\n\n{table}\n"
+    )
+
+
+if __name__ == "__main__":
+    main()
