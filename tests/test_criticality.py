@@ -114,15 +114,25 @@ def test_a_sample_that_does_not_converge_names_the_spacing():
 # ---- the filament, N = 10, opposite polarity (docs/bifurcations.md, *The degenerate pitchfork*)
 
 
-def _pitchfork(m0: float):
+def _pitchfork(m0: float, mn: float = 1.0, window=(2.1, 2.2)):
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
-    base = FilamentParams(n_links=10, m0_fraction=m0, polarity="opposite", sperm_number=2.0)
-    return trace_zero(symmetric_test("pitchfork", base), [m0], (2.1, 2.2), scan_step=0.01).states[0]
+    base = FilamentParams(n_links=10, m0_fraction=m0, mason_number=mn, polarity="opposite", sperm_number=2.0)
+    return trace_zero(symmetric_test("pitchfork", base), [m0], window, scan_step=0.01).states[0]
 
 
-@pytest.mark.parametrize("m0, kind", [(0.0725, "subcritical"), (0.075, "supercritical")])
-def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, kind):
+# either side of the degenerate pitchfork in M0 at Mn = 1 (M0* = 0.073551) and in Mn at
+# M0 = 0.05 (Mn* = 1.5214, docs/scripts/degenerate_pitchfork_mn.py)
+KIND_CASES = [
+    (0.0725, 1.0, (2.1, 2.2), "subcritical"),
+    (0.075, 1.0, (2.1, 2.2), "supercritical"),
+    pytest.param(0.05, 1.5, (2.1, 2.2), "subcritical", marks=pytest.mark.slow),
+    pytest.param(0.05, 1.6, (2.05, 2.15), "supercritical", marks=pytest.mark.slow),
+]
+
+
+@pytest.mark.parametrize("m0, mn, window, kind", KIND_CASES)
+def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, mn, window, kind):
     """The kind from c2 against the Floquet multipliers of the asymmetric orbits themselves:
     a subcritical pair is unstable (its multiplier nearest 1 above 1), a supercritical one
     stable. The multipliers from the dense variational monodromy (exact to ~1e-9; the
@@ -131,7 +141,7 @@ def test_the_filaments_pitchfork_opens_as_its_multipliers_say(m0, kind):
     from magfil.orbit.modemap import CRITICALITY_OPTIONS
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
 
-    gait = _pitchfork(m0)
+    gait = _pitchfork(m0, mn, window)
     crit = filament_criticality(gait)
     assert crit.kind == kind
     assert crit.error <= 0.05 * abs(crit.coefficient)
