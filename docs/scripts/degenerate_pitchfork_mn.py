@@ -7,8 +7,9 @@ the coefficient per squared amplitude ``a``) measured from the asymmetric pair
 (magfil.orbit.criticality); ``Mn*`` is the zero of ``c2(Mn)`` by regula falsi (Illinois),
 the pitchfork re-located at each Mn from the secant through the two nearest
 (magfil.orbit.modemap.degenerate_pitchfork_in with ``q_name="mason_number"``). The Mn are
-stepped by 0.1 from 1 until ``c2`` changes sign: a step of 0.5 leaves the symmetric gait's
-Newton without a guess near enough (N = 10, Mn 1 -> 1.5).
+stepped by 0.1 from 1 until ``c2`` changes sign, up to 4: a step of 0.5 leaves the symmetric
+gait's Newton without a guess near enough (N = 10, Mn 1 -> 1.5). An N whose ``c2`` keeps its
+sign up to the last Mn is recorded as such; the files are rewritten after each N.
 
 Run: ``python docs/scripts/degenerate_pitchfork_mn.py [--links 10,20,40,100]`` (minutes on one
 core, most of it at N = 100). Writes ``docs/scripts/output/degenerate_pitchfork_mn.json`` and
@@ -26,11 +27,12 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from magfil import FilamentParams  # noqa: E402
+from magfil.errors import ComputationError  # noqa: E402
 from magfil.orbit.modemap import degenerate_pitchfork_in  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 M0 = 0.05
-MN_VALUES = [round(1.0 + 0.1 * k, 1) for k in range(21)]  # 1, 1.1, ..., 3
+MN_VALUES = [round(1.0 + 0.1 * k, 1) for k in range(31)]  # 1, 1.1, ..., 4
 WINDOW = (2.25, 2.5)  # Sp scanned for the first pitchfork, at Mn = 1
 
 
@@ -64,20 +66,28 @@ def main() -> None:
                 flush=True,
             )
 
-        found = degenerate_pitchfork_in(base, MN_VALUES, WINDOW, q_name="mason_number", on_point=show)
+        try:
+            found = degenerate_pitchfork_in(base, MN_VALUES, WINDOW, q_name="mason_number", on_point=show)
+        except ComputationError as exc:  # no sign change up to the last Mn (or a solve failed)
+            found, reason = None, str(exc)
+            print(f"N = {n}: no zero of c2 found: {reason}", flush=True)
         rows.append(
             {
                 "links": n,
-                "degenerate_mn": found.q,
-                "error": found.error,
-                "sp": found.parameter,
-                "bracket": list(found.bracket),
+                "degenerate_mn": None if found is None else found.q,
+                "error": None if found is None else found.error,
+                "sp": None if found is None else found.parameter,
+                "bracket": None if found is None else list(found.bracket),
+                "stop_reason": "" if found is not None else reason,
                 "evaluations": evaluated,
                 "seconds": time.perf_counter() - t0,
             }
         )
-        print(f"N = {n}: Mn* = {found.q:.6f} +- {found.error:.1e}, Sp* = {found.parameter:.6f}", flush=True)
-    report(rows, args.links)
+        if found is not None:
+            print(
+                f"N = {n}: Mn* = {found.q:.6f} +- {found.error:.1e}, Sp* = {found.parameter:.6f}", flush=True
+            )
+        report(rows, args.links)  # after each N, so that a later one's failure loses nothing
 
 
 def report(rows, links: str) -> None:
@@ -89,6 +99,9 @@ def report(rows, links: str) -> None:
     ]
     lines += [
         f"| {r['links']} | {r['degenerate_mn']:.6f} | {r['error']:.1e} | {r['sp']:.6f} | "
+        f"{len(r['evaluations'])} | {r['seconds']:.0f} |"
+        if r["degenerate_mn"] is not None
+        else f"| {r['links']} | none up to Mn = {max(e['mn'] for e in r['evaluations']):g} | | | "
         f"{len(r['evaluations'])} | {r['seconds']:.0f} |"
         for r in rows
     ]
@@ -105,7 +118,8 @@ def report(rows, links: str) -> None:
             )
     lines += ["", "| N pair | c | Mn*_inf |", "|---|---|---|"]
     extrapolations = []
-    for a, b in zip(rows, rows[1:], strict=False):
+    located = [r for r in rows if r["degenerate_mn"] is not None]
+    for a, b in zip(located, located[1:], strict=False):
         c = (b["degenerate_mn"] - a["degenerate_mn"]) / (1 / a["links"] - 1 / b["links"])
         inf = b["degenerate_mn"] + c / b["links"]
         extrapolations.append({"links": [a["links"], b["links"]], "c": c, "mn_inf": inf})
