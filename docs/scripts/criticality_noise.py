@@ -26,10 +26,13 @@ t = time.time()
 curve = trace_zero(ev, [0.1], (1.8828, 1.9028), scan_step=0.0025)
 gait = curve.states[0]
 print("located", curve.p[0], time.time() - t, flush=True)
-for label, g in (("same gait", gait), ("same gait again", gait)):  # noqa: B007
-    c = pitchfork_criticality(g)
+
+
+def show(*label, crit) -> None:
+    """One line: the label, c2, its fit error, a, scale, Sp* from the pair, seconds so far."""
+    c = crit
     print(
-        label,
+        *label,
         c.coefficient,
         c.error,
         c.amplitude_coefficient,
@@ -38,30 +41,13 @@ for label, g in (("same gait", gait), ("same gait again", gait)):  # noqa: B007
         time.time() - t,
         flush=True,
     )
+
+
+for label in ("same gait", "same gait again"):  # deterministic: the same numbers twice
+    show(label, crit=pitchfork_criticality(gait))
 for sp in (0.000625, 0.0025):
-    c = pitchfork_criticality(gait, spacing=sp)
-    print(
-        "spacing",
-        sp,
-        c.coefficient,
-        c.error,
-        c.amplitude_coefficient,
-        c.scale,
-        c.parameter,
-        time.time() - t,
-        flush=True,
-    )
+    show("spacing", sp, crit=pitchfork_criticality(gait, spacing=sp))
 # the gait re-solved from its own state (a second Newton solve at the same Sp)
 g2 = symmetric_gait(gait.params, guess=gait.theta + 1e-7)
 print("resolved diff", np.max(np.abs(g2.theta - gait.theta)), flush=True)
-c = pitchfork_criticality(g2)
-print(
-    "resolved",
-    c.coefficient,
-    c.error,
-    c.amplitude_coefficient,
-    c.scale,
-    c.parameter,
-    time.time() - t,
-    flush=True,
-)
+show("resolved", crit=pitchfork_criticality(g2))

@@ -150,12 +150,10 @@ def report(rows, args) -> None:
                 f"{e['c2_error']:.1e} | {e['c4']:+.3g} | {e['kind']} |"
             )
     lines += ["", "| N pair | c | M0*_inf |", "|---|---|---|"]
-    extrapolations = []
-    for a, b in zip(rows, rows[1:], strict=False):
-        c = (b["degenerate_m0"] - a["degenerate_m0"]) / (1 / a["links"] - 1 / b["links"])
-        inf = b["degenerate_m0"] + c / b["links"]
-        extrapolations.append({"links": [a["links"], b["links"]], "c": c, "m0_inf": inf})
-        lines.append(f"| {a['links']}, {b['links']} | {c:.4f} | {inf:.5f} |")
+    extrapolations = extrapolate_in_n(rows, "degenerate_m0", "m0_inf")
+    lines += [
+        f"| {e['links'][0]}, {e['links'][1]} | {e['c']:.4f} | {e['m0_inf']:.5f} |" for e in extrapolations
+    ]
     table = "\n".join(lines)
     print(table)
     out = HERE / "output" / "degenerate_pitchfork"
@@ -167,6 +165,17 @@ def report(rows, args) -> None:
         f"`python docs/scripts/degenerate_pitchfork.py --links {links}`\n\n{table}\n"
     )
     draw(rows, args.figure)
+
+
+def extrapolate_in_n(rows, key: str, name: str) -> list[dict]:
+    """``q*(N) = q*_inf - c / N`` through each pair of consecutive rows with ``key`` located:
+    ``{"links": [N1, N2], "c": c, name: q*_inf}``."""
+    located = [r for r in rows if r[key] is not None]
+    out = []
+    for a, b in zip(located, located[1:], strict=False):
+        c = (b[key] - a[key]) / (1 / a["links"] - 1 / b["links"])
+        out.append({"links": [a["links"], b["links"]], "c": c, name: b[key] + c / b["links"]})
+    return out
 
 
 def draw(rows, path: Path) -> None:

@@ -26,6 +26,8 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from degenerate_pitchfork import extrapolate_in_n  # noqa: E402 (the script beside this one)
+
 from magfil import FilamentParams  # noqa: E402
 from magfil.errors import ComputationError  # noqa: E402
 from magfil.orbit.modemap import degenerate_pitchfork_in  # noqa: E402
@@ -117,13 +119,10 @@ def report(rows, links: str) -> None:
                 f"{e['c2_error']:.1e} | {e['a']:+.4e} | {e['kind']} |"
             )
     lines += ["", "| N pair | c | Mn*_inf |", "|---|---|---|"]
-    extrapolations = []
-    located = [r for r in rows if r["degenerate_mn"] is not None]
-    for a, b in zip(located, located[1:], strict=False):
-        c = (b["degenerate_mn"] - a["degenerate_mn"]) / (1 / a["links"] - 1 / b["links"])
-        inf = b["degenerate_mn"] + c / b["links"]
-        extrapolations.append({"links": [a["links"], b["links"]], "c": c, "mn_inf": inf})
-        lines.append(f"| {a['links']}, {b['links']} | {c:.4f} | {inf:.5f} |")
+    extrapolations = extrapolate_in_n(rows, "degenerate_mn", "mn_inf")
+    lines += [
+        f"| {e['links'][0]}, {e['links'][1]} | {e['c']:.4f} | {e['mn_inf']:.5f} |" for e in extrapolations
+    ]
     table = "\n".join(lines)
     print(table)
     out = HERE / "output" / "degenerate_pitchfork_mn"
