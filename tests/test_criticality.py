@@ -374,6 +374,51 @@ def _kinds_n100():
     return [(float(r[0]), float(r[1]), float(r[2]), float(r[3]), r[4], float(r[6])) for r in rows]
 
 
+def test_the_pages_degenerate_pitchforks_in_mn_are_the_scripts_output():
+    """The table of *The degenerate pitchfork in the Mason number* against
+    docs/scripts/degenerate_pitchfork_mn.py's output, and the extrapolations the text quotes."""
+    import json
+    from pathlib import Path
+
+    from test_pinned_bifurcations import PAGE, doc_table
+
+    path = (
+        Path(__file__).resolve().parents[1] / "docs" / "scripts" / "output" / "degenerate_pitchfork_mn.json"
+    )
+    out = json.loads(path.read_text())
+    rows = {r["links"]: r for r in out["rows"]}
+    table = doc_table("| N | Mn* (zero of c2) |")
+    assert [int(r[0]) for r in table] == sorted(rows) == [10, 20, 40, 100]
+    for r in table:
+        row = rows[int(r[0])]
+        assert float(r[1]) == round(row["degenerate_mn"], 6) and float(r[3]) == round(row["sp"], 6)
+        assert float(r[2]) == pytest.approx(row["error"], rel=0.05) and int(r[4]) == len(row["evaluations"])
+        # the zero lies between a subcritical and a supercritical evaluation
+        kinds = sorted((e["mn"], e["kind"]) for e in row["evaluations"])
+        below = [mn for mn, kind in kinds if mn < row["degenerate_mn"]]
+        assert below and all(kind == "subcritical" for mn, kind in kinds if mn in below)
+    text = " ".join(PAGE.read_text(encoding="utf-8").split())
+    section = text[text.index("**The degenerate pitchfork in the Mason number**") :][:4000]
+    for e in out["extrapolations"]:
+        assert f"{e['mn_inf']:.2f}" in section and f"{e['c']:.1f}" in section, e
+
+
+@pytest.mark.slow
+def test_the_degenerate_pitchfork_in_mn_at_n10_is_where_the_page_puts_it():
+    """The zero of c2 in Mn at N = 10, M0 = 0.05, recomputed from the bracket (1.5, 1.6)
+    (~30 s), to the page's 6 decimals plus the stated error."""
+    from magfil.orbit.modemap import degenerate_pitchfork_in
+    from test_pinned_bifurcations import doc_table
+
+    (row,) = [r for r in doc_table("| N | Mn* (zero of c2) |") if r[0] == "10"]
+    base = FilamentParams(
+        n_links=10, m0_fraction=0.05, mason_number=1.5, polarity="opposite", sperm_number=2.0
+    )
+    found = degenerate_pitchfork_in(base, [1.5, 1.6], (2.1, 2.2), q_name="mason_number")
+    assert abs(found.q - float(row[1])) <= 5e-7 + 2 * float(row[2]), (found.q, row[1])
+    assert abs(found.parameter - float(row[3])) <= 1e-4
+
+
 def test_the_pages_n100_example_is_its_table_row():
     import re
 
