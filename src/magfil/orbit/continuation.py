@@ -185,7 +185,8 @@ class Bifurcation:
     criticality: str = ""
     c2: float = float("nan")  # p - p* = c2 s^2 along the asymmetric pair
     c2_error: float = float("nan")  # its fit error
-    amplitude_coefficient: float = float("nan")  # c2 per squared amplitude along the unit critical vector
+    # p - p* per squared amplitude (half the distance between the pair's two orbits)
+    amplitude_coefficient: float = float("nan")
 
 
 @dataclass(frozen=True)

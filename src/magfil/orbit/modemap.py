@@ -455,8 +455,10 @@ def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None, par
 
     The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
     of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
-    side, whichever way the curve is crossed. The coefficient does: in ``q`` it is
-    ``-c2 / (dp*/dq)`` of the one in ``p``, with ``p*(q)`` the pitchfork curve.
+    side, whichever way the curve is crossed. The coefficients do: per squared amplitude,
+    ``a_q = -a_p / (dp*/dq)`` with ``p*(q)`` the pitchfork curve
+    (:attr:`~magfil.orbit.criticality.Criticality.amplitude_coefficient`); ``c2`` also moves
+    with the tangent its hyperplanes were made orthogonal to.
     """
     from .continuation import Continuation
     from .criticality import pitchfork_criticality as criticality
