@@ -167,9 +167,10 @@ def test_one_pitchfork_crossed_in_m0_and_in_sp():
     pair lies on, which side the symmetric gait is stable on). The coefficients per squared
     amplitude, ``dp = a_p A^2`` and ``dq = a_q A^2`` on the same pair, are related by the
     curve ``Sp*(M0)`` alone: ``a_q = -a_p / (dSp*/dM0)``, the slope from the pitchfork
-    located in Sp at M0 +- 5e-4 (the ratio off by 2.4e-6; by 1.5e-4 with the slope from +-1e-3,
-    its finite-difference error). ``c2`` itself differs by the factor 3.7 the two tangents'
-    hyperplanes put on ``s``."""
+    located in Sp at M0 +- 5e-4. Measured: off by 2.4e-6 with the newest dependencies, 1.8e-4
+    at CI's lowest bounds; each coefficient reproduces to ~2.5e-4 at N = 10 (c2 from the same
+    pitchfork located four ways: -5.6262e-2 to -5.6276e-2), so 1e-3 is allowed. ``c2`` itself
+    is off the relation by the factor 3.7 the two tangents' hyperplanes put on ``s``."""
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
@@ -184,7 +185,7 @@ def test_one_pitchfork_crossed_in_m0_and_in_sp():
     in_m0 = filament_criticality(gait, parameter="m0_fraction")
     assert in_sp.kind == in_m0.kind == "subcritical"
     assert abs(in_m0.parameter - 0.05) <= 1e-6  # the pitchfork, located from the pair in M0
-    assert in_m0.amplitude_coefficient == pytest.approx(-in_sp.amplitude_coefficient / slope, rel=5e-5)
+    assert in_m0.amplitude_coefficient == pytest.approx(-in_sp.amplitude_coefficient / slope, rel=1e-3)
     assert abs(in_m0.coefficient / (-in_sp.coefficient / slope) - 1) > 1  # s is not the same
 
 
