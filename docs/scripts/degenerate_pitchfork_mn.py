@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -41,7 +42,17 @@ WINDOW = (2.25, 2.5)  # Sp scanned for the first pitchfork, at Mn = 1
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--links", default="10,20,40,100")
+    ap.add_argument("--mn-values", default=None, help="the Mn to step through (default 1, 1.1, ..., 4)")
+    ap.add_argument(
+        "--window", default=None, help="Sp scanned for the first pitchfork, a:b (default 2.25:2.5)"
+    )
+    ap.add_argument(
+        "--spacing", type=float, default=None, help="of the pair's samples (default the library's)"
+    )
+    ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _fine)")
     args = ap.parse_args()
+    mn_values = MN_VALUES if args.mn_values is None else [float(x) for x in args.mn_values.split(",")]
+    window = WINDOW if args.window is None else tuple(float(x) for x in args.window.split(":"))
     rows = []
     for n in (int(x) for x in args.links.split(",")):
         base = FilamentParams(
@@ -69,7 +80,9 @@ def main() -> None:
             )
 
         try:
-            found = degenerate_pitchfork_in(base, MN_VALUES, WINDOW, q_name="mason_number", on_point=show)
+            found = degenerate_pitchfork_in(
+                base, mn_values, window, q_name="mason_number", on_point=show, spacing=args.spacing
+            )
         except ComputationError as exc:  # no sign change up to the last Mn (or a solve failed)
             found, reason = None, str(exc)
             print(f"N = {n}: no zero of c2 found: {reason}", flush=True)
@@ -89,10 +102,10 @@ def main() -> None:
             print(
                 f"N = {n}: Mn* = {found.q:.6f} +- {found.error:.1e}, Sp* = {found.parameter:.6f}", flush=True
             )
-        report(rows, args.links)  # after each N, so that a later one's failure loses nothing
+        report(rows, args)  # after each N, so that a later one's failure loses nothing
 
 
-def report(rows, links: str) -> None:
+def report(rows, args) -> None:
     lines = [
         f"At M0 = {M0}, opposite polarity: the zero of c2(Mn) (the degenerate pitchfork)",
         "",
@@ -125,12 +138,12 @@ def report(rows, links: str) -> None:
     ]
     table = "\n".join(lines)
     print(table)
-    out = HERE / "output" / "degenerate_pitchfork_mn"
+    out = HERE / "output" / f"degenerate_pitchfork_mn{args.tag}"
     out.with_suffix(".json").write_text(
         json.dumps({"rows": rows, "extrapolations": extrapolations}, indent=1) + "\n"
     )
     out.with_suffix(".md").write_text(
-        f"`python docs/scripts/degenerate_pitchfork_mn.py --links {links}`\n\n{table}\n"
+        f"`python docs/scripts/degenerate_pitchfork_mn.py {' '.join(sys.argv[1:])}`\n\n{table}\n"
     )
 
 

@@ -491,9 +491,11 @@ def degenerate_pitchfork_in(
     q_name: str = "m0_fraction",
     tol: float | None = None,
     on_point: Callable | None = None,
+    spacing: float | None = None,
 ):
     """The degenerate pitchfork of ``base``'s symmetric gait in ``(Sp, q)``: the zero of the
-    pitchfork's ``c2`` (:func:`~magfil.orbit.criticality.degenerate_pitchfork`).
+    pitchfork's ``c2`` (:func:`~magfil.orbit.criticality.degenerate_pitchfork`), with the
+    samples ``spacing`` apart (default ``CRITICALITY_SPACING``).
 
     At each ``q`` the pitchfork is located in Sp (``mu + 1`` of ``G``, Illinois, to
     ``TRACE_TOL``), the first one by a scan of ``p_window``, each next one from the secant
@@ -520,7 +522,7 @@ def degenerate_pitchfork_in(
             fb, sb = evaluate(b, q, sa)
         sp, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
         found.append((q, sp, gait))
-        crit = pitchfork_criticality(gait)
+        crit = pitchfork_criticality(gait, spacing)
         if on_point:
             on_point(q, crit)
         return crit
