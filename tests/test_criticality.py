@@ -377,8 +377,10 @@ def _kinds_n100():
 
 def test_the_pages_degenerate_pitchforks_in_mn_are_the_scripts_output():
     """The table of *The degenerate pitchfork in the Mason number* against
-    docs/scripts/degenerate_pitchfork_mn.py's output, and the extrapolations the text quotes."""
+    docs/scripts/degenerate_pitchfork_mn.py's output, the runs at half the spacing and the
+    spacing table (docs/scripts/criticality_spacing.py), and the extrapolations the text quotes."""
     import json
+    import re
     from pathlib import Path
 
     from test_pinned_bifurcations import PAGE, doc_table
@@ -399,9 +401,31 @@ def test_the_pages_degenerate_pitchforks_in_mn_are_the_scripts_output():
         below = [mn for mn, kind in kinds if mn < row["degenerate_mn"]]
         assert below and all(kind == "subcritical" for mn, kind in kinds if mn in below)
     text = " ".join(PAGE.read_text(encoding="utf-8").split())
-    section = text[text.index("**The degenerate pitchfork in the Mason number**") :][:4000]
+    section = text[text.index("**The degenerate pitchfork in the Mason number**") :][:6000]
     for e in out["extrapolations"]:
         assert f"{e['mn_inf']:.2f}" in section and f"{e['c']:.1f}" in section, e
+    # near the zero at half the spacing (N = 40, 100), and the 1/N extrapolation through them
+    fine = {}
+    for n in (40, 100):
+        (row,) = json.loads((path.parent / f"degenerate_pitchfork_mn_fine_n{n}.json").read_text())["rows"]
+        assert row["links"] == n and abs(row["degenerate_mn"] - rows[n]["degenerate_mn"]) <= rows[n]["error"]
+        assert f"{row['degenerate_mn']:.6f} +- {row['error']:.1e} at N = {n}" in section
+        fine[n] = row["degenerate_mn"]
+    points = [(20, rows[20]["degenerate_mn"]), (40, fine[40]), (100, fine[100])]
+    for (n1, q1), (n2, q2) in zip(points, points[1:], strict=False):
+        c = (q2 - q1) / (1 / n1 - 1 / n2)
+        assert f"{q2 + c / n2:.2f}" in section and f"{c:.1f}" in section
+    # the spacing table against the script's output
+    log = (path.parent / "criticality_spacing.txt").read_text()
+    measured = re.findall(
+        r"spacing ([0-9.]+): c2 ([-+0-9.e]+) \(fit error ([0-9.e+-]+)\), c4 ([-+0-9.e]+)", log
+    )
+    assert len(measured) == 6
+    for spacing, c2, error, c4 in measured[:3] + measured[4:]:
+        assert re.search(
+            rf"\| {spacing}( \(the default\))? \| {re.escape(c2)} \| {re.escape(error)} \| {re.escape(c4)} \|",
+            section,
+        )
 
 
 @pytest.mark.slow
