@@ -238,6 +238,21 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert f"subcritical (c2 = {b.c2:+.4e}" in text
 
 
+def test_the_summary_says_where_the_kind_is_not_resolved():
+    """A classified pitchfork's line: kind and c2; within 3 fit errors of 0 (N = 40, Mn =
+    2.9 at the default spacing: c2 = 5.17e-3 +- 2.3e-3) it says the kind is not resolved."""
+    from types import SimpleNamespace
+
+    from magfil.commands.orbit import criticality_text
+
+    def b(c2, error):
+        return SimpleNamespace(criticality="supercritical", c2=c2, c2_error=error)
+
+    assert criticality_text(b(5.17e-3, 2.3e-3)).endswith("the kind is not resolved")
+    assert criticality_text(b(7.10e-3, 7.3e-5)) == "  supercritical (c2 = +7.1000e-03, fit error 7.3e-05)"
+    assert criticality_text(SimpleNamespace(criticality="")) == ""
+
+
 # ---- the page's numbers (docs/bifurcations.md, *The degenerate pitchfork, located directly*)
 
 

@@ -398,7 +398,7 @@ def _pitchfork(args, params) -> int:
         )
     else:
         print("supercritical: the asymmetric pair takes over the stability; the transition is continuous")
-    if abs(crit.coefficient) <= 3 * crit.error:
+    if abs(crit.coefficient) <= UNRESOLVED * crit.error:
         print(
             "c2 is within 3x its fit error of 0: this M0 is at a degenerate pitchfork, the kind is not resolved"
         )
@@ -774,12 +774,9 @@ class _BranchRun:
         )
         print(f"stopped: {branch.stop_reason}")
         for b in bifurcations:
-            kind = ""
-            if b.criticality:
-                kind = f"  {b.criticality} (c2 = {b.c2:+.4e}, fit error {b.c2_error:.1e})"
             print(
                 f"  {b.kind:16s} {name} = {b.parameter:.6f}  D = {b.observable:+.6f}  "
-                f"multiplier {_format_multipliers([b.multiplier])}{kind}"
+                f"multiplier {_format_multipliers([b.multiplier])}{criticality_text(b)}"
             )
         for where, rtol in cont.tightened[records[0] :]:
             print(
@@ -836,6 +833,21 @@ class _BranchRun:
             )
             save()
 
+
+def criticality_text(b) -> str:
+    """What a bifurcation's summary line adds for ``--criticality``: the kind and ``c2``, and
+    a warning where ``c2`` lies within 3 fit errors of 0 (near a degenerate pitchfork, where
+    the sign is not resolved: docs/bifurcations.md, *The degenerate pitchfork in the Mason
+    number*); empty if it was not classified."""
+    if not b.criticality:
+        return ""
+    text = f"  {b.criticality} (c2 = {b.c2:+.4e}, fit error {b.c2_error:.1e})"
+    if abs(b.c2) <= UNRESOLVED * b.c2_error:
+        text += f"; within {UNRESOLVED:g}x its fit error of 0: near a degenerate pitchfork, the kind is not resolved"
+    return text
+
+
+UNRESOLVED = 3  # |c2| <= this many fit errors: the kind is not resolved (as magfil orbit --pitchfork says)
 
 # |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
 # gait below which it is its pitchfork (the located points' are ~1e-5)
