@@ -171,13 +171,18 @@ def _add_model_args(p: argparse.ArgumentParser, ranges: bool) -> None:
         "--rtol",
         type=float,
         default=DEFAULT_RTOL,
-        help="integration rtol = atol (default 1e-11); tightened 100x, down to 1e-13, where "
+        help=f"integration rtol = atol (default {DEFAULT_RTOL:g}); tightened 100x, down to 1e-13, where "
         "the period map's noise reaches --tol (magfil continue loosens it back after 20 points)",
     )
     p.add_argument(
-        "--tol", type=float, default=DEFAULT_TOL, help="residual max|P(theta) - theta| (default 1e-8)"
+        "--tol",
+        type=float,
+        default=DEFAULT_TOL,
+        help=f"residual max|P(theta) - theta| (default {DEFAULT_TOL:g})",
     )
-    p.add_argument("--method", default=DEFAULT_METHOD, help="'auto', 'dense' or 'krylov' (default auto)")
+    p.add_argument(
+        "--method", default=DEFAULT_METHOD, help=f"'auto', 'dense' or 'krylov' (default {DEFAULT_METHOD})"
+    )
     from ..cli import _add_field_args  # the field and heads as magfil run takes them
 
     _add_field_args(p)
@@ -315,6 +320,7 @@ def _pitchfork(args, params) -> int:
     (:func:`~magfil.orbit.modemap.pitchfork_criticality`)."""
     import time
 
+    from ..orbit.criticality import UNRESOLVED, kind_resolved
     from ..orbit.gait import mirror_symmetric_field
     from ..orbit.modemap import TRACE_TOL, pitchfork_criticality, symmetric_test, trace_zero
     from ..validation import require_positive
@@ -398,9 +404,10 @@ def _pitchfork(args, params) -> int:
         )
     else:
         print("supercritical: the asymmetric pair takes over the stability; the transition is continuous")
-    if abs(crit.coefficient) <= UNRESOLVED * crit.error:
+    if not kind_resolved(crit.coefficient, crit.error):
         print(
-            "c2 is within 3x its fit error of 0: this M0 is at a degenerate pitchfork, the kind is not resolved"
+            f"c2 is within {UNRESOLVED:g}x its fit error of 0: this M0 is at a degenerate pitchfork, the "
+            "kind is not resolved"
         )
     print(f"{seconds:.1f} s")
     return 0
@@ -839,15 +846,15 @@ def criticality_text(b) -> str:
     a warning where ``c2`` lies within 3 fit errors of 0 (near a degenerate pitchfork, where
     the sign is not resolved: docs/bifurcations.md, *The degenerate pitchfork in the Mason
     number*); empty if it was not classified."""
+    from ..orbit.criticality import UNRESOLVED, kind_resolved
+
     if not b.criticality:
         return ""
     text = f"  {b.criticality} (c2 = {b.c2:+.4e}, fit error {b.c2_error:.1e})"
-    if abs(b.c2) <= UNRESOLVED * b.c2_error:
+    if not kind_resolved(b.c2, b.c2_error):
         text += f"; within {UNRESOLVED:g}x its fit error of 0: near a degenerate pitchfork, the kind is not resolved"
     return text
 
-
-UNRESOLVED = 3  # |c2| <= this many fit errors: the kind is not resolved (as magfil orbit --pitchfork says)
 
 # |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
 # gait below which it is its pitchfork (the located points' are ~1e-5)

@@ -46,6 +46,15 @@ from .fold import _interpolate
 
 AMPLITUDES = 4  # pairs of samples, at s = h, 2h, ..., on both sides
 ROOT_TOL = 1e-5  # |q - q*| at which the degenerate pitchfork is accepted
+UNRESOLVED = 3  # |c2| within this many fit errors of 0: the kind is not resolved
+
+
+def kind_resolved(c2: float, error: float) -> bool:
+    """Whether ``c2`` lies more than ``UNRESOLVED`` fit errors from 0, so that its sign (the
+    pitchfork's kind) is resolved; near a degenerate pitchfork it is not."""
+    return abs(c2) > UNRESOLVED * error
+
+
 ROOT_MAXITER = 10  # criticality evaluations of its root, after the bracket
 
 
