@@ -82,9 +82,16 @@ def register(subparsers) -> None:
         default=None,
         metavar="HALF_WIDTH",
         help="locate the mirror-symmetric gait's pitchfork within HALF_WIDTH (default 0.1) of --sp "
-        "and say whether it is subcritical (bistable, hysteretic) or supercritical, from its cubic "
-        "normal-form coefficient c2 (docs/bifurcations.md)",
+        "(or of --pitchfork-in's parameter) and say whether it is subcritical (bistable, hysteretic) "
+        "or supercritical, from its cubic normal-form coefficient c2 (docs/bifurcations.md)",
     )
+    orbit.add_argument(
+        "--pitchfork-in",
+        choices=("sp", "m0", "mn"),
+        default="sp",
+        help="with --pitchfork: the parameter it is located and crossed in, the others held (default sp)",
+    )
+    _add_check_spacing(orbit, "--pitchfork")
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
     orbit.set_defaults(handler=_cmd_orbit)
@@ -126,6 +133,7 @@ def register(subparsers) -> None:
         "by its coefficient c2 (8 tight orbits of the asymmetric pair each; docs/bifurcations.md); "
         "adds it to a branch file already written",
     )
+    _add_check_spacing(cont, "--criticality")
     cont.add_argument(
         "--figure",
         default=None,
@@ -258,6 +266,12 @@ def _cmd_orbit(args) -> int:
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
     if args.pitchfork is not None:
         return _pitchfork(args, params)
+    for flag, given in (
+        ("--pitchfork-in", args.pitchfork_in != "sp"),
+        ("--check-spacing", args.check_spacing),
+    ):
+        if given:
+            raise InputError(f"{flag} is for --pitchfork; add --pitchfork to locate and classify one.")
     if args.slip or args.step_out is not None:  # --step-out follows the slipping gait
         return _slip(args, params)
     for flag, given in (("--points", args.points), ("--figure", args.figure)):
@@ -315,13 +329,22 @@ def _cmd_orbit(args) -> int:
     return 0
 
 
+def _add_check_spacing(parser, flag: str) -> None:
+    parser.add_argument(
+        "--check-spacing",
+        action="store_true",
+        help=f"with {flag}: also sample the asymmetric pair at half the spacing (12 orbits instead of "
+        "8), take the better fit and state c2's error from the two (docs/bifurcations.md)",
+    )
+
+
 def _pitchfork(args, params) -> int:
     """``magfil orbit --pitchfork``: the symmetric gait's pitchfork near ``--sp`` and its kind
     (:func:`~magfil.orbit.modemap.pitchfork_criticality`)."""
     import time
 
     from ..orbit.criticality import UNRESOLVED, kind_resolved
-    from ..orbit.gait import mirror_symmetric_field
+    from ..orbit.gait import SYMBOLS, mirror_symmetric_field
     from ..orbit.modemap import TRACE_TOL, pitchfork_criticality, symmetric_test, trace_zero
     from ..validation import require_positive
 
@@ -356,27 +379,42 @@ def _pitchfork(args, params) -> int:
             "fields); the symmetric gait and its pitchfork are defined by that symmetry."
         )
     start = time.perf_counter()
-    sp = params.sperm_number
-    window = (max(sp - half, 1e-3), sp + half)
-    q = params.m0_fraction
-    curve = trace_zero(symmetric_test("pitchfork", params), [q], window, scan_step=min(0.01, half / 4))
+    flag = "--" + args.pitchfork_in
+    name = RANGE_FLAGS[flag]
+    symbol = SYMBOLS[name]
+    held = "sperm_number" if name != "sperm_number" else "m0_fraction"
+    value = getattr(params, name)
+    lowest, highest = PITCHFORK_BOUNDS[name]
+    window = (max(value - half, lowest), min(value + half, highest))
+    curve = trace_zero(
+        symmetric_test("pitchfork", params, p_name=name, q_name=held),
+        [getattr(params, held)],
+        window,
+        scan_step=min(0.01, half / 4),
+    )
     if not curve.p:
         if "does not change sign" in curve.stop_reason:
             raise ComputationError(
                 f"the symmetric gait has no pitchfork (no multiplier of its half-period map through -1) "
-                f"for Sp in [{window[0]:g}, {window[1]:g}]; move --sp or widen --pitchfork."
+                f"for {symbol} in [{window[0]:g}, {window[1]:g}]; move {flag} or widen --pitchfork."
             )
         raise ComputationError(f"the pitchfork was not located: {curve.stop_reason}")
-    sp_star, gait = curve.p[0], curve.states[0]
-    crit = pitchfork_criticality(gait)
+    p_star, gait = curve.p[0], curve.states[0]
+    crit = pitchfork_criticality(gait, parameter=name, check=args.check_spacing)
     seconds = time.perf_counter() - start
     side = "below" if crit.stable_side < 0 else "above"
+    checked = crit.other is not None
     data = {
-        "params": params.to_dict(),
-        "pitchfork": sp_star,
+        "params": gait.params.to_dict(),
+        "parameter": name,
+        "pitchfork": p_star,
         "pitchfork_from_pair": crit.parameter,
         "c2": crit.coefficient,
         "c2_error": crit.error,
+        "c2_fit_error": crit.fit_error,
+        "spacing": crit.spacing,
+        # with --check-spacing: c2 at the other spacing; null unchecked
+        "c2_other_spacing": crit.other.coefficient if checked else None,
         "c4": crit.quartic,
         "amplitude_coefficient": crit.amplitude_coefficient,
         "kind": crit.kind,
@@ -388,13 +426,19 @@ def _pitchfork(args, params) -> int:
         print(json.dumps(data))
         return 0
     print(
-        f"pitchfork of the mirror-symmetric gait at Sp = {sp_star:.7f} (to {TRACE_TOL:g}; from the "
+        f"pitchfork of the mirror-symmetric gait at {symbol} = {p_star:.7f} (to {TRACE_TOL:g}; from the "
         f"asymmetric pair: {crit.parameter:.8f}), D = {gait.drift:+.6f} there; the symmetric gait is "
         f"stable {side} it"
     )
+    stated = (
+        f"error {crit.error:.1e}: at spacing {crit.spacing:g}, fit error {crit.fit_error:.1e}; at "
+        f"{crit.other.spacing:g} c2 = {crit.other.coefficient:+.4e}, fit error {crit.other.fit_error:.1e}"
+        if checked
+        else f"fit error {crit.error:.1e}"
+    )
     print(
-        f"along the asymmetric pair Sp = Sp* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
-        f"(fit error {crit.error:.1e}), c4 = {crit.quartic:+.3g}; per squared amplitude (half the distance "
+        f"along the asymmetric pair {symbol} = {symbol}* + c2 s^2 + c4 s^4: c2 = {crit.coefficient:+.4e} "
+        f"({stated}), c4 = {crit.quartic:+.3g}; per squared amplitude (half the distance "
         f"between the pair's orbits) {crit.amplitude_coefficient:+.4e}"
     )
     if crit.kind == "subcritical":
@@ -406,7 +450,7 @@ def _pitchfork(args, params) -> int:
         print("supercritical: the asymmetric pair takes over the stability; the transition is continuous")
     if not kind_resolved(crit.coefficient, crit.error):
         print(
-            f"c2 is within {UNRESOLVED:g}x its fit error of 0: this M0 is at a degenerate pitchfork, the "
+            f"c2 is within {UNRESOLVED:g}x its error of 0: this point is at a degenerate pitchfork, the "
             "kind is not resolved"
         )
     print(f"{seconds:.1f} s")
@@ -564,6 +608,10 @@ def _cmd_continue(args) -> int:
     if len(ranged) != 1:
         raise InputError(f"exactly one of --sp, --m0, --mn must be a range a:b, got {len(ranged)} ranges.")
     flag, name, start, stop = ranged[0]
+    if args.check_spacing and not args.criticality:
+        raise InputError(
+            "--check-spacing is for --criticality; add --criticality to classify the pitchforks."
+        )
     base = _params(args, values)
     # the far end must be a valid parameter too, with a gait to continue to (Mn > 0)
     require_orbit_field(base.replace(**{name: stop}), None)
@@ -772,7 +820,10 @@ class _BranchRun:
             bar.close()
         if args.criticality:
             self.classify(
-                bifurcations, meta, lambda: save_branch(out, points, bifurcations, meta, self.n_multipliers)
+                bifurcations,
+                meta,
+                lambda: save_branch(out, points, bifurcations, meta, self.n_multipliers),
+                args.check_spacing,
             )
         stable = sum(p.stable for p in points)
         print(
@@ -799,10 +850,11 @@ class _BranchRun:
         self.drawn.append((label, done))
         return done
 
-    def classify(self, bifurcations, meta, save) -> None:
+    def classify(self, bifurcations, meta, save, check: bool = False) -> None:
         """``--criticality``: classify in place each pitchfork of the mirror-symmetric gait in
-        ``bifurcations`` not yet classified, saving after each; one that cannot be is
-        reported and counted in ``self.unclassified``."""
+        ``bifurcations`` not yet classified (``check``: or classified without the spacing
+        checked, ``--check-spacing``), saving after each; one that cannot be is reported and
+        counted in ``self.unclassified``."""
         from dataclasses import replace
 
         from ..orbit.gait import SYMBOLS
@@ -814,7 +866,8 @@ class _BranchRun:
             pitchfork = b.kind == "branch_point" and (
                 meta.get("half_period") or b.meets == "mirror-symmetric"
             )
-            if not pitchfork or b.criticality:
+            redo = check and b.criticality and not math.isfinite(b.c2_spacing_change)
+            if not pitchfork or (b.criticality and not redo):
                 continue
             where = f"the branch point at {SYMBOLS[name]} = {b.parameter:.6g}"
             try:
@@ -826,7 +879,7 @@ class _BranchRun:
                         file=sys.stderr,
                     )
                     continue
-                crit = pitchfork_criticality(gait, parameter=name)
+                crit = pitchfork_criticality(gait, parameter=name, check=check)
             except MagfilError as exc:
                 self.unclassified.append(where)
                 print(f"{where}: not classified: {exc}", file=sys.stderr)
@@ -837,6 +890,7 @@ class _BranchRun:
                 c2=crit.coefficient,
                 c2_error=crit.error,
                 amplitude_coefficient=crit.amplitude_coefficient,
+                c2_spacing_change=crit.spacing_change,
             )
             save()
 
@@ -850,11 +904,22 @@ def criticality_text(b) -> str:
 
     if not b.criticality:
         return ""
-    text = f"  {b.criticality} (c2 = {b.c2:+.4e}, fit error {b.c2_error:.1e})"
+    checked = math.isfinite(getattr(b, "c2_spacing_change", math.nan))
+    stated = f"error {b.c2_error:.1e}, spacing checked" if checked else f"fit error {b.c2_error:.1e}"
+    text = f"  {b.criticality} (c2 = {b.c2:+.4e}, {stated})"
     if not kind_resolved(b.c2, b.c2_error):
-        text += f"; within {UNRESOLVED:g}x its fit error of 0: near a degenerate pitchfork, the kind is not resolved"
+        text += (
+            f"; within {UNRESOLVED:g}x its error of 0: near a degenerate pitchfork, the kind is not resolved"
+        )
     return text
 
+
+# the range --pitchfork's window is clipped to, per parameter (Sp and Mn positive, M0 a fraction)
+PITCHFORK_BOUNDS = {
+    "sperm_number": (1e-3, math.inf),
+    "m0_fraction": (0.0, 1.0),
+    "mason_number": (1e-3, math.inf),
+}
 
 # |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
 # gait below which it is its pitchfork (the located points' are ~1e-5)

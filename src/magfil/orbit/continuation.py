@@ -184,7 +184,9 @@ class Bifurcation:
     # orbit.modemap.pitchfork_criticality): "subcritical" or "supercritical", "" if not
     criticality: str = ""
     c2: float = float("nan")  # p - p* = c2 s^2 along the asymmetric pair
-    c2_error: float = float("nan")  # its fit error
+    c2_error: float = float("nan")  # its stated error (the fit's, or from the spacing check)
+    # |c2 - c2 at the other spacing| where the spacing was checked (--check-spacing), else nan
+    c2_spacing_change: float = float("nan")
     # p - p* per squared amplitude (half the distance between the pair's two orbits)
     amplitude_coefficient: float = float("nan")
 

@@ -37,7 +37,7 @@ has changed sign (a minimum of ``p`` where the fold was one too). ``c2`` itself 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,6 +47,10 @@ from .fold import _interpolate
 AMPLITUDES = 4  # pairs of samples, at s = h, 2h, ..., on both sides
 ROOT_TOL = 1e-5  # |q - q*| at which the degenerate pitchfork is accepted
 UNRESOLVED = 3  # |c2| within this many fit errors of 0: the kind is not resolved
+# with the spacing checked: the coarse fit's error this many times the fine one's is the
+# truncation of the series in s (c2's error c6 h^4: x16 per halving), and the fine fit is taken;
+# below it the samples' noise (c2's error ~ noise / h^2: x1/4) or neither, and the coarse one is
+TRUNCATION_RATIO = 4.0
 
 
 def kind_resolved(c2: float, error: float) -> bool:
@@ -65,7 +69,7 @@ class Criticality:
     parameter: float  # p*, the even part's value at s = 0 (the pitchfork, from the pair)
     coefficient: float  # c2
     quartic: float  # c4
-    error: float  # |c2 - c2 with c6 fitted too|
+    error: float  # c2's stated error: fit_error, or with the spacing checked (see fit_error)
     amplitudes: np.ndarray  # (2 k,) the samples' s, +-h ... +-k h
     stable_side: int  # +1: the symmetric branch is stable for p > p*, -1: for p < p*
     states: np.ndarray  # (2 k, n + 1) the samples' (u, p): orbits of the asymmetric pair
@@ -73,6 +77,16 @@ class Criticality:
     # t = 0, Euclidean in the state): s / A at s -> 0, fitted in s^2. The hyperplanes' s
     # depends on the critical vector and on the tangent it was made orthogonal to; A on neither
     scale: float = 1.0
+    spacing: float = float("nan")  # h, the samples' spacing in s
+    # |c2 - c2 with c6 fitted too|; ``error`` is this, or with ``check`` the difference from
+    # the other spacing's c2 where that exceeds both fit errors together
+    fit_error: float = float("nan")
+    other: Criticality | None = None  # with ``check``: the fit at the other spacing (h or h / 2)
+
+    @property
+    def spacing_change(self) -> float:
+        """``|c2 - c2 at the other spacing|`` (``nan`` unchecked)."""
+        return float("nan") if self.other is None else abs(self.coefficient - self.other.coefficient)
 
     @property
     def parameters(self) -> np.ndarray:
@@ -116,6 +130,7 @@ def pitchfork_criticality(
     stable_side: int,
     spacing: float,
     count: int = AMPLITUDES,
+    check: bool = False,
 ) -> Criticality:
     """``c2`` of the pitchfork at ``(u, p)`` from its asymmetric pair, sampled ``spacing`` apart.
 
@@ -126,6 +141,16 @@ def pitchfork_criticality(
     symmetric branch's tangent at ``(u, p)``; ``stable_side``: the side of ``p`` on which the
     symmetric branch is stable. Each side's samples are predicted by the quadratic through
     the pitchfork and that side's samples so far (the first along ``critical``).
+
+    ``check``: also fit the samples at half the spacing (``count`` pairs at ``s = k h / 2``;
+    those at ``h`` and ``2 h`` are shared, so ``count - 2`` more pairs, ``6 / 4`` of the work),
+    and return the fit of the smaller fit error, with the other as
+    :attr:`Criticality.other`. Their difference tests the fit error itself: where the
+    series in ``s`` converges only for small ``s`` (near a degenerate pitchfork, docs/bifurcations.md)
+    the coarse fit's error is large and the fine one is taken; where the two disagree by more
+    than their fit errors together, that difference is the stated error. If a sample beyond
+    ``count h / 2`` does not converge (the pair's fold within reach), the fine fit alone is
+    returned, unchecked.
 
     Raises
     ------
@@ -142,29 +167,67 @@ def pitchfork_criticality(
     t = np.asarray(tangent, float) / np.linalg.norm(tangent)
     row = V - (V @ t) * t
     row /= np.linalg.norm(row)
-    s_values = spacing * np.arange(1, count + 1)
-    amplitudes, states = [], []
-    for side in (1.0, -1.0):
-        nodes, values = [0.0], [X0]
-        for s in side * s_values:
-            if len(nodes) == 1:
-                pred = X0 + s * V / (row @ V)
-            else:
-                pred = _interpolate(nodes[-3:], values[-3:], s)
-            out = correct(pred, row, s - row @ (pred - X0))
-            if out is None:
-                raise ComputationError(
-                    f"the asymmetric orbit at s = {s:.3g} off the pitchfork at p = {p:.7g} did not "
-                    f"converge; a smaller spacing than {spacing:.3g} may reach it."
-                )
-            X = out[0]
-            nodes.append(float(row @ (X - X0)))
-            values.append(X)
-            amplitudes.append(nodes[-1])
-            states.append(X)
-    amplitudes, states = np.array(amplitudes), np.array(states)
+    steps = np.arange(1, count + 1)
+    if not check:
+        sides = [_sample_side(correct, X0, V, row, side * spacing * steps, p, spacing) for side in (1, -1)]
+        return _fit(*_pair(sides, [range(count)] * 2), spacing, stable_side)
+    # the fine nodes first (both sides), then the coarse ones beyond them, each side's in order
+    # of |s| so that the predictor extrapolates as without the check
+    half = 0.5 * spacing
+    sides = [_sample_side(correct, X0, V, row, side * half * steps, p, half) for side in (1, -1)]
+    fine = _fit(*_pair(sides, [range(count)] * 2), half, stable_side)
+    beyond = steps[steps > count / 2]
+    try:
+        for side, sampled in zip((1, -1), sides, strict=True):
+            _sample_side(correct, X0, V, row, side * spacing * beyond, p, spacing, sampled)
+    except ComputationError:
+        return fine  # the pair's fold within reach of the coarse samples: unchecked
+    # the coarse samples: those at s = h, 2h, ... among the fine ones, then the ones beyond
+    shared = [i for i in range(count) if (i + 1) % 2 == 0]
+    coarse_index = shared + list(range(count, count + beyond.size))
+    coarse = _fit(*_pair(sides, [coarse_index] * 2), spacing, stable_side)
+    change = abs(fine.coefficient - coarse.coefficient)
+    if coarse.fit_error >= TRUNCATION_RATIO * fine.fit_error:
+        # truncation: c2's error is c6 h^4 + ..., so the fine one's is change / (2^4 - 1)
+        return replace(fine, error=max(fine.fit_error, change / 15.0), other=coarse)
+    # noise (c2's error ~ noise / h^2: the fine fit's fit error the larger) or both resolved
+    return replace(coarse, error=max(coarse.fit_error, change), other=fine)
+
+
+def _sample_side(correct, X0, V, row, s_values, p, spacing, sampled=None):
+    """Extend ``sampled = (nodes, states)`` (from the pitchfork alone by default) with the
+    corrected orbits at ``s_values``, in order; returns it."""
+    nodes, values = sampled if sampled is not None else ([0.0], [X0])
+    for s in s_values:
+        if len(nodes) == 1:
+            pred = X0 + s * V / (row @ V)
+        else:
+            pred = _interpolate(nodes[-3:], values[-3:], s)
+        out = correct(pred, row, s - row @ (pred - X0))
+        if out is None:
+            raise ComputationError(
+                f"the asymmetric orbit at s = {s:.3g} off the pitchfork at p = {p:.7g} did not "
+                f"converge; a smaller spacing than {spacing:.3g} may reach it."
+            )
+        X = out[0]
+        nodes.append(float(row @ (X - X0)))
+        values.append(X)
+    return nodes, values
+
+
+def _pair(sides, index):
+    """``(amplitudes, states)`` of the samples ``index`` of each side (the pitchfork itself,
+    node 0, left out): the ``+`` side's, then the ``-`` side's."""
+    amplitudes = [sides[j][0][1 + i] for j in (0, 1) for i in index[j]]
+    states = [sides[j][1][1 + i] for j in (0, 1) for i in index[j]]
+    return np.array(amplitudes), np.array(states)
+
+
+def _fit(amplitudes, states, spacing, stable_side) -> Criticality:
+    """The even part's fit in ``(p*, c2, c4)`` over samples ``spacing`` apart (``k`` at ``+s``,
+    then ``k`` at ``-s``)."""
     parameters = states[:, -1]
-    k = count
+    k = amplitudes.size // 2
     # in x = (s / spacing)^2, so that the columns are of one size (in s^2 the s^6 column is
     # 1e-14 of the first and lstsq's cut-off drops it); the hyperplanes hold s exactly, so
     # the two sides' |s| agree
@@ -176,15 +239,18 @@ def pitchfork_criticality(
     # O(a^2), so half their distance is s / sigma (1 + O(s^2))
     half = 0.5 * np.linalg.norm(states[:k, :-1] - states[k:, :-1], axis=1)
     sigma = np.linalg.lstsq(np.vander(x, 2, increasing=True), amplitudes[:k] / half, rcond=None)[0][0]
+    error = float(abs(finer[1] - fit[1]) / spacing**2)
     return Criticality(
         float(fit[0]),
         float(fit[1] / spacing**2),
         float(fit[2] / spacing**4),
-        float(abs(finer[1] - fit[1]) / spacing**2),
+        error,
         amplitudes,
         int(stable_side),
         states,
         float(sigma),
+        float(spacing),
+        error,
     )
 
 

@@ -440,7 +440,9 @@ CRITICALITY_TOL = 1e-12
 CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
 
 
-def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None, parameter: str = "sperm_number"):
+def pitchfork_criticality(
+    gait: SymmetricGait, spacing: float | None = None, parameter: str = "sperm_number", check: bool = False
+):
     """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in ``parameter`` (Sp,
     M0 or Mn) at the symmetric ``gait``.
 
@@ -451,7 +453,9 @@ def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None, par
     through -1), the critical vector from Arnoldi on ``P`` (its Ritz vector nearest +1), and
     the asymmetric samples from the continuation's corrector in ``parameter``, at
     ``CRITICALITY_TOL`` and ``CRITICALITY_OPTIONS``; ``spacing`` defaults to
-    ``CRITICALITY_SPACING``.
+    ``CRITICALITY_SPACING``. ``check``: also at half the spacing, the better fit taken and the
+    error stated from their difference (:func:`~magfil.orbit.criticality.pitchfork_criticality`;
+    6 pairs of samples instead of 4).
 
     The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
     of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
@@ -481,7 +485,7 @@ def pitchfork_criticality(gait: SymmetricGait, spacing: float | None = None, par
         method="krylov",
         tol=CRITICALITY_TOL,
     )
-    return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing)
+    return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing, check=check)
 
 
 def degenerate_pitchfork_in(
@@ -492,10 +496,12 @@ def degenerate_pitchfork_in(
     tol: float | None = None,
     on_point: Callable | None = None,
     spacing: float | None = None,
+    check: bool = False,
 ):
     """The degenerate pitchfork of ``base``'s symmetric gait in ``(Sp, q)``: the zero of the
     pitchfork's ``c2`` (:func:`~magfil.orbit.criticality.degenerate_pitchfork`), with the
-    samples ``spacing`` apart (default ``CRITICALITY_SPACING``).
+    samples ``spacing`` apart (default ``CRITICALITY_SPACING``; ``check``: and at half of it,
+    :func:`pitchfork_criticality`).
 
     At each ``q`` the pitchfork is located in Sp (``mu + 1`` of ``G``, Illinois, to
     ``TRACE_TOL``), the first one by a scan of ``p_window``, each next one from the secant
@@ -522,7 +528,7 @@ def degenerate_pitchfork_in(
             fb, sb = evaluate(b, q, sa)
         sp, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
         found.append((q, sp, gait))
-        crit = pitchfork_criticality(gait, spacing)
+        crit = pitchfork_criticality(gait, spacing, check=check)
         if on_point:
             on_point(q, crit)
         return crit

@@ -80,6 +80,10 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
                 "bifurcation",
                 np.array([b.amplitude_coefficient for b in bifurcations], dtype=float),
             ),
+            "bifurcation_c2_spacing_change": (
+                "bifurcation",
+                np.array([b.c2_spacing_change for b in bifurcations], dtype=float),
+            ),
         },
         coords={"point": np.arange(len(points)), "link": np.arange(1, n + 1)},
     )
@@ -175,6 +179,11 @@ def _criticality(ds, j: int) -> dict:
         "c2": float(ds["bifurcation_c2"][j]),
         "c2_error": float(ds["bifurcation_c2_error"][j]),
         "amplitude_coefficient": float(ds["bifurcation_amplitude_coefficient"][j]),
+        **(
+            {"c2_spacing_change": float(ds["bifurcation_c2_spacing_change"][j])}
+            if "bifurcation_c2_spacing_change" in ds
+            else {}
+        ),
     }
 
 
