@@ -111,6 +111,100 @@ def test_a_sample_that_does_not_converge_names_the_spacing():
         pitchfork_criticality(never, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05)
 
 
+# ---- the spacing checked (check=True): the samples at half the spacing too
+
+
+def counted(correct):
+    calls = []
+
+    def wrapped(X, row, offset):
+        calls.append(offset)
+        return correct(X, row, offset)
+
+    return wrapped, calls
+
+
+def test_the_check_takes_the_fine_fit_where_the_coarse_one_is_truncated():
+    """The leaning tangent (0.5, 0, 1): ``c2 = -0.5`` as ``s -> 0``, with ``s^6`` terms that
+    put the fit at 0.05 off by 1.5e-3. The check fits 0.025 too (12 samples, those at 0.05
+    and 0.1 shared), sees the coarse fit error 12x the fine one's (truncation: x16 per
+    halving), and takes the fine fit, 12x closer; its error, the larger of its fit error and
+    the change over 2^4 - 1, is the true one to 2 % (measured: 1.21e-4 stated, the fit error,
+    against 9.5e-5 from the change; 1.23e-4 true)."""
+    tangent = np.array([0.5, 0.0, 1.0])
+    correct, calls = counted(normal_form(0.4).correct)
+    plain = pitchfork_criticality(correct, PITCHFORK, 0.0, CRITICAL, tangent, -1, 0.05)
+    assert len(calls) == 8
+    checked = pitchfork_criticality(correct, PITCHFORK, 0.0, CRITICAL, tangent, -1, 0.05, check=True)
+    assert len(calls) == 8 + 12
+    assert checked.spacing == 0.025 and checked.other.spacing == 0.05
+    # the same samples (corrected from other predictions, to the corrector's 1e-10)
+    assert checked.other.coefficient == pytest.approx(plain.coefficient, rel=1e-7)
+    assert np.allclose(np.abs(checked.amplitudes), np.tile(0.025 * np.arange(1, 5), 2), atol=1e-12)
+    true_plain, true_checked = abs(plain.coefficient + 0.5), abs(checked.coefficient + 0.5)
+    assert true_checked <= true_plain / 10
+    assert checked.error == pytest.approx(true_checked, rel=0.1)
+    assert checked.spacing_change == pytest.approx(abs(checked.other.coefficient - checked.coefficient))
+    assert checked.error >= checked.spacing_change / 15
+    assert np.isnan(plain.spacing_change) and plain.other is None and plain.fit_error == plain.error
+
+
+def exact_pair(lam: float, noise: float = 0.0, rng=None):
+    """A corrector on the normal form's asymmetric pair in closed form, ``mu = -lam x^2 + x^4``
+    (hyperplanes ``x = const``: the critical vector and symmetric tangent above), with noise
+    of ``noise`` in each sample's ``mu``."""
+
+    def correct(X, row, offset):
+        assert np.allclose(row, [1.0, 0.0, 0.0])
+        x = X[0] + offset
+        mu = -lam * x**2 + x**4 + (noise * rng.standard_normal() if noise else 0.0)
+        return np.array([x, orbit_y(x), mu]), 0
+
+    return correct
+
+
+def test_the_check_states_an_error_that_covers_the_samples_noise():
+    """Noise of 1e-6 in each sample's p (the filament's samples scatter at ~1e-11 in p against
+    ``c2 s^2`` = 2.5e-8), 400 seeded runs: the fit error alone covers the true c2 in 80 %
+    of them (321), the checked error (mostly the coarse fit, its error at least the two
+    spacings' change) in 92.5 % (370), at 1.75x the plain error (median). Without the noise both give c2 to round-off."""
+    exact = pitchfork_criticality(
+        exact_pair(0.4), PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05, check=True
+    )
+    assert exact.coefficient == pytest.approx(-0.4, abs=1e-10) and exact.error <= 1e-10
+    covered, ratios = {False: 0, True: 0}, []
+    for seed in range(400):
+        crit = {}
+        for check in (False, True):
+            noisy = exact_pair(0.4, 1e-6, np.random.default_rng(seed))
+            crit[check] = pitchfork_criticality(
+                noisy, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05, check=check
+            )
+            covered[check] += abs(crit[check].coefficient + 0.4) <= crit[check].error
+        checked = crit[True]
+        if checked.spacing == 0.05:  # the coarse fit: its error at least the change
+            assert checked.error >= checked.spacing_change
+        ratios.append(checked.error / crit[False].error)
+    assert covered[True] >= 0.9 * 400 and covered[False] <= 0.85 * 400, covered
+    assert 1.3 <= np.median(ratios) <= 2.5
+
+
+def test_the_check_falls_back_to_the_fine_fit_where_the_coarse_samples_fail():
+    """Past ``s = 0.1`` the corrector fails (a fold within reach): unchecked that is an error
+    naming the spacing; checked, the fine fit alone, unchecked, is returned."""
+    cont = normal_form(0.4)
+
+    def near(X, row, offset):
+        out = cont.correct(X, row, offset)
+        return None if abs(row @ (out[0] - np.array([*PITCHFORK, 0.0]))) > 0.11 else out
+
+    with pytest.raises(ComputationError, match="smaller spacing than 0.05"):
+        pitchfork_criticality(near, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05)
+    crit = pitchfork_criticality(near, PITCHFORK, 0.0, CRITICAL, SYMMETRIC_TANGENT, -1, 0.05, check=True)
+    assert crit.spacing == 0.025 and crit.other is None and np.isnan(crit.spacing_change)
+    assert crit.coefficient == pytest.approx(-0.4, abs=1e-7)
+
+
 # ---- the filament, N = 10, opposite polarity (docs/bifurcations.md, *The degenerate pitchfork*)
 
 
@@ -208,7 +302,7 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert b.kind == "branch_point" and b.criticality == "" and np.isnan(b.c2)
     capsys.readouterr()
 
-    def fails(gait, parameter):
+    def fails(gait, parameter, check=False):
         raise ComputationError("the asymmetric orbit at s = 0.005 off the pitchfork did not converge")
 
     monkeypatch.setattr(modemap, "pitchfork_criticality", fails)
@@ -236,6 +330,15 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert b.amplitude_coefficient == pytest.approx(direct.amplitude_coefficient, rel=1e-3)
     assert b.c2_error <= 1e-3 * abs(b.c2)
     assert f"subcritical (c2 = {b.c2:+.4e}" in text
+    assert np.isnan(b.c2_spacing_change)
+    # --check-spacing classifies again a pitchfork classified without it, and says so
+    assert cli.main([*argv, "--criticality", "--check-spacing"]) == 0
+    text = capsys.readouterr().out
+    points, (checked,), _ = load_branch(out)
+    assert len(points) == 7 and checked.criticality == "subcritical"
+    assert checked.c2 == pytest.approx(b.c2, rel=1e-3) and checked.c2_spacing_change > 0
+    assert checked.c2_error >= checked.c2_spacing_change  # noise-limited at N = 10 (see above)
+    assert "spacing checked" in text
 
 
 def test_the_summary_says_where_the_kind_is_not_resolved():
@@ -379,6 +482,50 @@ def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(cap
     ]
     for argv, code, words in refusals:
         assert cli.main(argv) == code, argv
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_cli_orbit_pitchfork_in_m0_and_with_the_spacing_checked(capsys):
+    """``--pitchfork-in m0``: the pitchfork at N = 10, Sp = 2.408258 located in M0 (at 0.05,
+    where ``magfil continue`` put it in Sp) and crossed in M0, as the API does
+    (``c2 = -1.3756e-2``); ``--check-spacing``: in Sp, the stated error covers the
+    coefficient's reproducibility at N = 10 (~1.4e-5: -5.6262e-2 to -5.6276e-2 from four
+    locations) where the fit error alone (6.8e-6) did not; both flags only with --pitchfork."""
+    import json
+
+    from magfil import cli
+
+    base = ["orbit", "--polarity", "opposite", "--links", "10", "--pitchfork", "0.02", "--json"]
+    assert cli.main([*base, "--sp", "2.408258", "--m0", "0.05", "--pitchfork-in", "m0"]) == 0
+    in_m0 = json.loads(capsys.readouterr().out)
+    assert in_m0["parameter"] == "m0_fraction" and abs(in_m0["pitchfork"] - 0.05) <= 1e-5
+    assert in_m0["params"]["sperm_number"] == 2.408258
+    assert in_m0["params"]["m0_fraction"] == pytest.approx(in_m0["pitchfork"], abs=1e-12)
+    assert in_m0["kind"] == "subcritical" and in_m0["c2"] == pytest.approx(-1.3756e-2, rel=1e-3)
+    assert in_m0["c2_other_spacing"] is None and in_m0["c2_error"] == in_m0["c2_fit_error"]
+
+    assert cli.main([*base, "--sp", "2.408", "--m0", "0.05", "--check-spacing"]) == 0
+    checked = json.loads(capsys.readouterr().out)
+    assert checked["parameter"] == "sperm_number" and checked["kind"] == "subcritical"
+    assert checked["c2"] == pytest.approx(-5.627e-2, rel=1e-3)
+    assert checked["c2_other_spacing"] == pytest.approx(checked["c2"], rel=2e-3)
+    assert checked["c2_error"] >= abs(checked["c2_other_spacing"] - checked["c2"])  # the noise's
+    assert checked["c2_error"] >= 1.4e-5 > checked["c2_fit_error"]
+    assert cli.main([*base[:-1], "--sp", "2.408", "--m0", "0.05", "--check-spacing"]) == 0
+    assert "at 0.000625 c2 = " in capsys.readouterr().out
+    for argv, words in (
+        (["orbit", "--sp", "2", "--links", "10", "--check-spacing"], "--check-spacing is for --pitchfork"),
+        (
+            ["orbit", "--sp", "2", "--links", "10", "--pitchfork-in", "m0"],
+            "--pitchfork-in is for --pitchfork",
+        ),
+        (
+            ["continue", "--sp", "2:3", "--links", "10", "--check-spacing"],
+            "--check-spacing is for --criticality",
+        ),
+    ):
+        assert cli.main(argv) == 2, argv
         err = capsys.readouterr().err
         assert words in err and len(err.strip().splitlines()) == 1, err
 
