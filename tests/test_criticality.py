@@ -657,3 +657,46 @@ def test_the_pages_n100_pitchforks_and_their_kinds(m0, sp_pair, c2, error, kind,
     assert abs(crit.parameter - sp_pair) <= 2e-8
     assert abs(crit.coefficient - c2) <= 2 * error + 1.5e-3 * abs(c2), (crit.coefficient, c2)
     assert abs(crit.amplitude_coefficient - a) <= 2 * error * crit.scale**2 + 1e-3 * abs(a)
+
+
+def test_the_pages_spacing_check_table_is_the_scripts_output():
+    """*Checking the spacing*: each row's unchecked and checked c2 and errors, and the spacing
+    taken, against docs/scripts/criticality_check.py's output; the checked value and error
+    bear out what the text says of them (the truncated case takes half the spacing; the
+    noisy case's two checked values agree within their errors)."""
+    import re
+    from pathlib import Path
+
+    from test_pinned_bifurcations import doc_table
+
+    log = (Path(__file__).parents[1] / "docs/scripts/output/criticality_check.txt").read_text()
+    plain = re.findall(r"unchecked: c2 ([-+0-9.e]+) \(fit error ([0-9.e+-]+)\)", log)
+    checked = re.findall(r" checked: c2 ([-+0-9.e]+) \(error ([0-9.e+-]+)\) at spacing ([0-9.]+)", log)
+    rows = doc_table("| case | unchecked: c2 (fit error) |")
+    assert len(plain) == len(checked) == len(rows) == 4
+    for row, (c2, error), (c2c, errc, spacing) in zip(rows, plain, checked, strict=True):
+        assert row[1] == f"{c2} ({error})" and row[2] == f"{c2c} ({errc}), {spacing}", row
+    truncated, noisy, again, _ = (tuple(float(x) for x in c) for c in checked)
+    assert truncated[2] == 0.000625 and abs(truncated[0] - 7.0960e-3) <= truncated[1]
+    assert abs(noisy[0] - again[0]) <= noisy[1] + again[1]
+
+
+@pytest.mark.slow
+def test_the_check_takes_the_half_spacing_near_the_mn_zero_at_n40():
+    """N = 40, M0 = 0.05, Mn = 2.9, where the default spacing truncates (c2 = +5.17e-3 +-
+    2.3e-3 against +7.096e-3 +- 7.3e-5 at half of it): the check takes half the spacing by
+    itself and states an error below 3e-4 (~15 s)."""
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+
+    base = FilamentParams(
+        sperm_number=1.72, m0_fraction=0.05, mason_number=2.9, polarity="opposite", n_links=40
+    )
+    curve = trace_zero(
+        symmetric_test("pitchfork", base, q_name="mason_number"), [2.9], (1.70, 1.74), scan_step=0.005
+    )
+    crit = filament_criticality(curve.states[0], check=True)
+    assert crit.spacing == 0.000625 and crit.other.spacing == 0.00125
+    assert crit.other.fit_error >= 4 * crit.fit_error
+    assert crit.coefficient == pytest.approx(7.096e-3, abs=2e-5) and crit.error <= 3e-4
+    assert crit.kind == "supercritical"
