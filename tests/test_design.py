@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import pytest
 from magfil import cli
 from magfil.design import RunSettings, design_from_inputs, frequency_sweep, solve, summarize
 from magfil.design.study import sign_changes
+from magfil.errors import ComputationError
 from magfil.params import FilamentParams
 from magfil.simulation import simulate
 
@@ -303,6 +305,70 @@ def test_gaits_refuse_a_single_frequency_and_the_solve_mode(capsys):
     assert code == 2 and "does not combine with --solve" in capsys.readouterr().err
 
 
+def test_gaits_criticality_says_which_way_the_pitchfork_opens_in_frequency(capsys, monkeypatch):
+    """``--gaits --criticality`` (N = 6, 0.375-0.39 Hz): the pitchfork of the backward,
+    mirror-symmetric gait at 0.383 Hz, classified in ln f along the design's path through
+    (Sp, Mn). Independent truths: the branch itself, whose asymmetric gaits turn back at a
+    fold on the side the sign of c2 gives (at 0.3874 Hz, above), with the window of two
+    stable gaits between; and the same pitchfork in the dimensionless model at that
+    frequency's Mn, crossed in Sp instead, of the same kind. A classification that fails is
+    named among what was not traced, and the exit is 1, the results still printed."""
+    import magfil.orbit.modemap as modemap
+    from magfil.design.gaits import params_at
+    from magfil.orbit.modemap import pitchfork_criticality, symmetric_test, trace_zero
+
+    argv = ["design", *EXAMPLE_FLAGS[:-2], "--freq", "0.375-0.39Hz", "--points", "2", "--links", "6"]
+    assert cli.main([*argv, "--gaits", "--criticality", "--no-progress", "--json"]) == 0
+    gaits = json.loads(capsys.readouterr().out)["gaits"]
+    (pitchfork,) = [t for t in gaits["transitions"] if t["kind"] == "branch_point"]
+    (fold,) = [t for t in gaits["transitions"] if t["kind"] == "fold"]
+    assert pitchfork["criticality"] == "subcritical" and "criticality" not in fold
+    assert abs(pitchfork["f"] - 0.383) <= 1e-4 and abs(fold["f"] - 0.3874) <= 1e-4
+    # c2 > 0: the pair lies at ln f > ln f*, where the branch's fold is; the window between
+    assert pitchfork["c2"] > 3 * pitchfork["c2_error"] and fold["f"] > pitchfork["f"]
+    (window,) = gaits["coexistence"]
+    assert window["f"] == pytest.approx([pitchfork["f"], fold["f"]], rel=1e-9)
+    # the same pitchfork at fixed Mn, crossed in Sp: the same kind
+    at = params_at(design_from_inputs(EXAMPLE | {"freq": "0.383Hz"}), pitchfork["f"], 6)
+    curve = trace_zero(
+        symmetric_test("pitchfork", at, q_name="mason_number"),
+        [at.mason_number],
+        (at.sperm_number - 0.01, at.sperm_number + 0.01),
+        scan_step=0.005,
+    )
+    assert abs(curve.p[0] - pitchfork["Sp"]) <= 1e-4
+    assert pitchfork_criticality(curve.states[0]).kind == "subcritical"
+
+    # a classification that fails: named, counted, and the command's exit 1
+    from magfil.design import gaits as gaits_module
+
+    def fails(*args, **kwargs):
+        raise ComputationError("the asymmetric orbit at s = 0.005 off the pitchfork did not converge")
+
+    monkeypatch.setattr(modemap, "located_pitchfork_criticality", fails)
+    t = gaits_module.Transition("branch_point", 0.383, 2.5, 0.44, -0.08, -3e-4, 1 + 0j, "b")
+    out = gaits_module.DesignGaits(n_links=6, transitions=[t])
+    bif = SimpleNamespace(parameter=math.log(0.383), u=None)
+    gaits_module._classify(out, {0: bif}, lambda p: None, False)
+    assert out.unclassified == ["the pitchfork at f = 0.383 Hz"]
+    assert out.skipped == [
+        "the pitchfork at f = 0.383 Hz not classified: the asymmetric orbit at s = 0.005 off the pitchfork did not converge"
+    ]
+    monkeypatch.setattr(gaits_module, "design_gaits", lambda *a, **k: out)
+    assert cli.main([*argv, "--periods", "3", "--gaits", "--criticality", "--no-progress"]) == 1
+    printed = capsys.readouterr().out
+    assert (
+        "not traced: the pitchfork at f = 0.383 Hz not classified" in printed and "results (N = 6" in printed
+    )
+    for extra, words in (
+        (["--criticality"], "--criticality classifies the gaits' pitchforks: it needs --gaits."),
+        (["--gaits", "--check-spacing"], "--check-spacing is for --criticality"),
+    ):
+        assert cli.main([*argv, *extra]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_the_gaits_page_shows_the_branches_in_hz_with_each_gaits_speed(tmp_path, capsys):
     """--explore (with --gaits) writes the explorer page of the continued gaits: across, f in
     Hz; each point's speed U = D L f (here by hand, L = 10 mm); each gait simulated over a
@@ -340,10 +406,12 @@ def test_the_example_design_has_two_stable_gaits_over_a_window_of_frequencies(ca
     from magfil.orbit.modemap import symmetric_gait
 
     design = design_from_inputs(EXAMPLE | {"freq": "0.45-0.6Hz"})
-    gaits = design_gaits(design, 10)
+    gaits = design_gaits(design, 10, criticality=True)
     kinds = {t.kind: t for t in gaits.transitions}
     assert sorted(kinds) == ["branch_point", "fold"] and len(gaits.transitions) == 2
     pitchfork, fold = kinds["branch_point"], kinds["fold"]
+    # subcritical in ln f (c2 > 0: towards the fold), as the window from it to the fold says
+    assert pitchfork.criticality == "subcritical" and pitchfork.c2 > 3 * pitchfork.c2_error
     assert abs(pitchfork.frequency - 0.46367) <= 1e-5 and abs(fold.frequency - 0.52592) <= 1e-5
     (window,) = gaits.coexistence
     assert window.f_lo == pytest.approx(pitchfork.frequency, rel=1e-9)

@@ -65,6 +65,18 @@ def register(subparsers) -> None:
         "(folds, pitchforks) in Hz and the windows where two stable gaits coexist (docs/design.md)",
     )
     p.add_argument(
+        "--criticality",
+        action="store_true",
+        help="with --gaits: also say whether each pitchfork of the mirror-symmetric gait is subcritical "
+        "(hysteretic in f) or supercritical, by its coefficient c2 in ln f (docs/design.md)",
+    )
+    p.add_argument(
+        "--check-spacing",
+        action="store_true",
+        help="with --criticality: also sample at half the spacing and state c2's error from the two "
+        "(docs/bifurcations.md)",
+    )
+    p.add_argument(
         "--explore",
         metavar="HTML",
         help="with --gaits: write an interactive page of the gaits' branches against f (click a "
@@ -243,6 +255,12 @@ def _cmd_design(args) -> int:
         print(_weak_warning(design), file=sys.stderr)
     if args.explore and not args.gaits:
         raise InputError("--explore draws the gaits' branches: it needs --gaits.")
+    if args.criticality and not args.gaits:
+        raise InputError("--criticality classifies the gaits' pitchforks: it needs --gaits.")
+    if args.check_spacing and not args.criticality:
+        raise InputError(
+            "--check-spacing is for --criticality; add --criticality to classify the pitchforks."
+        )
     if args.solve is not None:
         if args.gaits:
             raise InputError("--gaits answers for a frequency range; it does not combine with --solve.")
@@ -273,6 +291,7 @@ def _cmd_design(args) -> int:
         plot_design(ds, summary, args.figure, gaits=gaits)
     page = _gaits_page(args, design, gaits) if args.explore and gaits is not None and gaits.branches else None
     failed = int((ds["status"] != "ok").sum()) + int(args.gaits and gaits is None)
+    failed += len(gaits.unclassified) if gaits is not None else 0
     if args.json:
         rows = [
             dict(
@@ -333,7 +352,13 @@ def _gaits(args, design, settings):
     from ..errors import ComputationError
 
     try:
-        return design_gaits(design, settings.n_links, on_point=on_point)
+        return design_gaits(
+            design,
+            settings.n_links,
+            on_point=on_point,
+            criticality=args.criticality,
+            check=args.check_spacing,
+        )
     except ComputationError as exc:  # the time-stepping results are still reported and written
         print(f"magfil design: the gaits were not continued: {exc}", file=sys.stderr)
         return None
@@ -359,7 +384,7 @@ def _gait_lines(gaits) -> list[str]:
     for t in gaits.transitions:
         lines.append(
             f"  {names.get(t.kind, t.kind)} at f = {t.frequency:.5g} Hz (Sp = {t.sperm_number:.5f}, "
-            f"Mn = {t.mason_number:.4g}): U = {t.speed * 1e3:+.4g} mm/s there"
+            f"Mn = {t.mason_number:.4g}): U = {t.speed * 1e3:+.4g} mm/s there{_kind_text(t)}"
         )
     if not gaits.coexistence:
         lines.append("  no two stable gaits coexist at any frequency of the range")
@@ -373,6 +398,24 @@ def _gait_lines(gaits) -> list[str]:
     for why in gaits.skipped:
         lines.append(f"  not traced: {why}")
     return lines
+
+
+def _kind_text(t) -> str:
+    """A classified pitchfork's kind in the design's terms (``--criticality``); empty if not."""
+    from ..orbit.criticality import UNRESOLVED, kind_resolved
+
+    if not t.criticality:
+        return ""
+    what = (
+        "the asymmetric gaits open towards the side where the symmetric one is stable: a window "
+        "of two stable gaits beside it, hysteresis in f"
+        if t.criticality == "subcritical"
+        else "the asymmetric gaits take over its stability: a continuous change, no hysteresis"
+    )
+    text = f"; {t.criticality} (c2 = {t.c2:+.4e} in ln f, error {t.c2_error:.1e}): {what}"
+    if not kind_resolved(t.c2, t.c2_error):
+        text += f"; c2 is within {UNRESOLVED:g}x its error of 0: the kind is not resolved"
+    return text
 
 
 def _finite(x) -> float | None:

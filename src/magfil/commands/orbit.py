@@ -858,7 +858,7 @@ class _BranchRun:
         from dataclasses import replace
 
         from ..orbit.gait import SYMBOLS
-        from ..orbit.modemap import pitchfork_criticality, symmetric_gait
+        from ..orbit.modemap import located_pitchfork_criticality
 
         name = self.name
         for i, b in enumerate(bifurcations):
@@ -871,15 +871,16 @@ class _BranchRun:
                 continue
             where = f"the branch point at {SYMBOLS[name]} = {b.parameter:.6g}"
             try:
-                gait = symmetric_gait(self.base.replace(**{name: b.parameter}), guess=b.u)
-                if not abs(gait.flip) < PITCHFORK_FLIP:
+                gait, crit = located_pitchfork_criticality(
+                    self.base.replace(**{name: b.parameter}), b.u, parameter=name, check=check
+                )
+                if crit is None:
                     print(
                         f"{where} is not a pitchfork of the mirror-symmetric gait (its half-period map's "
                         f"multiplier is {gait.flip - 1:+.4f} there, not -1): not classified",
                         file=sys.stderr,
                     )
                     continue
-                crit = pitchfork_criticality(gait, parameter=name, check=check)
             except MagfilError as exc:
                 self.unclassified.append(where)
                 print(f"{where}: not classified: {exc}", file=sys.stderr)
@@ -920,10 +921,6 @@ PITCHFORK_BOUNDS = {
     "m0_fraction": (0.0, 1.0),
     "mason_number": (1e-3, math.inf),
 }
-
-# |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
-# gait below which it is its pitchfork (the located points' are ~1e-5)
-PITCHFORK_FLIP = 0.05
 
 
 @contextlib.contextmanager

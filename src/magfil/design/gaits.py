@@ -46,9 +46,14 @@ class Transition:
     speed: float  # U = D L f, m/s
     multiplier: complex
     branch: str  # the label of the branch it was found on
+    # a pitchfork of the mirror-symmetric gait, classified in ln f (criticality=True):
+    # "subcritical" or "supercritical", "" if not; c2 of ln f - ln f* = c2 s^2 along the pair
+    criticality: str = ""
+    c2: float = float("nan")
+    c2_error: float = float("nan")
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "kind": self.kind,
             "f": self.frequency,
             "Sp": self.sperm_number,
@@ -58,6 +63,9 @@ class Transition:
             "multiplier": [float(np.real(self.multiplier)), float(np.imag(self.multiplier))],
             "branch": self.branch,
         }
+        if self.criticality:
+            out |= {"criticality": self.criticality, "c2": self.c2, "c2_error": self.c2_error}
+        return out
 
 
 @dataclass(frozen=True)
@@ -87,6 +95,7 @@ class DesignGaits:
     transitions: list[Transition] = field(default_factory=list)
     coexistence: list[Coexistence] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)  # what was not traced, and why
+    unclassified: list[str] = field(default_factory=list)  # criticality: the pitchforks that failed
 
     def to_dict(self) -> dict:
         return {
@@ -128,6 +137,8 @@ def design_gaits(
     max_points: int = MAX_POINTS,
     switch: bool = True,
     on_point=None,
+    criticality: bool = False,
+    check: bool = False,
 ) -> DesignGaits:
     """Continue the gaits of ``design`` over its frequency range (module docstring).
 
@@ -138,7 +149,11 @@ def design_gaits(
     born at each branch point and period doubling found (one level), away from it to the
     end of the range; where an asymmetric branch met the symmetric one at its pitchfork, the
     symmetric branch both ways. ``on_point(label, point)`` is called with each new point (a
-    progress bar).
+    progress bar). With ``criticality``, each pitchfork of the mirror-symmetric gait is
+    classified as sub- or supercritical in ``ln f``
+    (:func:`~magfil.orbit.modemap.located_pitchfork_criticality` along the design's path;
+    ``check``: with the spacing checked); one that cannot be is named in ``skipped`` and
+    ``unclassified``.
     """
     from ..errors import ComputationError, InputError
     from ..orbit.continuation import Continuation, ContinuationError
@@ -171,6 +186,8 @@ def design_gaits(
             half_period=symmetric,
         )
 
+    pitchforks = {}  # index in out.transitions: the Bifurcation, for criticality
+
     def follow(label, c, first):
         """Continue one branch from ``first`` and record it and its transitions."""
         branch = c.run(
@@ -182,8 +199,13 @@ def design_gaits(
         out.branches.append((label, branch))
         for b in branch.bifurcations:
             t = _transition(design, b, label)
-            if not any(_same(t, known) for known in out.transitions):  # the start of a switched branch
+            known = [k for k, other in enumerate(out.transitions) if _same(t, other)]
+            if not known:  # else the start of a switched branch
                 out.transitions.append(t)
+                known = [len(out.transitions) - 1]
+            # on the symmetric branch (continued on G) or where an asymmetric one met it
+            if b.kind == "branch_point" and (c.half_period or b.meets == "mirror-symmetric"):
+                pitchforks.setdefault(known[0], b)
         return branch
 
     def run(label, c, first):
@@ -219,7 +241,37 @@ def design_gaits(
         except ComputationError as exc:
             out.skipped.append(f"the straight start's gait at f = {f:.5g} Hz: {exc}")
     out.coexistence = coexisting_gaits(design, out.branches)
+    if criticality:
+        _classify(out, pitchforks, at, check)
     return out
+
+
+def _classify(out: DesignGaits, pitchforks: dict, at, check: bool) -> None:
+    """Classify in place the pitchforks of ``out.transitions`` (``pitchforks``: index ->
+    Bifurcation) in ``ln f``, along the design's path ``at(ln f)``."""
+    from dataclasses import replace
+
+    from ..errors import MagfilError
+    from ..orbit.modemap import located_pitchfork_criticality
+
+    for k, b in sorted(pitchforks.items()):
+        t = out.transitions[k]
+        where = f"the pitchfork at f = {t.frequency:.5g} Hz"
+        try:
+            gait, crit = located_pitchfork_criticality(
+                at(b.parameter), b.u, parameter=PARAMETER, check=check, at=at, value=b.parameter
+            )
+        except MagfilError as exc:
+            out.unclassified.append(where)
+            out.skipped.append(f"{where} not classified: {exc}")
+            continue
+        if crit is None:
+            out.skipped.append(
+                f"{where} not classified: it is no pitchfork of the mirror-symmetric gait (its "
+                f"half-period map's multiplier is {gait.flip - 1:+.4f} there, not -1)"
+            )
+            continue
+        out.transitions[k] = replace(t, criticality=crit.kind, c2=crit.coefficient, c2_error=crit.error)
 
 
 def _held(branches, p: float, D: float) -> bool:

@@ -441,7 +441,12 @@ CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centr
 
 
 def pitchfork_criticality(
-    gait: SymmetricGait, spacing: float | None = None, parameter: str = "sperm_number", check: bool = False
+    gait: SymmetricGait,
+    spacing: float | None = None,
+    parameter: str = "sperm_number",
+    check: bool = False,
+    at: Callable[[float], FilamentParams] | None = None,
+    value: float | None = None,
 ):
     """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in ``parameter`` (Sp,
     M0 or Mn) at the symmetric ``gait``.
@@ -455,7 +460,10 @@ def pitchfork_criticality(
     ``CRITICALITY_TOL`` and ``CRITICALITY_OPTIONS``; ``spacing`` defaults to
     ``CRITICALITY_SPACING``. ``check``: also at half the spacing, the better fit taken and the
     error stated from their difference (:func:`~magfil.orbit.criticality.pitchfork_criticality`;
-    6 pairs of samples instead of 4).
+    6 pairs of samples instead of 4). With ``at`` (and ``value``, the gait's place on it),
+    the pitchfork is crossed along the path ``at(p)`` through the parameters instead, named
+    ``parameter`` (:func:`~magfil.orbit.gait.gait_family`: ``magfil design --gaits``, in
+    ``ln f``).
 
     The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
     of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
@@ -469,23 +477,58 @@ def pitchfork_criticality(
     from .gait import gait_family
 
     params = gait.params
-    p = float(getattr(params, parameter))
+    if at is None:
+        p = float(getattr(params, parameter))
+
+        def at(q: float) -> FilamentParams:
+            return params.replace(**{parameter: float(q)})
+
+        family = gait_family(params, parameter, CRITICALITY_OPTIONS)
+    else:
+        if value is None:
+            raise ValueError("a pitchfork crossed along a path (at=) needs its place on it, value=.")
+        p = float(value)
+        family = gait_family(params, parameter, CRITICALITY_OPTIONS, at=at)
     if spacing is None:
         spacing = CRITICALITY_SPACING
-    sides = [
-        symmetric_gait(params.replace(**{parameter: p + d}), guess=gait.theta)
-        for d in (CRITICALITY_FD, -CRITICALITY_FD)
-    ]
+    sides = [symmetric_gait(at(p + d), guess=gait.theta) for d in (CRITICALITY_FD, -CRITICALITY_FD)]
     tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
     stable_side = 1 if sides[0].flip > sides[1].flip else -1
     _, critical = critical_vector(params, gait.theta)
     cont = Continuation(
-        gait_family(params, parameter, CRITICALITY_OPTIONS),
+        family,
         options=CRITICALITY_OPTIONS,
         method="krylov",
         tol=CRITICALITY_TOL,
     )
     return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing, check=check)
+
+
+# |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
+# gait below which it is its pitchfork (the located points' are ~1e-5)
+PITCHFORK_FLIP = 0.05
+
+
+def located_pitchfork_criticality(
+    params: FilamentParams,
+    u,
+    parameter: str = "sperm_number",
+    check: bool = False,
+    at: Callable[[float], FilamentParams] | None = None,
+    value: float | None = None,
+):
+    """``(gait, criticality)`` of a branch point that a continuation located at ``params`` (its
+    orbit ``u``): the symmetric gait re-solved there from ``u``, and
+    :func:`pitchfork_criticality` in ``parameter`` (``at``, ``value``: along a path) if its
+    half-period map's multiplier is -1 there (``|mu + 1| < PITCHFORK_FLIP``); the criticality
+    is ``None`` if it is not, the branch point then being no pitchfork of the symmetric gait.
+
+    Raises :class:`~magfil.errors.MagfilError` if a gait or a sample does not converge.
+    """
+    gait = symmetric_gait(params, guess=u)
+    if not abs(gait.flip) < PITCHFORK_FLIP:
+        return gait, None
+    return gait, pitchfork_criticality(gait, parameter=parameter, check=check, at=at, value=value)
 
 
 def degenerate_pitchfork_in(
