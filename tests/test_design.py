@@ -484,7 +484,8 @@ def test_gaits_that_fail_leave_the_time_stepping_results_reported_and_written(tm
 def test_the_published_gaits_of_the_example_at_the_default_resolution():
     """docs/design.md's table of the example's gaits, its N = 50 row, read from the page:
     the pitchfork and the fold recomputed over the whole range (about a minute), to the
-    5 digits printed, and the window between them."""
+    5 digits printed, and the window between them; the pitchfork's kind and c2 in ln f
+    (--criticality) as the page prints them, to 1e-3."""
     from pathlib import Path
 
     from magfil.design.gaits import design_gaits
@@ -492,8 +493,13 @@ def test_the_published_gaits_of_the_example_at_the_default_resolution():
     page = (Path(__file__).resolve().parents[1] / "docs" / "design.md").read_text(encoding="utf-8")
     row = next(line for line in page.splitlines() if line.startswith("| 50 (default) |"))
     pitchfork_f, fold_f = (float(c.strip().split()[0]) for c in row.strip("|").split("|")[1:3])
-    gaits = design_gaits(design_from_inputs(EXAMPLE), 50)
+    gaits = design_gaits(design_from_inputs(EXAMPLE), 50, criticality=True)
     kinds = {t.kind: t.frequency for t in gaits.transitions}
+    # the pitchfork's kind and c2 in ln f, as --criticality prints them on the page
+    (pitchfork,) = [t for t in gaits.transitions if t.kind == "branch_point"]
+    printed = re.search(r"subcritical \(c2 = ([-+0-9.e]+) in ln f, error ([0-9.e+-]+)\)", page)
+    assert pitchfork.criticality == "subcritical"
+    assert pitchfork.c2 == pytest.approx(float(printed.group(1)), rel=1e-3)
     # half a unit of the last digit printed (5 decimals, 4 for the fold) plus the 1e-5 of a location
     assert abs(kinds["branch_point"] - pitchfork_f) <= 1.5e-5, (kinds, row)
     assert abs(kinds["fold"] - fold_f) <= 6e-5, (kinds, row)
