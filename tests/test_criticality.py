@@ -302,7 +302,7 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert b.kind == "branch_point" and b.criticality == "" and np.isnan(b.c2)
     capsys.readouterr()
 
-    def fails(gait, parameter, check=False):
+    def fails(gait, **kwargs):
         raise ComputationError("the asymmetric orbit at s = 0.005 off the pitchfork did not converge")
 
     monkeypatch.setattr(modemap, "pitchfork_criticality", fails)
@@ -700,3 +700,45 @@ def test_the_check_takes_the_half_spacing_near_the_mn_zero_at_n40():
     assert crit.other.fit_error >= 4 * crit.fit_error
     assert crit.coefficient == pytest.approx(7.096e-3, abs=2e-5) and crit.error <= 3e-4
     assert crit.kind == "supercritical"
+
+
+def test_the_commands_check_the_spacing_where_the_default_does_not_resolve_the_kind(monkeypatch):
+    """``classified_pitchfork`` (what ``orbit --pitchfork``, ``continue --criticality`` and
+    ``design --criticality`` classify with): at the default spacing, and checked only where
+    that leaves ``c2`` within 3 fit errors of 0, or where asked."""
+    from types import SimpleNamespace
+
+    import magfil.orbit.modemap as modemap
+
+    calls = []
+
+    def fake(c2, error):
+        def criticality(gait, check=False, **kwargs):
+            calls.append(check)
+            return SimpleNamespace(
+                coefficient=c2 if not check else 7.1e-3, error=error if not check else 1.3e-4
+            )
+
+        return criticality
+
+    monkeypatch.setattr(modemap, "pitchfork_criticality", fake(5.17e-3, 2.3e-3))  # N = 40, Mn = 2.9
+    assert modemap.classified_pitchfork(None).coefficient == 7.1e-3 and calls == [False, True]
+    calls.clear()
+    monkeypatch.setattr(modemap, "pitchfork_criticality", fake(-5.627e-2, 1.3e-5))  # N = 10, resolved
+    assert modemap.classified_pitchfork(None).coefficient == -5.627e-2 and calls == [False]
+    calls.clear()
+    assert modemap.classified_pitchfork(None, check=True).coefficient == 7.1e-3 and calls == [True]
+
+
+@pytest.mark.slow
+def test_cli_orbit_pitchfork_checks_the_spacing_by_itself_near_the_mn_zero(capsys):
+    """N = 40, M0 = 0.05, Mn = 2.9 without --check-spacing: the default spacing leaves c2 =
+    +5.17e-3 +- 2.3e-3 (not resolved), so the command checks it and prints +7.0960e-03 at
+    half the spacing, supercritical (~20 s)."""
+    from magfil import cli
+
+    argv = ["orbit", "--pitchfork", "0.02", "--links", "40", "--mn", "2.9", "--m0", "0.05", "--sp", "1.72"]
+    assert cli.main([*argv, "--polarity", "opposite"]) == 0
+    out = capsys.readouterr().out
+    assert "c2 = +7.09" in out and "at spacing 0.000625" in out and "the spacing checked" in out
+    assert "supercritical" in out and "not resolved\n" not in out.replace("was not resolved)", "")

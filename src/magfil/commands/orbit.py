@@ -334,7 +334,8 @@ def _add_check_spacing(parser, flag: str) -> None:
         "--check-spacing",
         action="store_true",
         help=f"with {flag}: also sample the asymmetric pair at half the spacing (12 orbits instead of "
-        "8), take the better fit and state c2's error from the two (docs/bifurcations.md)",
+        "8), take the better fit and state c2's error from the two (docs/bifurcations.md); done "
+        "without the flag too where the default spacing alone does not resolve the kind",
     )
 
 
@@ -345,7 +346,7 @@ def _pitchfork(args, params) -> int:
 
     from ..orbit.criticality import UNRESOLVED, kind_resolved
     from ..orbit.gait import SYMBOLS, mirror_symmetric_field
-    from ..orbit.modemap import TRACE_TOL, pitchfork_criticality, symmetric_test, trace_zero
+    from ..orbit.modemap import TRACE_TOL, classified_pitchfork, symmetric_test, trace_zero
     from ..validation import require_positive
 
     for flag, given in (
@@ -400,7 +401,7 @@ def _pitchfork(args, params) -> int:
             )
         raise ComputationError(f"the pitchfork was not located: {curve.stop_reason}")
     p_star, gait = curve.p[0], curve.states[0]
-    crit = pitchfork_criticality(gait, parameter=name, check=args.check_spacing)
+    crit = classified_pitchfork(gait, parameter=name, check=args.check_spacing)
     seconds = time.perf_counter() - start
     side = "below" if crit.stable_side < 0 else "above"
     checked = crit.other is not None
@@ -413,7 +414,8 @@ def _pitchfork(args, params) -> int:
         "c2_error": crit.error,
         "c2_fit_error": crit.fit_error,
         "spacing": crit.spacing,
-        # with --check-spacing: c2 at the other spacing; null unchecked
+        # with --check-spacing, or where the default spacing alone did not resolve the kind: c2
+        # at the other spacing; null unchecked
         "c2_other_spacing": crit.other.coefficient if checked else None,
         "c4": crit.quartic,
         "amplitude_coefficient": crit.amplitude_coefficient,
@@ -441,6 +443,8 @@ def _pitchfork(args, params) -> int:
         f"({stated}), c4 = {crit.quartic:+.3g}; per squared amplitude (half the distance "
         f"between the pair's orbits) {crit.amplitude_coefficient:+.4e}"
     )
+    if checked and not args.check_spacing:
+        print("(the spacing checked: at the default spacing alone the kind was not resolved)")
     if crit.kind == "subcritical":
         print(
             "subcritical: the asymmetric pair opens towards the stable side and turns back at a fold; "

@@ -528,7 +528,27 @@ def located_pitchfork_criticality(
     gait = symmetric_gait(params, guess=u)
     if not abs(gait.flip) < PITCHFORK_FLIP:
         return gait, None
-    return gait, pitchfork_criticality(gait, parameter=parameter, check=check, at=at, value=value)
+    return gait, classified_pitchfork(gait, parameter=parameter, check=check, at=at, value=value)
+
+
+def classified_pitchfork(
+    gait: SymmetricGait,
+    parameter: str = "sperm_number",
+    check: bool = False,
+    at: Callable[[float], FilamentParams] | None = None,
+    value: float | None = None,
+):
+    """:func:`pitchfork_criticality` at the default spacing, checked (``check=True``) also
+    where ``check`` is off but the kind is not resolved there (``c2`` within
+    :data:`~magfil.orbit.criticality.UNRESOLVED` fit errors of 0): near a degenerate
+    pitchfork the default spacing can truncate (docs/bifurcations.md, *Checking the
+    spacing*). What the commands classify with."""
+    from .criticality import kind_resolved
+
+    crit = pitchfork_criticality(gait, parameter=parameter, check=check, at=at, value=value)
+    if not check and not kind_resolved(crit.coefficient, crit.error):
+        crit = pitchfork_criticality(gait, parameter=parameter, check=True, at=at, value=value)
+    return crit
 
 
 def degenerate_pitchfork_in(
