@@ -305,21 +305,26 @@ def test_gaits_refuse_a_single_frequency_and_the_solve_mode(capsys):
     assert code == 2 and "does not combine with --solve" in capsys.readouterr().err
 
 
-def test_gaits_criticality_says_which_way_the_pitchfork_opens_in_frequency(capsys, monkeypatch):
+def test_gaits_criticality_says_which_way_the_pitchfork_opens_in_frequency(capsys, monkeypatch, tmp_path):
     """``--gaits --criticality`` (N = 6, 0.375-0.39 Hz): the pitchfork of the backward,
     mirror-symmetric gait at 0.383 Hz, classified in ln f along the design's path through
     (Sp, Mn). Independent truths: the branch itself, whose asymmetric gaits turn back at a
     fold on the side the sign of c2 gives (at 0.3874 Hz, above), with the window of two
     stable gaits between; and the same pitchfork in the dimensionless model at that
     frequency's Mn, crossed in Sp instead, of the same kind. A classification that fails is
-    named among what was not traced, and the exit is 1, the results still printed."""
+    named among what was not traced, and the exit is 1, the results still printed. The
+    explorer page names the kind where it marks the pitchfork."""
     import magfil.orbit.modemap as modemap
     from magfil.design.gaits import params_at
     from magfil.orbit.modemap import pitchfork_criticality, symmetric_test, trace_zero
 
     argv = ["design", *EXAMPLE_FLAGS[:-2], "--freq", "0.375-0.39Hz", "--points", "2", "--links", "6"]
-    assert cli.main([*argv, "--gaits", "--criticality", "--no-progress", "--json"]) == 0
+    page = tmp_path / "gaits.html"
+    assert (
+        cli.main([*argv, "--gaits", "--criticality", "--no-progress", "--json", "--explore", str(page)]) == 0
+    )
     gaits = json.loads(capsys.readouterr().out)["gaits"]
+    assert "pitchfork, subcritical (c2 = +1.2" in page.read_text()  # the page's hover text
     (pitchfork,) = [t for t in gaits["transitions"] if t["kind"] == "branch_point"]
     (fold,) = [t for t in gaits["transitions"] if t["kind"] == "fold"]
     assert pitchfork["criticality"] == "subcritical" and "criticality" not in fold

@@ -272,6 +272,25 @@ def _classify(out: DesignGaits, pitchforks: dict, at, check: bool) -> None:
             )
             continue
         out.transitions[k] = replace(t, criticality=crit.kind, c2=crit.coefficient, c2_error=crit.error)
+        # and on each branch it was found on, for the page and figure (the Bifurcation's fields)
+        found = {"criticality": crit.kind, "c2": crit.coefficient, "c2_error": crit.error}
+        found |= {
+            "amplitude_coefficient": crit.amplitude_coefficient,
+            "c2_spacing_change": crit.spacing_change,
+        }
+        for i, (label, branch) in enumerate(out.branches):
+            bifurcations = tuple(
+                replace(other, **found) if _same(t, _transition_of(t, other)) else other
+                for other in branch.bifurcations
+            )
+            out.branches[i] = (label, replace(branch, bifurcations=bifurcations))
+
+
+def _transition_of(t: Transition, b) -> Transition:
+    """``b`` as far as :func:`_same` compares it with ``t``: its kind, frequency and D."""
+    from dataclasses import replace
+
+    return replace(t, kind=b.kind, frequency=math.exp(b.parameter), D=float(b.observable))
 
 
 def _held(branches, p: float, D: float) -> bool:
