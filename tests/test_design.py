@@ -510,3 +510,37 @@ def test_the_published_gaits_of_the_example_at_the_default_resolution():
     assert abs(kinds["fold"] - fold_f) <= 6e-5, (kinds, row)
     (window,) = gaits.coexistence
     assert window.f_lo == pytest.approx(kinds["branch_point"]) and window.f_hi == pytest.approx(kinds["fold"])
+
+
+def test_the_design_figure_marks_the_transitions_and_fills_a_classified_pitchfork():
+    """``--gaits --figure``: a fold open, a pitchfork filled by its kind (``--criticality``),
+    at (f, U in mm/s), each kind once in the legend; an unclassified one stays open."""
+    from magfil.design.gaits import DesignGaits, Transition
+    from magfil.figures.design import _draw_gaits
+    from magfil.figures.style import use_agg
+
+    def t(kind, f, speed, criticality=""):
+        return Transition(kind, f, 2.5, 0.4, 0.0, speed, 1 + 0j, "b", criticality=criticality)
+
+    gaits = DesignGaits(
+        n_links=6,
+        transitions=[
+            t("fold", 0.3874, -1.6e-4),
+            t("branch_point", 0.383, -3.1e-4, "subcritical"),
+            t("branch_point", 0.5, -2e-4),
+        ],
+    )
+    plt = use_agg()
+    fig, ax = plt.subplots()
+    _draw_gaits(ax, gaits, 0.01)
+    marks = {
+        (
+            line.get_marker(),
+            round(line.get_xdata()[0], 4),
+            round(line.get_ydata()[0], 3),
+        ): line.get_markerfacecolor()
+        for line in ax.lines
+    }
+    assert marks == {("o", 0.3874, -0.16): "none", ("s", 0.383, -0.31): "k", ("s", 0.5, -0.2): "none"}
+    assert ax.get_legend_handles_labels()[1] == ["fold", "pitchfork, subcritical", "branch point"]
+    plt.close(fig)

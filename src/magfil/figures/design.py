@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .branches import stability_runs
+from .branches import MARKERS, PITCHFORK_FACES, stability_runs
 from .style import MODE_POINT_COLORS, use_agg
 
 SPEED_UNIT = 1e-3  # m/s per plotted unit: speeds are drawn in mm/s
@@ -19,7 +19,9 @@ def plot_design(ds, summary: dict, path: str | Path, title: str | None = None, g
     Speeds in mm/s against ``f`` on a log axis; a dotted line at ``U = 0``; reversal
     frequencies (``summary["reversals"]``) as vertical dashed lines. With ``gaits`` (a
     :class:`~magfil.design.gaits.DesignGaits`), its branches beneath the points, stable
-    parts solid and unstable ones dashed, and its windows of two stable gaits shaded.
+    parts solid and unstable ones dashed, its transitions marked as on the branch figures
+    (a pitchfork that ``--criticality`` classified filled: black subcritical, grey
+    supercritical), and its windows of two stable gaits shaded.
     """
     plt = use_agg()
     f = ds["frequency"].values
@@ -65,3 +67,12 @@ def _draw_gaits(ax, gaits, length: float) -> None:
             label = None if drawn[stable] else ("stable gait" if stable else "unstable gait")
             drawn[stable] = True
             ax.plot(f[seg], U[seg], color="C0", lw=1.0, ls="-" if stable else "--", zorder=1, label=label)
+    labelled = set()
+    for t in gaits.transitions:
+        face = PITCHFORK_FACES.get(t.criticality, "none")
+        name = f"pitchfork, {t.criticality}" if face != "none" else t.kind.replace("_", " ")
+        ax.plot(
+            t.frequency, t.speed / SPEED_UNIT, MARKERS.get(t.kind, "*"), color="k", mfc=face, ms=7,
+            zorder=4, label=None if name in labelled else name,
+        )  # fmt: skip
+        labelled.add(name)
