@@ -519,7 +519,7 @@ def located_pitchfork_criticality(
 ):
     """``(gait, criticality)`` of a branch point that a continuation located at ``params`` (its
     orbit ``u``): the symmetric gait re-solved there from ``u``, and
-    :func:`pitchfork_criticality` in ``parameter`` (``at``, ``value``: along a path) if its
+    :func:`classified_pitchfork` in ``parameter`` (``at``, ``value``: along a path) if its
     half-period map's multiplier is -1 there (``|mu + 1| < PITCHFORK_FLIP``); the criticality
     is ``None`` if it is not, the branch point then being no pitchfork of the symmetric gait.
 
