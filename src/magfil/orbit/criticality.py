@@ -78,8 +78,8 @@ class Criticality:
     # depends on the critical vector and on the tangent it was made orthogonal to; A on neither
     scale: float = 1.0
     spacing: float = float("nan")  # h, the samples' spacing in s
-    # |c2 - c2 with c6 fitted too|; ``error`` is this, or with ``check`` the difference from
-    # the other spacing's c2 where that exceeds both fit errors together
+    # |c2 - c2 with c6 fitted too|; ``error`` is this, or with ``check`` at least the change
+    # from the other spacing's c2 (over 2^4 - 1 where the fine fit is taken)
     fit_error: float = float("nan")
     other: Criticality | None = None  # with ``check``: the fit at the other spacing (h or h / 2)
 
@@ -144,11 +144,12 @@ def pitchfork_criticality(
 
     ``check``: also fit the samples at half the spacing (``count`` pairs at ``s = k h / 2``;
     those at ``h`` and ``2 h`` are shared, so ``count - 2`` more pairs, ``6 / 4`` of the work),
-    and return the fit of the smaller fit error, with the other as
-    :attr:`Criticality.other`. Their difference tests the fit error itself: where the
-    series in ``s`` converges only for small ``s`` (near a degenerate pitchfork, docs/bifurcations.md)
-    the coarse fit's error is large and the fine one is taken; where the two disagree by more
-    than their fit errors together, that difference is the stated error. If a sample beyond
+    the other fit kept as :attr:`Criticality.other`. Truncation of the series in ``s`` puts
+    ``c6 h^4`` on ``c2`` (16 times less per halving), the samples' noise ``~ noise / h^2`` (4
+    times more): where the coarse fit's error is at least ``TRUNCATION_RATIO`` times the fine
+    one's (near a degenerate pitchfork, docs/bifurcations.md, *Checking the spacing*) the fine
+    fit is returned, its error at least the change between the two over ``2^4 - 1``;
+    otherwise the coarse one, its error at least the change. If a sample beyond
     ``count h / 2`` does not converge (the pair's fold within reach), the fine fit alone is
     returned, unchecked.
 
