@@ -489,7 +489,7 @@ def test_cli_orbit_pitchfork_says_which_kind_and_refuses_what_does_not_apply(cap
 def test_cli_orbit_pitchfork_in_m0_and_with_the_spacing_checked(capsys):
     """``--pitchfork-in m0``: the pitchfork at N = 10, Sp = 2.408258 located in M0 (at 0.05,
     where ``magfil continue`` put it in Sp) and crossed in M0, as the API does
-    (``c2 = -1.3756e-2``); ``--check-spacing``: in Sp, the stated error covers the
+    (``c2 = -1.3756e-2``); ``mn``: at Mn = 1; ``--check-spacing``: in Sp, the stated error covers the
     coefficient's reproducibility at N = 10 (~1.4e-5: -5.6262e-2 to -5.6276e-2 from four
     locations) where the fit error alone (6.8e-6) did not; both flags only with --pitchfork."""
     import json
@@ -504,6 +504,11 @@ def test_cli_orbit_pitchfork_in_m0_and_with_the_spacing_checked(capsys):
     assert in_m0["params"]["m0_fraction"] == pytest.approx(in_m0["pitchfork"], abs=1e-12)
     assert in_m0["kind"] == "subcritical" and in_m0["c2"] == pytest.approx(-1.3756e-2, rel=1e-3)
     assert in_m0["c2_other_spacing"] is None and in_m0["c2_error"] == in_m0["c2_fit_error"]
+    # and in Mn at Sp = 2.408258, M0 = 0.05: the same pitchfork, at the seed's Mn = 1
+    assert cli.main([*base, "--sp", "2.408258", "--m0", "0.05", "--pitchfork-in", "mn"]) == 0
+    in_mn = json.loads(capsys.readouterr().out)
+    assert in_mn["parameter"] == "mason_number" and abs(in_mn["pitchfork"] - 1.0) <= 1e-5
+    assert in_mn["kind"] == "subcritical" and in_mn["c2"] < 0
 
     assert cli.main([*base, "--sp", "2.408", "--m0", "0.05", "--check-spacing"]) == 0
     checked = json.loads(capsys.readouterr().out)
