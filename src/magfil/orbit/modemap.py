@@ -437,6 +437,11 @@ CRITICALITY_SPACING = 0.00125
 # orbits' rtol = 1e-11 the samples' Sp scatter by 3e-10 (c2 off by 1e-4 at N = 40).
 CRITICALITY_OPTIONS = SolverOptions(rtol=1e-13, atol=1e-13)
 CRITICALITY_TOL = 1e-12
+# Tighter (``precise=True``): at N = 100, M0 = 0.1 the same pitchfork's c2 from two base gaits
+# 4e-9 apart agrees to 3.4e-5 relative instead of 5.5e-4, at 1.3-2.4x the cost; a corrector to
+# 1e-13 at rtol = 1e-13 does not converge (the period map's own error), hence 3e-14
+PRECISE_CRITICALITY_OPTIONS = SolverOptions(rtol=3e-14, atol=3e-14)
+PRECISE_CRITICALITY_TOL = 1e-13
 CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
 
 
@@ -447,6 +452,7 @@ def pitchfork_criticality(
     check: bool = False,
     at: Callable[[float], FilamentParams] | None = None,
     value: float | None = None,
+    precise: bool = False,
 ):
     """:class:`~magfil.orbit.criticality.Criticality` of the pitchfork in ``parameter`` (Sp,
     M0 or Mn) at the symmetric ``gait``.
@@ -463,7 +469,9 @@ def pitchfork_criticality(
     6 pairs of samples instead of 4). With ``at`` (and ``value``, the gait's place on it),
     the pitchfork is crossed along the path ``at(p)`` through the parameters instead, named
     ``parameter`` (:func:`~magfil.orbit.gait.gait_family`: ``magfil design --gaits``, in
-    ``ln f``).
+    ``ln f``). ``precise``: the samples at ``PRECISE_CRITICALITY_OPTIONS`` and
+    ``PRECISE_CRITICALITY_TOL`` instead (the samples' noise ~16x lower at N = 100,
+    docs/bifurcations.md, *How far c2 reproduces*).
 
     The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
     of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
@@ -476,6 +484,7 @@ def pitchfork_criticality(
     from .criticality import pitchfork_criticality as criticality
     from .gait import gait_family
 
+    options = PRECISE_CRITICALITY_OPTIONS if precise else CRITICALITY_OPTIONS
     params = gait.params
     if at is None:
         p = float(getattr(params, parameter))
@@ -483,12 +492,12 @@ def pitchfork_criticality(
         def at(q: float) -> FilamentParams:
             return params.replace(**{parameter: float(q)})
 
-        family = gait_family(params, parameter, CRITICALITY_OPTIONS)
+        family = gait_family(params, parameter, options)
     else:
         if value is None:
             raise ValueError("a pitchfork crossed along a path (at=) needs its place on it, value=.")
         p = float(value)
-        family = gait_family(params, parameter, CRITICALITY_OPTIONS, at=at)
+        family = gait_family(params, parameter, options, at=at)
     if spacing is None:
         spacing = CRITICALITY_SPACING
     sides = [symmetric_gait(at(p + d), guess=gait.theta) for d in (CRITICALITY_FD, -CRITICALITY_FD)]
@@ -497,9 +506,9 @@ def pitchfork_criticality(
     _, critical = critical_vector(params, gait.theta)
     cont = Continuation(
         family,
-        options=CRITICALITY_OPTIONS,
+        options=options,
         method="krylov",
-        tol=CRITICALITY_TOL,
+        tol=PRECISE_CRITICALITY_TOL if precise else CRITICALITY_TOL,
     )
     return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing, check=check)
 
