@@ -13,6 +13,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
+from .orbit import add_criticality_options
 
 EXIT_FAILED = 1
 # Flags that are design inputs (TOML keys with underscores); value types are text with units.
@@ -70,12 +71,7 @@ def register(subparsers) -> None:
         help="with --gaits: also say whether each pitchfork of the mirror-symmetric gait is subcritical "
         "(hysteretic in f) or supercritical, by its coefficient c2 in ln f (docs/design.md)",
     )
-    p.add_argument(
-        "--check-spacing",
-        action="store_true",
-        help="with --criticality: also sample at half the spacing and state c2's error from the two "
-        "(docs/bifurcations.md)",
-    )
+    add_criticality_options(p, "--criticality")
     p.add_argument(
         "--explore",
         metavar="HTML",
@@ -257,10 +253,9 @@ def _cmd_design(args) -> int:
         raise InputError("--explore draws the gaits' branches: it needs --gaits.")
     if args.criticality and not args.gaits:
         raise InputError("--criticality classifies the gaits' pitchforks: it needs --gaits.")
-    if args.check_spacing and not args.criticality:
-        raise InputError(
-            "--check-spacing is for --criticality; add --criticality to classify the pitchforks."
-        )
+    for flag, given in (("--check-spacing", args.check_spacing), ("--precise", args.precise)):
+        if given and not args.criticality:
+            raise InputError(f"{flag} is for --criticality; add --criticality to classify the pitchforks.")
     if args.solve is not None:
         if args.gaits:
             raise InputError("--gaits answers for a frequency range; it does not combine with --solve.")
@@ -358,6 +353,7 @@ def _gaits(args, design, settings):
             on_point=on_point,
             criticality=args.criticality,
             check=args.check_spacing,
+            precise=args.precise,
         )
     except ComputationError as exc:  # the time-stepping results are still reported and written
         print(f"magfil design: the gaits were not continued: {exc}", file=sys.stderr)

@@ -91,7 +91,7 @@ def register(subparsers) -> None:
         default="sp",
         help="with --pitchfork: the parameter it is located and crossed in, the others held (default sp)",
     )
-    _add_check_spacing(orbit, "--pitchfork")
+    add_criticality_options(orbit, "--pitchfork")
     orbit.add_argument("--save", default=None, help="write the orbit to this JSON file (OrbitResult.load)")
     orbit.add_argument("--guess", default=None, help="start from an orbit file of --save (e.g. a neighbour)")
     orbit.set_defaults(handler=_cmd_orbit)
@@ -133,7 +133,7 @@ def register(subparsers) -> None:
         "by its coefficient c2 (8 tight orbits of the asymmetric pair each; docs/bifurcations.md); "
         "adds it to a branch file already written",
     )
-    _add_check_spacing(cont, "--criticality")
+    add_criticality_options(cont, "--criticality")
     cont.add_argument(
         "--figure",
         default=None,
@@ -269,6 +269,7 @@ def _cmd_orbit(args) -> int:
     for flag, given in (
         ("--pitchfork-in", args.pitchfork_in != "sp"),
         ("--check-spacing", args.check_spacing),
+        ("--precise", args.precise),
     ):
         if given:
             raise InputError(f"{flag} is for --pitchfork; add --pitchfork to locate and classify one.")
@@ -329,13 +330,20 @@ def _cmd_orbit(args) -> int:
     return 0
 
 
-def _add_check_spacing(parser, flag: str) -> None:
+def add_criticality_options(parser, flag: str) -> None:
+    """``--check-spacing`` and ``--precise``, for the commands that classify pitchforks."""
     parser.add_argument(
         "--check-spacing",
         action="store_true",
         help=f"with {flag}: also sample the asymmetric pair at half the spacing (12 orbits instead of "
         "8), take the better fit and state c2's error from the two (docs/bifurcations.md); done "
         "without the flag too where the default spacing alone does not resolve the kind",
+    )
+    parser.add_argument(
+        "--precise",
+        action="store_true",
+        help=f"with {flag}: correct the asymmetric pair's orbits to 1e-13 at rtol 3e-14 instead of "
+        "1e-12 at 1e-13 (c2 reproduces ~16x better at N = 100, for 1.3-2.4x the time; docs/bifurcations.md)",
     )
 
 
@@ -401,7 +409,7 @@ def _pitchfork(args, params) -> int:
             )
         raise ComputationError(f"the pitchfork was not located: {curve.stop_reason}")
     p_star, gait = curve.p[0], curve.states[0]
-    crit = classified_pitchfork(gait, parameter=name, check=args.check_spacing)
+    crit = classified_pitchfork(gait, parameter=name, check=args.check_spacing, precise=args.precise)
     seconds = time.perf_counter() - start
     side = "below" if crit.stable_side < 0 else "above"
     checked = crit.other is not None
@@ -612,10 +620,9 @@ def _cmd_continue(args) -> int:
     if len(ranged) != 1:
         raise InputError(f"exactly one of --sp, --m0, --mn must be a range a:b, got {len(ranged)} ranges.")
     flag, name, start, stop = ranged[0]
-    if args.check_spacing and not args.criticality:
-        raise InputError(
-            "--check-spacing is for --criticality; add --criticality to classify the pitchforks."
-        )
+    for flag_k, given in (("--check-spacing", args.check_spacing), ("--precise", args.precise)):
+        if given and not args.criticality:
+            raise InputError(f"{flag_k} is for --criticality; add --criticality to classify the pitchforks.")
     base = _params(args, values)
     # the far end must be a valid parameter too, with a gait to continue to (Mn > 0)
     require_orbit_field(base.replace(**{name: stop}), None)
@@ -828,6 +835,7 @@ class _BranchRun:
                 meta,
                 lambda: save_branch(out, points, bifurcations, meta, self.n_multipliers),
                 args.check_spacing,
+                args.precise,
             )
         stable = sum(p.stable for p in points)
         print(
@@ -854,10 +862,11 @@ class _BranchRun:
         self.drawn.append((label, done))
         return done
 
-    def classify(self, bifurcations, meta, save, check: bool = False) -> None:
+    def classify(self, bifurcations, meta, save, check: bool = False, precise: bool = False) -> None:
         """``--criticality``: classify in place each pitchfork of the mirror-symmetric gait in
-        ``bifurcations`` not yet classified (``check``: or classified without the spacing
-        checked, ``--check-spacing``), saving after each; one that cannot be is reported and
+        ``bifurcations`` not yet classified (``check``, ``precise``: or classified without the
+        spacing checked, ``--check-spacing``, or not at the tighter tolerances, ``--precise``),
+        saving after each; one that cannot be is reported and
         counted in ``self.unclassified``."""
         from dataclasses import replace
 
@@ -870,13 +879,19 @@ class _BranchRun:
             pitchfork = b.kind == "branch_point" and (
                 meta.get("half_period") or b.meets == "mirror-symmetric"
             )
-            redo = check and b.criticality and not math.isfinite(b.c2_spacing_change)
+            redo = b.criticality and (
+                (check and not math.isfinite(b.c2_spacing_change)) or (precise and not b.c2_precise)
+            )
             if not pitchfork or (b.criticality and not redo):
                 continue
             where = f"the branch point at {SYMBOLS[name]} = {b.parameter:.6g}"
             try:
                 gait, crit = located_pitchfork_criticality(
-                    self.base.replace(**{name: b.parameter}), b.u, parameter=name, check=check
+                    self.base.replace(**{name: b.parameter}),
+                    b.u,
+                    parameter=name,
+                    check=check,
+                    precise=precise,
                 )
                 if crit is None:
                     print(
@@ -896,6 +911,7 @@ class _BranchRun:
                 c2_error=crit.error,
                 amplitude_coefficient=crit.amplitude_coefficient,
                 c2_spacing_change=crit.spacing_change,
+                c2_precise=precise,
             )
             save()
 

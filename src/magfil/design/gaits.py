@@ -139,6 +139,7 @@ def design_gaits(
     on_point=None,
     criticality: bool = False,
     check: bool = False,
+    precise: bool = False,
 ) -> DesignGaits:
     """Continue the gaits of ``design`` over its frequency range (module docstring).
 
@@ -152,7 +153,7 @@ def design_gaits(
     progress bar). With ``criticality``, each pitchfork of the mirror-symmetric gait is
     classified as sub- or supercritical in ``ln f``
     (:func:`~magfil.orbit.modemap.located_pitchfork_criticality` along the design's path;
-    ``check``: with the spacing checked); one that cannot be is named in ``skipped`` and
+    ``check``: with the spacing checked; ``precise``: at the tighter tolerances); one that cannot be is named in ``skipped`` and
     ``unclassified``.
     """
     from ..errors import ComputationError, InputError
@@ -242,11 +243,11 @@ def design_gaits(
             out.skipped.append(f"the straight start's gait at f = {f:.5g} Hz: {exc}")
     out.coexistence = coexisting_gaits(design, out.branches)
     if criticality:
-        _classify(out, pitchforks, at, check)
+        _classify(out, pitchforks, at, check, precise)
     return out
 
 
-def _classify(out: DesignGaits, pitchforks: dict, at, check: bool) -> None:
+def _classify(out: DesignGaits, pitchforks: dict, at, check: bool, precise: bool = False) -> None:
     """Classify in place the pitchforks of ``out.transitions`` (``pitchforks``: index ->
     Bifurcation) in ``ln f``, along the design's path ``at(ln f)``."""
     from dataclasses import replace
@@ -259,7 +260,13 @@ def _classify(out: DesignGaits, pitchforks: dict, at, check: bool) -> None:
         where = f"the pitchfork at f = {t.frequency:.5g} Hz"
         try:
             gait, crit = located_pitchfork_criticality(
-                at(b.parameter), b.u, parameter=PARAMETER, check=check, at=at, value=b.parameter
+                at(b.parameter),
+                b.u,
+                parameter=PARAMETER,
+                check=check,
+                at=at,
+                value=b.parameter,
+                precise=precise,
             )
         except MagfilError as exc:
             out.unclassified.append(where)

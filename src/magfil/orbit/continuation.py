@@ -187,6 +187,7 @@ class Bifurcation:
     c2_error: float = float("nan")  # its stated error (the fit's, or from the spacing check)
     # |c2 - c2 at the other spacing| where the spacing was checked (--check-spacing), else nan
     c2_spacing_change: float = float("nan")
+    c2_precise: bool = False  # classified at the tighter tolerances (--precise)
     # p - p* per squared amplitude (half the distance between the pair's two orbits)
     amplitude_coefficient: float = float("nan")
 

@@ -525,6 +525,7 @@ def located_pitchfork_criticality(
     check: bool = False,
     at: Callable[[float], FilamentParams] | None = None,
     value: float | None = None,
+    precise: bool = False,
 ):
     """``(gait, criticality)`` of a branch point that a continuation located at ``params`` (its
     orbit ``u``): the symmetric gait re-solved there from ``u``, and
@@ -537,7 +538,7 @@ def located_pitchfork_criticality(
     gait = symmetric_gait(params, guess=u)
     if not abs(gait.flip) < PITCHFORK_FLIP:
         return gait, None
-    return gait, classified_pitchfork(gait, parameter=parameter, check=check, at=at, value=value)
+    return gait, classified_pitchfork(gait, parameter, check, at, value, precise)
 
 
 def classified_pitchfork(
@@ -546,6 +547,7 @@ def classified_pitchfork(
     check: bool = False,
     at: Callable[[float], FilamentParams] | None = None,
     value: float | None = None,
+    precise: bool = False,
 ):
     """:func:`pitchfork_criticality` at the default spacing, checked (``check=True``) also
     where ``check`` is off but the kind is not resolved there (``c2`` within
@@ -554,9 +556,10 @@ def classified_pitchfork(
     spacing*). What the commands classify with."""
     from .criticality import kind_resolved
 
-    crit = pitchfork_criticality(gait, parameter=parameter, check=check, at=at, value=value)
+    same = {"parameter": parameter, "at": at, "value": value, "precise": precise}
+    crit = pitchfork_criticality(gait, check=check, **same)
     if not check and not kind_resolved(crit.coefficient, crit.error):
-        crit = pitchfork_criticality(gait, parameter=parameter, check=True, at=at, value=value)
+        crit = pitchfork_criticality(gait, check=True, **same)
     return crit
 
 
@@ -569,11 +572,12 @@ def degenerate_pitchfork_in(
     on_point: Callable | None = None,
     spacing: float | None = None,
     check: bool = False,
+    precise: bool = False,
 ):
     """The degenerate pitchfork of ``base``'s symmetric gait in ``(Sp, q)``: the zero of the
     pitchfork's ``c2`` (:func:`~magfil.orbit.criticality.degenerate_pitchfork`), with the
-    samples ``spacing`` apart (default ``CRITICALITY_SPACING``; ``check``: and at half of it,
-    :func:`pitchfork_criticality`).
+    samples ``spacing`` apart (default ``CRITICALITY_SPACING``; ``check``: and at half of it;
+    ``precise``: at the tighter tolerances; :func:`pitchfork_criticality`).
 
     At each ``q`` the pitchfork is located in Sp (``mu + 1`` of ``G``, Illinois, to
     ``TRACE_TOL``), the first one by a scan of ``p_window``, each next one from the secant
@@ -600,7 +604,7 @@ def degenerate_pitchfork_in(
             fb, sb = evaluate(b, q, sa)
         sp, gait, _ = _zero_in_p(evaluate, q, (a, fa, sa), (b, fb, sb), TRACE_TOL)
         found.append((q, sp, gait))
-        crit = pitchfork_criticality(gait, spacing, check=check)
+        crit = pitchfork_criticality(gait, spacing, check=check, precise=precise)
         if on_point:
             on_point(q, crit)
         return crit

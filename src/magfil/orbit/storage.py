@@ -84,6 +84,10 @@ def branch_dataset(points, bifurcations, meta: dict, n_multipliers: int):
                 "bifurcation",
                 np.array([b.c2_spacing_change for b in bifurcations], dtype=float),
             ),
+            "bifurcation_c2_precise": (
+                "bifurcation",
+                np.array([b.c2_precise for b in bifurcations], dtype=np.int8),
+            ),
         },
         coords={"point": np.arange(len(points)), "link": np.arange(1, n + 1)},
     )
@@ -184,6 +188,7 @@ def _criticality(ds, j: int) -> dict:
             if "bifurcation_c2_spacing_change" in ds
             else {}
         ),
+        **({"c2_precise": bool(ds["bifurcation_c2_precise"][j])} if "bifurcation_c2_precise" in ds else {}),
     }
 
 
