@@ -338,7 +338,12 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert len(points) == 7 and checked.criticality == "subcritical"
     assert checked.c2 == pytest.approx(b.c2, rel=1e-3) and checked.c2_spacing_change > 0
     assert checked.c2_error >= checked.c2_spacing_change  # noise-limited at N = 10 (see above)
-    assert "spacing checked" in text
+    assert "spacing checked" in text and not checked.c2_precise
+    # --precise classifies again a pitchfork classified without it, and keeps that it was
+    assert cli.main([*argv, "--criticality", "--precise"]) == 0
+    capsys.readouterr()
+    (precise,) = load_branch(out)[1]
+    assert precise.c2_precise and precise.c2 == pytest.approx(b.c2, rel=1e-3)
 
 
 def test_the_summary_says_where_the_kind_is_not_resolved():
@@ -519,6 +524,11 @@ def test_cli_orbit_pitchfork_in_m0_and_with_the_spacing_checked(capsys):
     assert checked["c2_error"] >= 1.4e-5 > checked["c2_fit_error"]
     assert cli.main([*base[:-1], "--sp", "2.408", "--m0", "0.05", "--check-spacing"]) == 0
     assert "at 0.000625 c2 = " in capsys.readouterr().out
+    # --precise: the samples at 1e-13, rtol 3e-14 (measured -5.6273743e-2; the default's
+    # locations spread by 2.5e-4)
+    assert cli.main([*base, "--sp", "2.408", "--m0", "0.05", "--precise"]) == 0
+    precise = json.loads(capsys.readouterr().out)
+    assert precise["c2"] == pytest.approx(-5.62737e-2, rel=5e-4) and precise["kind"] == "subcritical"
     for argv, words in (
         (["orbit", "--sp", "2", "--links", "10", "--check-spacing"], "--check-spacing is for --pitchfork"),
         (
@@ -529,6 +539,8 @@ def test_cli_orbit_pitchfork_in_m0_and_with_the_spacing_checked(capsys):
             ["continue", "--sp", "2:3", "--links", "10", "--check-spacing"],
             "--check-spacing is for --criticality",
         ),
+        (["orbit", "--sp", "2", "--links", "10", "--precise"], "--precise is for --pitchfork"),
+        (["continue", "--sp", "2:3", "--links", "10", "--precise"], "--precise is for --criticality"),
     ):
         assert cli.main(argv) == 2, argv
         err = capsys.readouterr().err
@@ -747,3 +759,22 @@ def test_cli_orbit_pitchfork_checks_the_spacing_by_itself_near_the_mn_zero(capsy
     out = capsys.readouterr().out
     assert "c2 = +7.09" in out and "at spacing 0.000625" in out and "the spacing checked" in out
     assert "supercritical" in out and "not resolved\n" not in out.replace("was not resolved)", "")
+
+
+@pytest.mark.slow
+def test_precise_samples_make_the_amplitude_coefficient_reproduce_at_n100():
+    """N = 100, M0 = 0.1: the pitchfork located in two windows (1.5e-6 apart in Sp), each
+    classified with ``precise=True``: ``a`` agrees to 1e-4 relative (measured 1.7e-5 for this
+    pair, 3.4e-5 over four gaits; 1.2e-4 for these two at the default tolerances), while
+    ``c2``, which depends on the critical vector found at each, differs by 6.4e-4 (~1 min)."""
+    from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
+    from magfil.orbit.modemap import symmetric_test, trace_zero
+
+    base = FilamentParams(sperm_number=1.89, m0_fraction=0.1, polarity="opposite", n_links=100)
+    crit = []
+    for window, step in (((1.8828, 1.9028), 0.0025), ((1.875, 1.915), 0.005)):
+        curve = trace_zero(symmetric_test("pitchfork", base), [0.1], window, scan_step=step)
+        crit.append(filament_criticality(curve.states[0], precise=True))
+    a = [c.amplitude_coefficient for c in crit]
+    assert a[0] == pytest.approx(a[1], rel=1e-4) and a[0] == pytest.approx(-1.95102e-3, rel=1e-4)
+    assert all(c.kind == "subcritical" for c in crit)
