@@ -368,6 +368,7 @@ def test_gaits_criticality_says_which_way_the_pitchfork_opens_in_frequency(capsy
     for extra, words in (
         (["--criticality"], "--criticality classifies the gaits' pitchforks: it needs --gaits."),
         (["--gaits", "--check-spacing"], "--check-spacing is for --criticality"),
+        (["--gaits", "--precise"], "--precise is for --criticality"),
     ):
         assert cli.main([*argv, *extra]) == 2
         err = capsys.readouterr().err
