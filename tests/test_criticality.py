@@ -765,8 +765,9 @@ def test_cli_orbit_pitchfork_checks_the_spacing_by_itself_near_the_mn_zero(capsy
 def test_precise_samples_make_the_amplitude_coefficient_reproduce_at_n100():
     """N = 100, M0 = 0.1: the pitchfork located in two windows (1.5e-6 apart in Sp), each
     classified with ``precise=True``: ``a`` agrees to 1e-4 relative (measured 1.7e-5 for this
-    pair, 3.4e-5 over four gaits; 1.2e-4 for these two at the default tolerances), while
-    ``c2``, which depends on the critical vector found at each, differs by 6.4e-4 (~1 min)."""
+    pair; 1.2e-4 for these two at the default tolerances) and lies within 2e-4 of the page's
+    precise values (1.8e-4 over six gaits); ``c2``, which depends on the tangent at each,
+    differs by 6.4e-4 (~1 min)."""
     from magfil.orbit.modemap import pitchfork_criticality as filament_criticality
     from magfil.orbit.modemap import symmetric_test, trace_zero
 
@@ -776,5 +777,5 @@ def test_precise_samples_make_the_amplitude_coefficient_reproduce_at_n100():
         curve = trace_zero(symmetric_test("pitchfork", base), [0.1], window, scan_step=step)
         crit.append(filament_criticality(curve.states[0], precise=True))
     a = [c.amplitude_coefficient for c in crit]
-    assert a[0] == pytest.approx(a[1], rel=1e-4) and a[0] == pytest.approx(-1.95102e-3, rel=1e-4)
+    assert a[0] == pytest.approx(a[1], rel=1e-4) and a[0] == pytest.approx(-1.95110e-3, rel=2e-4)
     assert all(c.kind == "subcritical" for c in crit)
