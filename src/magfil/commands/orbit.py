@@ -343,7 +343,8 @@ def add_criticality_options(parser, flag: str) -> None:
         "--precise",
         action="store_true",
         help=f"with {flag}: correct the asymmetric pair's orbits to 1e-13 at rtol 3e-14 instead of "
-        "1e-12 at 1e-13 (c2 reproduces ~16x better at N = 100, for 1.3-2.4x the time; docs/bifurcations.md)",
+        "1e-12 at 1e-13 (at N = 100 the coefficient per squared amplitude then reproduces to ~1e-4, "
+        "against 7e-4, for 1.3-1.5x the time; docs/bifurcations.md)",
     )
 
 

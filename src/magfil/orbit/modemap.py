@@ -438,8 +438,9 @@ CRITICALITY_SPACING = 0.00125
 CRITICALITY_OPTIONS = SolverOptions(rtol=1e-13, atol=1e-13)
 CRITICALITY_TOL = 1e-12
 # Tighter (``precise=True``): at N = 100, M0 = 0.1 the same pitchfork's c2 from two base gaits
-# 4e-9 apart agrees to 3.4e-5 relative instead of 5.5e-4, at 1.3-2.4x the cost; a corrector to
-# 1e-13 at rtol = 1e-13 does not converge (the period map's own error), hence 3e-14
+# 4e-9 apart agrees to 3.4e-5 relative instead of 5.5e-4, and a over six gaits to 1.8e-4
+# instead of 6.7e-4 over four, at 1.3-1.5x the cost; a corrector to 1e-13 at rtol = 1e-13
+# does not converge (the period map's own error), hence 3e-14
 PRECISE_CRITICALITY_OPTIONS = SolverOptions(rtol=3e-14, atol=3e-14)
 PRECISE_CRITICALITY_TOL = 1e-13
 CRITICALITY_FD = 1e-3  # half-step in p of the symmetric branch's tangent (centred)
@@ -470,8 +471,8 @@ def pitchfork_criticality(
     the pitchfork is crossed along the path ``at(p)`` through the parameters instead, named
     ``parameter`` (:func:`~magfil.orbit.gait.gait_family`: ``magfil design --gaits``, in
     ``ln f``). ``precise``: the samples at ``PRECISE_CRITICALITY_OPTIONS`` and
-    ``PRECISE_CRITICALITY_TOL`` instead (the samples' noise ~16x lower at N = 100,
-    docs/bifurcations.md, *How far c2 reproduces*).
+    ``PRECISE_CRITICALITY_TOL`` instead (at N = 100, ``a`` to ~1e-4 instead of ~7e-4,
+    docs/bifurcations.md, *Tighter samples*).
 
     The kind does not depend on the parameter crossed: the asymmetric pair lies on one side
     of the pitchfork curve in the parameter plane and the symmetric gait is stable on one
