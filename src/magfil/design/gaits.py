@@ -153,8 +153,8 @@ def design_gaits(
     progress bar). With ``criticality``, each pitchfork of the mirror-symmetric gait is
     classified as sub- or supercritical in ``ln f``
     (:func:`~magfil.orbit.modemap.located_pitchfork_criticality` along the design's path;
-    ``check``: with the spacing checked; ``precise``: at the tighter tolerances); one that cannot be is named in ``skipped`` and
-    ``unclassified``.
+    ``check``: with the spacing checked; ``precise``: at the tighter tolerances); one that
+    cannot be is named in ``skipped`` and ``unclassified``.
     """
     from ..errors import ComputationError, InputError
     from ..orbit.continuation import Continuation, ContinuationError
@@ -284,6 +284,7 @@ def _classify(out: DesignGaits, pitchforks: dict, at, check: bool, precise: bool
         found |= {
             "amplitude_coefficient": crit.amplitude_coefficient,
             "c2_spacing_change": crit.spacing_change,
+            "c2_precise": precise,
         }
         for i, (label, branch) in enumerate(out.branches):
             bifurcations = tuple(
