@@ -779,3 +779,31 @@ def test_precise_samples_make_the_amplitude_coefficient_reproduce_at_n100():
     a = [c.amplitude_coefficient for c in crit]
     assert a[0] == pytest.approx(a[1], rel=1e-4) and a[0] == pytest.approx(-1.95110e-3, rel=2e-4)
     assert all(c.kind == "subcritical" for c in crit)
+
+
+def test_the_pages_precise_table_is_the_scripts_output():
+    """*Tighter samples*: each row's c2 and a, default and precise, against
+    docs/scripts/criticality_precise.py's output, and the spreads the text quotes."""
+    import re
+    from pathlib import Path
+
+    from test_pinned_bifurcations import doc_table
+
+    log = (Path(__file__).parents[1] / "docs/scripts/output/criticality_precise.txt").read_text()
+    runs = re.findall(
+        r"^  (.+?) (default|precise): c2 ([-+0-9.e]+) \(fit error [^)]*\), a ([-+0-9.e]+)", log, re.M
+    )
+    assert len(runs) == 10
+    rows = doc_table("| gait (N = 100, M0 = 0.1) | c2, default |")
+    assert len(rows) == 6
+    cells = [c for row in rows for c in row[1:] if c]
+    for _, _, c2, a in runs:
+        assert f"{float(c2):.7e}" in cells and f"{float(a):.6e}" in cells, (c2, a)
+    assert len(cells) == 2 * len(runs)
+    spreads = dict(
+        re.findall(r"^(default \(4\): a|precise \(6\): a) from .* spread ([0-9.e+-]+) relative", log, re.M)
+    )
+    text = (Path(__file__).parents[1] / "docs/bifurcations.md").read_text()
+    section = text[text.index("**Tighter samples: `--precise`**") :][:4000]
+    assert spreads == {"default (4): a": "6.7e-04", "precise (6): a": "1.8e-04"}
+    assert "1.8e-4 relative over the six precise values" in section and "6.7e-4 over the four" in section
