@@ -328,6 +328,7 @@ def test_gaits_criticality_says_which_way_the_pitchfork_opens_in_frequency(capsy
     (pitchfork,) = [t for t in gaits["transitions"] if t["kind"] == "branch_point"]
     (fold,) = [t for t in gaits["transitions"] if t["kind"] == "fold"]
     assert pitchfork["criticality"] == "subcritical" and "criticality" not in fold
+    assert pitchfork["amplitude_coefficient"] * pitchfork["c2"] > 0  # a = c2 scale^2
     assert abs(pitchfork["f"] - 0.383) <= 1e-4 and abs(fold["f"] - 0.3874) <= 1e-4
     # c2 > 0: the pair lies at ln f > ln f*, where the branch's fold is; the window between
     assert pitchfork["c2"] > 3 * pitchfork["c2_error"] and fold["f"] > pitchfork["f"]

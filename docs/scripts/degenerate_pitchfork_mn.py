@@ -49,6 +49,10 @@ def main() -> None:
     ap.add_argument(
         "--spacing", type=float, default=None, help="of the pair's samples (default the library's)"
     )
+    ap.add_argument(
+        "--check-spacing", action="store_true", help="each c2 also at half the spacing (check=True)"
+    )
+    ap.add_argument("--precise", action="store_true", help="the samples at the tighter tolerances")
     ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _fine)")
     args = ap.parse_args()
     mn_values = MN_VALUES if args.mn_values is None else [float(x) for x in args.mn_values.split(",")]
@@ -81,7 +85,14 @@ def main() -> None:
 
         try:
             found = degenerate_pitchfork_in(
-                base, mn_values, window, q_name="mason_number", on_point=show, spacing=args.spacing
+                base,
+                mn_values,
+                window,
+                q_name="mason_number",
+                on_point=show,
+                spacing=args.spacing,
+                check=args.check_spacing,
+                precise=args.precise,
             )
         except ComputationError as exc:  # no sign change up to the last Mn (or a solve failed)
             found, reason = None, str(exc)

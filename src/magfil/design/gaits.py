@@ -51,6 +51,9 @@ class Transition:
     criticality: str = ""
     c2: float = float("nan")
     c2_error: float = float("nan")
+    # ln f - ln f* per squared amplitude of the pair (independent of the coordinate s; the
+    # number to compare between runs, docs/bifurcations.md, *Tighter samples*)
+    amplitude_coefficient: float = float("nan")
 
     def to_dict(self) -> dict:
         out = {
@@ -65,6 +68,7 @@ class Transition:
         }
         if self.criticality:
             out |= {"criticality": self.criticality, "c2": self.c2, "c2_error": self.c2_error}
+            out["amplitude_coefficient"] = self.amplitude_coefficient
         return out
 
 
@@ -278,7 +282,13 @@ def _classify(out: DesignGaits, pitchforks: dict, at, check: bool, precise: bool
                 f"half-period map's multiplier is {gait.flip - 1:+.4f} there, not -1)"
             )
             continue
-        out.transitions[k] = replace(t, criticality=crit.kind, c2=crit.coefficient, c2_error=crit.error)
+        out.transitions[k] = replace(
+            t,
+            criticality=crit.kind,
+            c2=crit.coefficient,
+            c2_error=crit.error,
+            amplitude_coefficient=crit.amplitude_coefficient,
+        )
         # and on each branch it was found on, for the page and figure (the Bifurcation's fields)
         found = {"criticality": crit.kind, "c2": crit.coefficient, "c2_error": crit.error}
         found |= {
