@@ -302,10 +302,10 @@ def test_cli_continue_classifies_the_pitchforks_it_located(tmp_path, capsys, mon
     assert b.kind == "branch_point" and b.criticality == "" and np.isnan(b.c2)
     capsys.readouterr()
 
-    def fails(gait, **kwargs):
+    def fails(*args, **kwargs):
         raise ComputationError("the asymmetric orbit at s = 0.005 off the pitchfork did not converge")
 
-    monkeypatch.setattr(modemap, "pitchfork_criticality", fails)
+    monkeypatch.setattr(modemap, "_sampler", fails)
     assert cli.main([*argv, "--criticality"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "not classified: the asymmetric orbit" in err[0] and "tries them again" in err[1]
@@ -730,18 +730,24 @@ def test_the_commands_check_the_spacing_where_the_default_does_not_resolve_the_k
     calls = []
 
     def fake(c2, error):
-        def criticality(gait, check=False, **kwargs):
+        def criticality(spacing, check):
             calls.append(check)
             return SimpleNamespace(
                 coefficient=c2 if not check else 7.1e-3, error=error if not check else 1.3e-4
             )
 
-        return criticality
+        def sampler(gait, *args):  # the setup once, then the samples per call
+            setups.append(gait)
+            return criticality
 
-    monkeypatch.setattr(modemap, "pitchfork_criticality", fake(5.17e-3, 2.3e-3))  # N = 40, Mn = 2.9
+        return sampler
+
+    setups = []
+    monkeypatch.setattr(modemap, "_sampler", fake(5.17e-3, 2.3e-3))  # N = 40, Mn = 2.9
     assert modemap.classified_pitchfork(None).coefficient == 7.1e-3 and calls == [False, True]
+    assert len(setups) == 1  # the check reuses the first try's tangent, vector and corrector
     calls.clear()
-    monkeypatch.setattr(modemap, "pitchfork_criticality", fake(-5.627e-2, 1.3e-5))  # N = 10, resolved
+    monkeypatch.setattr(modemap, "_sampler", fake(-5.627e-2, 1.3e-5))  # N = 10, resolved
     assert modemap.classified_pitchfork(None).coefficient == -5.627e-2 and calls == [False]
     calls.clear()
     assert modemap.classified_pitchfork(None, check=True).coefficient == 7.1e-3 and calls == [True]

@@ -481,6 +481,15 @@ def pitchfork_criticality(
     (:attr:`~magfil.orbit.criticality.Criticality.amplitude_coefficient`); ``c2`` also moves
     with the tangent its hyperplanes were made orthogonal to.
     """
+    sample = _sampler(gait, parameter, at, value, precise)
+    return sample(CRITICALITY_SPACING if spacing is None else spacing, check)
+
+
+def _sampler(gait: SymmetricGait, parameter: str, at, value, precise: bool) -> Callable:
+    """``sample(spacing, check) -> Criticality`` of the pitchfork at ``gait``
+    (:func:`pitchfork_criticality`), with what does not depend on the samples (the tangent and
+    stable side from the symmetric gaits either side, the critical vector, the corrector)
+    computed once."""
     from .continuation import Continuation
     from .criticality import pitchfork_criticality as criticality
     from .gait import gait_family
@@ -499,8 +508,6 @@ def pitchfork_criticality(
             raise ValueError("a pitchfork crossed along a path (at=) needs its place on it, value=.")
         p = float(value)
         family = gait_family(params, parameter, options, at=at)
-    if spacing is None:
-        spacing = CRITICALITY_SPACING
     sides = [symmetric_gait(at(p + d), guess=gait.theta) for d in (CRITICALITY_FD, -CRITICALITY_FD)]
     tangent = np.concatenate([sides[0].theta - sides[1].theta, [2 * CRITICALITY_FD]])
     stable_side = 1 if sides[0].flip > sides[1].flip else -1
@@ -511,7 +518,11 @@ def pitchfork_criticality(
         method="krylov",
         tol=PRECISE_CRITICALITY_TOL if precise else CRITICALITY_TOL,
     )
-    return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing, check=check)
+
+    def sample(spacing: float, check: bool):
+        return criticality(cont.correct, gait.theta, p, critical, tangent, stable_side, spacing, check=check)
+
+    return sample
 
 
 # |mu + 1| of the half-period map's multiplier at a located branch point of the symmetric
@@ -519,18 +530,10 @@ def pitchfork_criticality(
 PITCHFORK_FLIP = 0.05
 
 
-def located_pitchfork_criticality(
-    params: FilamentParams,
-    u,
-    parameter: str = "sperm_number",
-    check: bool = False,
-    at: Callable[[float], FilamentParams] | None = None,
-    value: float | None = None,
-    precise: bool = False,
-):
+def located_pitchfork_criticality(params: FilamentParams, u, **classify):
     """``(gait, criticality)`` of a branch point that a continuation located at ``params`` (its
     orbit ``u``): the symmetric gait re-solved there from ``u``, and
-    :func:`classified_pitchfork` in ``parameter`` (``at``, ``value``: along a path) if its
+    :func:`classified_pitchfork` (``classify``: its keywords) if its
     half-period map's multiplier is -1 there (``|mu + 1| < PITCHFORK_FLIP``); the criticality
     is ``None`` if it is not, the branch point then being no pitchfork of the symmetric gait.
 
@@ -539,7 +542,7 @@ def located_pitchfork_criticality(
     gait = symmetric_gait(params, guess=u)
     if not abs(gait.flip) < PITCHFORK_FLIP:
         return gait, None
-    return gait, classified_pitchfork(gait, parameter, check, at, value, precise)
+    return gait, classified_pitchfork(gait, **classify)
 
 
 def classified_pitchfork(
@@ -554,13 +557,14 @@ def classified_pitchfork(
     where ``check`` is off but the kind is not resolved there (``c2`` within
     :data:`~magfil.orbit.criticality.UNRESOLVED` fit errors of 0): near a degenerate
     pitchfork the default spacing can truncate (docs/bifurcations.md, *Checking the
-    spacing*). What the commands classify with."""
+    spacing*). What the commands classify with; the check reuses the tangent, critical vector
+    and corrector of the first try."""
     from .criticality import kind_resolved
 
-    same = {"parameter": parameter, "at": at, "value": value, "precise": precise}
-    crit = pitchfork_criticality(gait, check=check, **same)
+    sample = _sampler(gait, parameter, at, value, precise)
+    crit = sample(CRITICALITY_SPACING, check)
     if not check and not kind_resolved(crit.coefficient, crit.error):
-        crit = pitchfork_criticality(gait, check=True, **same)
+        crit = sample(CRITICALITY_SPACING, True)
     return crit
 
 
