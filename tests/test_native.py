@@ -12,6 +12,9 @@ from magfil.errors import SolverError
 from magfil.integrate import integrate
 from magfil.model import HeavingEnd, geometry
 from magfil.model.fields import make_field
+from magfil.orbit import find_orbit
+from magfil.orbit.gait import ORBIT_OPTIONS, filament_system
+from magfil.orbit.shooting import PeriodMap
 from magfil.simulation import sample_times
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="SUNDIALS' libraries not found")
@@ -75,3 +78,78 @@ def test_the_filament_period_map_runs_compiled_and_equals_the_python_callbacks(m
     np.testing.assert_array_equal(fast.flow(y0), plain.flow(y0))
     assert (fast.work.nfev, fast.work.njev) == (plain.work.nfev, plain.work.njev) and fast.work.nfev > 0
     assert len(calls) == 1  # the fast map went through the compiled callbacks, the plain one not
+
+
+# ---------------------------------------------------------------- the variational equation
+def _central_monodromy(system, u, eps=1e-4):
+    """The shape monodromy by central differences of plain tight periods (no variational)."""
+    pmap = PeriodMap(system, SolverOptions(rtol=1e-12, atol=1e-12))
+    columns = []
+    for j in range(u.size):
+        e = np.zeros(u.size)
+        e[j] = eps
+        columns.append((pmap(u + e) - pmap(u - e)) / (2 * eps))
+    return np.array(columns).T
+
+
+@pytest.mark.parametrize("n_links", [10, 16])
+def test_compiled_variational_monodromy_equals_the_python_callbacks_and_central_differences(
+    n_links, monkeypatch
+):
+    """N = 10: 132 unknowns, CVODE's dense Newton matrix diag(J, ..., J); N = 16: 306, past
+    BANDED_FROM_SIZE, the GMRES conduit with one LU for the 17 blocks. The compiled run and
+    the Python callbacks' take other steps (the products' round-off differs), so they agree
+    to the integration's error (measured 1.2e-9 and 3.5e-10), and both with central
+    differences of plain periods to theirs."""
+    calls = []
+    compiled_run = native.integrate_variational
+    monkeypatch.setattr(native, "integrate_variational", lambda *a: calls.append(1) or compiled_run(*a))
+    params = FilamentParams(sperm_number=5.0, n_links=n_links)  # leading multiplier ~0.6
+    theta = find_orbit(params).theta
+    calls.clear()
+    system = filament_system(params)
+    compiled = PeriodMap(system, ORBIT_OPTIONS)
+    python = PeriodMap(dataclasses.replace(system, variational=None), ORBIT_OPTIONS)
+    image, M = compiled.monodromy(theta)
+    python_image, python_M = python.monodromy(theta)
+    assert len(calls) == 1  # the compiled run served the first, not the second
+    assert np.max(np.abs(M - python_M)) <= 1e-8
+    assert np.max(np.abs(image - python_image)) <= 1e-8  # measured 1.3e-9 at N = 10
+    assert np.max(np.abs(M - _central_monodromy(system, theta))) <= 1e-6
+    assert np.max(np.abs(M)) > 0.05  # not a vanishing matrix compared
+    # the Jacobians it evaluated are counted (CVODE's for the dense matrix, the conduit's own)
+    assert 0.8 * python.work.njev <= compiled.work.njev <= 1.25 * python.work.njev
+
+
+def test_compiled_variational_product_at_n100_equals_the_python_callbacks():
+    """One direction at N = 100 (204 unknowns: the conduit), as Arnoldi's exact products."""
+    params = FilamentParams(sperm_number=3.0, m0_fraction=0.05, polarity="opposite", n_links=100)
+    system = filament_system(params)
+    u = 0.3 * np.sin(np.linspace(0.0, 3.0, params.n_links))
+    v = np.cos(np.linspace(0.0, 5.0, params.n_links))
+    compiled = PeriodMap(system, ORBIT_OPTIONS).jvp(u, v)
+    python = PeriodMap(dataclasses.replace(system, variational=None), ORBIT_OPTIONS).jvp(u, v)
+    assert np.max(np.abs(compiled - python)) <= 1e-8 * np.max(np.abs(python))
+    plain, e = PeriodMap(system, SolverOptions(rtol=1e-12, atol=1e-12)), 1e-4 / np.linalg.norm(v)
+    central = (plain(u + e * v) - plain(u - e * v)) / (2 * e)
+    # the differences' own error, per unit of |v| (2.2e-7 absolute, |v| = 7.1, measured)
+    assert np.max(np.abs(compiled - central)) <= 1e-7 * np.linalg.norm(v)
+    assert np.max(np.abs(compiled)) > 1e-5  # a product that is not lost in that error (4.6e-5)
+
+
+def test_variational_equation_outside_the_compiled_pieces_keeps_the_python_callbacks():
+    model = FilamentModel.from_params(FilamentParams(sperm_number=5.0, n_links=16))
+    assert native.variational_supported(model, ORBIT_OPTIONS, 18 * 17)
+    assert not native.variational_supported(model, ORBIT_OPTIONS.replace(method="BDF"), 18 * 17)
+    # a dense matrix past LAPACK_FROM_SIZE, and the banded solver: integrate's own choices
+    assert not native.variational_supported(model, ORBIT_OPTIONS.replace(linear_solver="dense"), 18 * 17)
+    assert not native.variational_supported(model, ORBIT_OPTIONS.replace(linear_solver="banded"), 18 * 17)
+    sbt = filament_system(FilamentParams(sperm_number=5.0, n_links=10, hydrodynamics="sbt"))
+    assert sbt.variational(np.zeros(12 * 11), 11, np.array([0.0, 1.0, 2.0]), ORBIT_OPTIONS) is None
+
+
+def test_compiled_variational_failure_is_a_solver_error():
+    system = filament_system(FilamentParams(sperm_number=5.0, n_links=16))
+    pmap = PeriodMap(system, ORBIT_OPTIONS.replace(max_steps=3))
+    with pytest.raises(SolverError, match=r"CVODE stopped at t = .*too much work"):
+        pmap.monodromy(0.1 * np.ones(16))

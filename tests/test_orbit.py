@@ -7,6 +7,7 @@ the Duffing oscillator, and the Hénon map's closed-form bifurcations.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -244,7 +245,9 @@ def test_block_solved_variational_monodromy_equals_the_dense_one_and_central_dif
     """N = 16: the variational system (18 x 17 = 306 unknowns) is past BANDED_FROM_SIZE, so
     CVODE's Newton systems go to shooting.BlockNewton, one 18 x 18 LU for the 17 blocks.
     Its monodromy equals the dense LU's of the whole matrix (linear_solver = "dense") to
-    the integration's error and the central differences of plain periods to theirs."""
+    the integration's error and the central differences of plain periods to theirs. The
+    Python callbacks' path (the system without its compiled ``variational``, as for a model
+    that magfil.native does not serve; the compiled one: tests/test_native.py)."""
     from magfil.orbit import shooting
 
     params = small(n_links=16, sperm_number=5.0)  # leading multiplier ~0.6: a matrix to compare
@@ -257,7 +260,8 @@ def test_block_solved_variational_monodromy_equals_the_dense_one_and_central_dif
     monodromy = {}
     for solver in ("auto", "dense"):
         before = len(setups)
-        pmap = PeriodMap(filament_system(params), TIGHT.replace(linear_solver=solver))
+        system = dataclasses.replace(filament_system(params), variational=None)
+        pmap = PeriodMap(system, TIGHT.replace(linear_solver=solver))
         monodromy[solver] = pmap.monodromy(orbit.theta)[1]
         assert (len(setups) > before) == (solver == "auto")  # which path ran
     # the same matrix, but through CVODE's iterative interface (integrate._krylov_options),

@@ -57,6 +57,22 @@ _LIBS = _load_libraries()
 _VP, _D, _I, _L = ctypes.c_void_p, ctypes.c_double, ctypes.c_int, ctypes.c_long
 
 
+def _load_spgmr():
+    """SUNDIALS' GMRES solver (the variational integration's conduit), ``None`` if absent."""
+    if _LIBS is None:
+        return None
+    site = os.path.dirname(_LIBS["cvode"]._name)
+    found = sorted(glob.glob(os.path.join(site, "libsundials_sunlinsolspgmr-*.so*")))
+    return ctypes.CDLL(found[0], mode=ctypes.RTLD_GLOBAL) if found else None
+
+
+_SPGMR = _load_spgmr()
+_SPGMR_NEW = None
+if _SPGMR is not None:
+    _SPGMR_NEW = _SPGMR.SUNLinSol_SPGMR
+    _SPGMR_NEW.restype, _SPGMR_NEW.argtypes = _VP, [_VP, _I, _I, _VP]
+
+
 def _fn(lib: str, name: str, restype, *argtypes):
     f = getattr(_LIBS[lib], name)
     f.restype, f.argtypes = restype, list(argtypes)
@@ -83,6 +99,16 @@ def _pointer(typingctx, address):
         return builder.inttoptr(args[0], context.get_value_type(types.voidptr))
 
     return types.voidptr(address), codegen
+
+
+@intrinsic
+def _address(typingctx, pointer):
+    """A ``void*`` as an integer address (the inverse of :func:`_pointer`)."""
+
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.uint64))
+
+    return types.uint64(types.voidptr), codegen
 
 
 @njit(cache=True)
@@ -198,6 +224,173 @@ def _ls_solve_c(ls, mat, x, b, tol):
     return 0
 
 
+# The variational equation (orbit.shooting.PeriodMap._variational): the state z = (y, V[:, 0],
+# ..., V[:, B - 2]) of B blocks of size M, dz/dt = (f(t, y), J(t, y) V). Its user data is
+# the model's parameter block followed by the layout below, at _variational_base(p).
+_V_BLOCKS, _V_GAMMA, _V_KRYLOV, _V_SETUPS, _V0 = 0, 1, 2, 3, 4  # then J, LU, Krylov vector, pivots
+
+
+@njit(cache=True)
+def _variational_base(p):
+    return _P0 + 2 * int(p[11]) + kernels.rhs_work_size(int(p[1]))
+
+
+@njit(cache=True)
+def _variational_parts(user):
+    """``(p, m, blocks, header, J (m, m), lu (m m,), krylov (m blocks,), pivots (m,) int32)``."""
+    size = int(carray(user, (1,), dtype=np.float64)[0])
+    p = carray(user, (size,), dtype=np.float64)
+    m = int(p[1]) + 2
+    e = _variational_base(p)
+    blocks = int(p[e + _V_BLOCKS])
+    at = e + _V0
+    J = p[at : at + m * m].reshape((m, m))
+    lu = p[at + m * m : at + 2 * m * m]
+    krylov = p[at + 2 * m * m : at + 2 * m * m + m * blocks]
+    pivots = carray(_pointer(_address(user) + 8 * (at + 2 * m * m + m * blocks)), (m,), dtype=np.int32)
+    return p, m, blocks, p[e : e + _V0], J, lu, krylov, pivots
+
+
+@njit(cache=True)
+def _state_jacobian(p, t, y, J):
+    """``J = df/dy`` of the model at ``(t, y)`` (:func:`kernels.seed_jacobian`)."""
+    k = int(p[11])
+    bx, by = _field(p, t)
+    links = p[_P0 : _P0 + k].astype(np.int64)
+    kernels.seed_jacobian(
+        y, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), J
+    )
+
+
+@cfunc(types.intc(types.double, types.voidptr, types.voidptr, types.voidptr), cache=True)
+def _variational_rhs_c(t, z, zdot, user):
+    p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
+    zv = _serial_data(z, m * blocks)
+    out = _serial_data(zdot, m * blocks)
+    k = int(p[11])
+    bx, by = _field(p, t)
+    links = p[_P0 : _P0 + k].astype(np.int64)
+    y = zv[:m]
+    ok = kernels.seed_rhs_work(
+        y,
+        p[8],
+        p[9],
+        p[10],
+        links,
+        p[_P0 + k : _P0 + 2 * k],
+        bx,
+        by,
+        False,
+        np.zeros(2),
+        out[:m],
+        p[_P0 + 2 * k : _variational_base(p)],
+    )
+    if not ok:
+        return -1
+    Jy = np.empty((m, m))
+    _state_jacobian(p, t, y, Jy)
+    columns = Jy.T.copy()  # columns[j] = J[:, j], contiguous: the loop over i vectorises
+    for b in range(1, blocks):
+        v = zv[b * m : (b + 1) * m]
+        w = out[b * m : (b + 1) * m]
+        w[:] = 0.0
+        for j in range(m):
+            vj = v[j]
+            column = columns[j]
+            for i in range(m):
+                w[i] += column[i] * vj
+    return 0
+
+
+@cfunc(_JAC_SIG, cache=True)
+def _variational_jac_c(t, z, fz, jac, user, tmp1, tmp2, tmp3):
+    """The dense Newton matrix's Jacobian: ``diag(J, ..., J)`` (the coupling ``d(J V)/dy``
+    omitted, as the Python path does)."""
+    p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
+    size = m * blocks
+    cols = _serial_data(jac, size * size).reshape((size, size))  # cols[j, i] = A[i, j]
+    _state_jacobian(p, t, _serial_data(z, m), J)
+    cols[:, :] = 0.0
+    for b in range(blocks):
+        o = b * m
+        for i in range(m):
+            for j in range(m):
+                cols[o + j, o + i] = J[i, j]
+    header[_V_SETUPS] += 1
+    return 0
+
+
+_PSETUP_SIG = types.intc(
+    types.double, types.voidptr, types.voidptr, types.intc, types.voidptr, types.double, types.voidptr
+)
+_PSOLVE_SIG = types.intc(
+    types.double,
+    types.voidptr,
+    types.voidptr,
+    types.voidptr,
+    types.voidptr,
+    types.double,
+    types.double,
+    types.intc,
+    types.voidptr,
+)
+_JTIMES_SIG = types.intc(
+    types.voidptr, types.voidptr, types.double, types.voidptr, types.voidptr, types.voidptr, types.voidptr
+)
+
+
+@cfunc(_PSETUP_SIG, cache=True)
+def _variational_psetup_c(t, z, fz, jok, jcur, gamma, user):
+    """:func:`magfil.integrate._krylov_options`' ``psetup`` with ``orbit.shooting.BlockNewton``:
+    ``J`` again unless CVODE says ``jok``, then the LU of ``I - gamma J`` (column-major)."""
+    p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
+    flag = carray(jcur, (1,), dtype=np.int32)
+    if jok:
+        flag[0] = 0
+    else:
+        _state_jacobian(p, t, _serial_data(z, m), J)
+        header[_V_SETUPS] += 1
+        flag[0] = 1
+    for j in range(m):
+        for i in range(m):
+            lu[j * m + i] = (1.0 if i == j else 0.0) - gamma * J[i, j]
+    header[_V_GAMMA] = gamma
+    header[_V_KRYLOV] = 0.0
+    return -1 if dense_lu.lu_factor(lu, m, pivots) else 0
+
+
+@cfunc(_PSOLVE_SIG, cache=True)
+def _variational_psolve_c(t, z, fz, r, out, gamma, delta, lr, user):
+    """``psolve`` of :func:`magfil.integrate._krylov_options`: the block LU's solve of GMRES'
+    right-hand side, then the recorded Krylov vector over ``c`` (the dense path's step)."""
+    p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
+    rv = _serial_data(r, m * blocks)
+    zv = _serial_data(out, m * blocks)
+    if header[_V_KRYLOV] == 0.0:
+        for i in range(m * blocks):
+            zv[i] = rv[i]
+        dense_lu.lu_solve_blocks(lu, m, pivots, zv, blocks)
+    else:
+        header[_V_KRYLOV] = 0.0
+        c = 0.5 * (1.0 + gamma / header[_V_GAMMA])
+        for i in range(m * blocks):
+            zv[i] = krylov[i] * c
+    return 0
+
+
+@cfunc(_JTIMES_SIG, cache=True)
+def _variational_jtimes_c(v, Jv, t, z, fz, user, tmp):
+    """``jtimes`` of :func:`magfil.integrate._krylov_options`: records ``v`` only."""
+    p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
+    vv = _serial_data(v, m * blocks)
+    jv = _serial_data(Jv, m * blocks)
+    for i in range(m * blocks):
+        krylov[i] = vv[i]
+        jv[i] = 0.0
+    header[_V_KRYLOV] = 1.0
+    return 0
+
+
 def _api() -> dict:
     """ctypes prototypes of the SUNDIALS 7 calls used (``sunindextype`` is 32-bit here)."""
     vpp = ctypes.POINTER(_VP)
@@ -228,6 +421,8 @@ def _api() -> dict:
         "steps": _fn("cvode", "CVodeSetMaxNumSteps", _I, _VP, _L),
         "tstop": _fn("cvode", "CVodeSetStopTime", _I, _VP, _D),
         "step": _fn("cvode", "CVode", _I, _VP, _D, _VP, ctypes.POINTER(_D), _I),
+        "precond": _fn("cvode", "CVodeSetPreconditioner", _I, _VP, _VP, _VP),
+        "jtimes": _fn("cvode", "CVodeSetJacTimes", _I, _VP, _VP, _VP),
         "nfev": _fn("cvode", "CVodeGetNumRhsEvals", _I, _VP, ctypes.POINTER(_L)),
         "njev": _fn("cvode", "CVodeGetNumJacEvals", _I, _VP, ctypes.POINTER(_L)),
     }
@@ -382,17 +577,77 @@ def parameters(model) -> np.ndarray:
     return p
 
 
+def variational_supported(model, options, size: int) -> bool:
+    """Whether :func:`integrate_variational` can run the variational equation of ``model``
+    with ``size`` unknowns as :func:`magfil.integrate.integrate` would (else use it)."""
+    from .integrate import BANDED_FROM_SIZE, LAPACK_FROM_SIZE
+
+    if not supported(model, options, model.n_links + 2) or options.linear_solver not in ("auto", "dense"):
+        return False
+    conduit = options.linear_solver == "auto" and size >= BANDED_FROM_SIZE
+    return (_SPGMR is not None) if conduit else size < LAPACK_FROM_SIZE
+
+
+def integrate_variational(model, z0, blocks: int, t_eval, options):
+    """The variational equation ``d(y, V)/dt = (f, J V)`` of ``model`` from ``z0 = (y, V[:, 0],
+    ..., V[:, blocks - 2])`` (``blocks`` of ``N + 2``), as ``orbit.shooting.PeriodMap`` has
+    :func:`magfil.integrate.integrate` solve it, with compiled callbacks: below
+    ``BANDED_FROM_SIZE`` unknowns the dense Newton matrix ``diag(J, ..., J)``, from it the GMRES
+    conduit of :func:`magfil.integrate._krylov_options` with ``orbit.shooting.BlockNewton``'s
+    one LU for every block. For a model and options :func:`variational_supported` accepts."""
+    from .integrate import BANDED_FROM_SIZE
+
+    z0 = np.asarray(z0, dtype=float)
+    t_eval = np.asarray(t_eval, dtype=float)
+    m = model.n_links + 2
+    size = z0.size
+    if size != m * blocks:
+        raise ValueError(f"z0 has {size} entries, not {blocks} blocks of {m}.")
+    base = parameters(model)
+    params = np.zeros(base.size + _V0 + 2 * m * m + m * blocks + (m + 1) // 2 + 1)
+    params[: base.size] = base
+    params[0] = params.size
+    params[base.size + _V_BLOCKS] = blocks
+    conduit = options.linear_solver == "auto" and size >= BANDED_FROM_SIZE
+    c = _CALLS
+
+    def dense(ctx, mem, yy, owned):
+        A = owned["A"] = c["mat_new"](size, size, ctx)
+        LS = owned["LS"] = c["ls_new"](yy, A, ctx)
+        _fast_dense_solver(LS, size)
+        return [c["linsol"](mem, LS, A), c["jac"](mem, _variational_jac_c.address)]
+
+    def gmres(ctx, mem, yy, owned):
+        LS = owned["LS"] = _SPGMR_NEW(yy, 1, 5, ctx)  # left preconditioning, Krylov dimension 5
+        return [
+            c["linsol"](mem, LS, None),
+            c["precond"](mem, _variational_psetup_c.address, _variational_psolve_c.address),
+            c["jtimes"](mem, None, _variational_jtimes_c.address),
+        ]
+
+    def run(t):
+        out = _run(params, _variational_rhs_c.address, gmres if conduit else dense, z0, t, options)
+        return out[:3] + ((int(params[base.size + _V_SETUPS]),) if conduit else (out[3],)) + out[4:]
+
+    return _result(z0, t_eval, run)
+
+
 def integrate_model(model, y0, t_eval, options):
     """:func:`magfil.integrate.integrate` for a model :func:`supported` accepts."""
+    y0 = np.asarray(y0, dtype=float)
+    return _result(y0, np.asarray(t_eval, dtype=float), lambda t: solve(model, y0, t, options))
+
+
+def _result(y0, t_eval, run):
+    """``run(t_eval)`` (:func:`solve`'s tuple) as an :class:`~magfil.integrate.IntegrationResult`,
+    SUNDIALS' report captured and a failure raised as a :class:`~magfil.errors.SolverError`."""
     from .errors import SolverError
     from .integrate import IntegrationResult, _c_stdout_captured, _sundials_reason
 
-    y0 = np.asarray(y0, dtype=float)
-    t_eval = np.asarray(t_eval, dtype=float)
     if not np.isfinite(y0).all():
         raise SolverError("the initial state holds a non-finite value.")
     with _c_stdout_captured() as printed:
-        t, y, nfev, njev, flag, reached = solve(model, y0, t_eval, options)
+        t, y, nfev, njev, flag, reached = run(t_eval)
     if flag < 0:
         detail = _sundials_reason(printed[0])
         raise SolverError(
@@ -405,16 +660,33 @@ def integrate_model(model, y0, t_eval, options):
 
 
 def solve(model, y0: np.ndarray, t_eval: np.ndarray, options) -> tuple:
-    """Integrate ``model`` from ``y0`` and sample at ``t_eval``: ``(t, y, nfev, njev, flag)``.
+    """Integrate ``model`` from ``y0`` and sample at ``t_eval``: ``(t, y, nfev, njev, flag, reached)``.
 
     ``flag < 0`` is CVODE's failure code at the last sample reached (``t``, ``y`` hold what
     was reached); the caller turns it into a :class:`~magfil.errors.SolverError`.
     """
     c = _CALLS
     n = y0.size
-    params = parameters(model)
+
+    def dense(ctx, mem, yy, owned):
+        A = owned["A"] = c["mat_new"](n, n, ctx)
+        LS = owned["LS"] = c["ls_new"](yy, A, ctx)
+        _fast_dense_solver(LS, n)
+        return [c["linsol"](mem, LS, A), c["jac"](mem, _jac_c.address)]
+
+    return _run(parameters(model), _rhs_c.address, dense, y0, t_eval, options)
+
+
+def _run(params: np.ndarray, rhs_address: int, linear, y0, t_eval, options) -> tuple:
+    """CVODE (BDF, the options scikit-sundae sets) on the compiled right-hand side at
+    ``rhs_address`` with user data ``params``; ``linear(ctx, mem, yy, owned)`` attaches the
+    linear solver (what it creates goes into ``owned``, freed here) and returns its flags.
+    Returns :func:`solve`'s tuple; ``njev`` is ``params``' Jacobian counter where it has one."""
+    c = _CALLS
+    n = y0.size
     ctx, mem = _VP(), _VP()
-    yy = A = LS = None
+    yy = None
+    owned: dict = {}
     try:
         if c["ctx_create"](0, ctypes.byref(ctx)) != 0:
             raise RuntimeError("SUNContext_Create failed.")
@@ -424,15 +696,11 @@ def solve(model, y0: np.ndarray, t_eval: np.ndarray, options) -> tuple:
         mem = _VP(c["create"](CV_BDF, ctx))
         checks = [
             c["user"](mem, params.ctypes.data),
-            c["init"](mem, _rhs_c.address, float(t_eval[0]), yy),
+            c["init"](mem, rhs_address, float(t_eval[0]), yy),
             c["tol"](mem, options.rtol, options.atol),
         ]
-        A = c["mat_new"](n, n, ctx)
-        LS = c["ls_new"](yy, A, ctx)
-        _fast_dense_solver(LS, n)
+        checks += linear(ctx, mem, yy, owned)
         checks += [
-            c["linsol"](mem, LS, A),
-            c["jac"](mem, _jac_c.address),
             c["nonlin"](mem, 3),
             c["convfail"](mem, 10),
             c["h0"](mem, 0.0),
@@ -462,10 +730,10 @@ def solve(model, y0: np.ndarray, t_eval: np.ndarray, options) -> tuple:
     finally:
         if mem:
             c["free"](ctypes.byref(mem))
-        if LS:
-            c["ls_free"](LS)
-        if A:
-            c["mat_free"](A)
+        if owned.get("LS"):
+            c["ls_free"](owned["LS"])
+        if owned.get("A"):
+            c["mat_free"](owned["A"])
         if yy:
             c["nv_free"](yy)
         if ctx:

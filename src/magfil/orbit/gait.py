@@ -100,6 +100,7 @@ def filament_system(params: FilamentParams) -> PeriodicSystem:
         period=PERIOD,
         n_neutral=2,
         integrator=functools.partial(_filament_flow, model),
+        variational=functools.partial(_filament_variational, model),
         turn=np.full(params.n_links, 2.0 * np.pi),
     )
 
@@ -207,6 +208,16 @@ def _filament_flow(model: FilamentModel, y0, times, options):
     if native.supported(model, options, y0.size):
         return native.integrate_model(model, y0, times, options)
     return integrate(model.rhs, y0, times, options, jac=model.jacobian)
+
+
+def _filament_variational(model: FilamentModel, z0, blocks: int, times, options):
+    """The variational integration with compiled callbacks (:func:`magfil.native.integrate_variational`)
+    where the model's pieces and the options allow it, else ``None`` (the Python callbacks)."""
+    from .. import native
+
+    if not native.variational_supported(model, options, np.size(z0)):
+        return None
+    return native.integrate_variational(model, z0, blocks, times, options)
 
 
 @dataclass(frozen=True)

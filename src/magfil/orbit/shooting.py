@@ -55,6 +55,11 @@ class PeriodicSystem:
     # :class:`~magfil.integrate.IntegrationResult` (the filament: CVODE with compiled
     # callbacks, step for step the run of ``integrate(rhs, ...)``); None: ``integrate``.
     integrator: Callable | None = None
+    # Optional faster route to the variational integration of PeriodMap._variational,
+    # ``variational(z0, blocks, times, options)`` -> IntegrationResult, or ``None`` where it
+    # does not serve those options (the filament: CVODE with compiled callbacks, the same
+    # Newton matrices and conduit as ``integrate``'s); None: ``integrate`` with Python callbacks.
+    variational: Callable | None = None
     # Optional shape vector ``c (n,)`` with ``(z, u)`` and ``(z, u + k c)`` the same state for
     # every integer ``k`` (the filament: every link angle turned by 2 pi, the whole filament
     # turned once). The period map is then taken modulo whole turns (PeriodMap.unturned):
@@ -309,8 +314,10 @@ class PeriodMap:
         def jac(t, z):
             return np.kron(np.eye(k + 1), sys_.jacobian(t, z[:m]))
 
-        newton = BlockNewton(sys_.jacobian, m, k + 1)
-        out = integrate(rhs, z0, self._times(), self.options, jac=jac, newton=newton)
+        out = None if sys_.variational is None else sys_.variational(z0, k + 1, self._times(), self.options)
+        if out is None:
+            newton = BlockNewton(sys_.jacobian, m, k + 1)
+            out = integrate(rhs, z0, self._times(), self.options, jac=jac, newton=newton)
         self.work.variational_periods += k * self._periods
         self.work.nfev += out.nfev
         self.work.njev += out.njev
