@@ -11,7 +11,9 @@ midpoint velocities of D's quadrature, eight problems at a time, against a compi
 of one solve each (the references of ``tests/test_dense_lu.py``). Last, the paper's point with LAPACK's
 ``dgetrf`` (SUNDIALS' ``SUNLinSol_LapackDense``, OpenBLAS) in place of either: the same
 matrices factorised with other rounding, which shows how far D at the default tolerance
-moves with the last bits of the Newton corrections alone.
+moves with the last bits of the Newton corrections alone. Also: the variational equation's
+block solve (``N + 1`` right-hand sides of one LU), :func:`magfil.dense_lu.lu_solve_many`
+against :func:`magfil.dense_lu.lu_solve_blocks`, which it equals bit for bit.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
 from magfil import FilamentModel, FilamentParams, native, simulate  # noqa: E402
-from magfil.dense_lu import lu_factor  # noqa: E402
+from magfil.dense_lu import lu_factor, lu_solve_blocks, lu_solve_many  # noqa: E402
 from magfil.model import batched, kernels, mobility  # noqa: E402
 
 
@@ -176,8 +178,32 @@ def lapack_rounding() -> None:
     print(f"\nD moves by {dd:.2e} with the rounding of the LU alone (rtol = atol = 1e-7)")
 
 
+def block_solves() -> None:
+    """The variational equation's Newton solves: ``N + 1`` blocks of ``N + 2`` with one LU."""
+    print("\n| N | blocks | lu_solve_blocks [us] | lu_solve_many [us] | ratio | identical |")
+    print("|---|---|---|---|---|---|")
+    rng = np.random.default_rng(5)
+    for n_links in (10, 20, 30, 39):
+        n, blocks = n_links + 2, n_links + 1
+        a = np.array((np.eye(n) + 0.3 * rng.standard_normal((n, n))).T, order="C").ravel()
+        piv = np.zeros(n, dtype=np.int32)
+        lu_factor(a, n, piv)
+        rhs = rng.standard_normal(n * blocks)
+        outs = [rhs.copy(), rhs.copy()]
+        lu_solve_blocks(a, n, piv, outs[0], blocks)
+        lu_solve_many(a, n, piv, outs[1], blocks)
+        work = rhs.copy()
+        t_blocks = best_of(lambda: lu_solve_blocks(a, n, piv, work, blocks), 2000)
+        t_many = best_of(lambda: lu_solve_many(a, n, piv, work, blocks), 2000)
+        same = np.array_equal(outs[0], outs[1])
+        print(
+            f"| {n_links} | {blocks} | {t_blocks * 1e6:.1f} | {t_many * 1e6:.1f} | {t_many / t_blocks:.2f} | {same} |"
+        )
+
+
 if __name__ == "__main__":
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    block_solves()
     factorisations()
     runs()
     batched_solves()

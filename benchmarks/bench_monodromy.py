@@ -1,13 +1,18 @@
-"""The dense monodromy of a gait: CVODE's Newton systems block by block against one dense LU.
+"""The dense monodromy of a gait: CVODE's Newton systems block by block against one dense LU,
+and compiled callbacks against Python ones.
 
 ``PeriodMap.monodromy`` integrates the variational equation for all ``N`` shape directions
 at once: ``(N + 2)(N + 1)`` unknowns whose Newton matrix is ``diag(I - gamma J, ...)``. The
-baseline factorises that whole matrix densely (``linear_solver = "dense"``, as before
-2026-12-21); the default (``"auto"``) hands it to ``shooting.BlockNewton`` from
-``BANDED_FROM_SIZE`` unknowns: one ``(N + 2)^2`` LU for every block. Both in one process,
-on the same converged orbit, best of ``--repeats``; numba compilation excluded (a warm-up
-first). Also printed: one plain period (the unit the orbit code counts its work in) and the
-largest difference of the two monodromies.
+baselines run the Python callbacks (the system without its compiled ``variational``, as
+before 2026-12-22): first factorising that whole matrix densely (``linear_solver =
+"dense"``, as before 2026-12-21), then with the default (``"auto"``), which hands it to
+``shooting.BlockNewton`` from ``BANDED_FROM_SIZE`` unknowns: one ``(N + 2)^2`` LU for every
+block. The default now runs the same integration with compiled callbacks
+(``native.integrate_variational``). All in one process, on the same converged orbit, best of
+``--repeats``; numba compilation excluded (a warm-up first). Also printed: one plain period
+(the unit the orbit code counts its work in), the largest differences of the monodromies,
+and ``find_orbit`` from the straight start (opposite polarity, M0 = 0.05, Sp = 3, the
+bench_orbit case) with each callback path, against the 25-period ``simulate``.
 
 Run: ``python benchmarks/bench_monodromy.py [--links 10,14,20,30] [--repeats 3]`` (~1 minute).
 """
@@ -21,32 +26,64 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import platform  # noqa: E402
 
+import dataclasses  # noqa: E402
+
 import numpy as np  # noqa: E402
 
 from bench_orbit import best  # noqa: E402  (benchmarks/ is the script's own folder)
-from magfil import FilamentParams  # noqa: E402
+from magfil import FilamentParams, simulate  # noqa: E402
 from magfil.integrate import BANDED_FROM_SIZE  # noqa: E402
-from magfil.orbit import find_orbit  # noqa: E402
+from magfil.orbit import find_orbit, gait  # noqa: E402
 from magfil.orbit.gait import ORBIT_OPTIONS, filament_system  # noqa: E402
 from magfil.orbit.shooting import PeriodMap  # noqa: E402
 
 
 def row(n_links: int, repeats: int) -> str:
-    """One table row: the two monodromies of the gait at ``n_links``, timed."""
+    """One table row: the three monodromies of the gait at ``n_links``, timed."""
     params = FilamentParams(sperm_number=5.0, n_links=n_links)
     theta = find_orbit(params).theta
     system = filament_system(params)
-    maps = {s: PeriodMap(system, ORBIT_OPTIONS.replace(linear_solver=s)) for s in ("dense", "auto")}
+    python = dataclasses.replace(system, variational=None)
+    maps = {
+        "dense": PeriodMap(python, ORBIT_OPTIONS.replace(linear_solver="dense")),
+        "block": PeriodMap(python, ORBIT_OPTIONS),
+        "compiled": PeriodMap(system, ORBIT_OPTIONS),
+    }
     for pmap in maps.values():  # warm-up: numba and the first CVODE of each path
         pmap.monodromy(theta)
     period, _ = best(lambda: maps["dense"](theta), repeats)
     dense, (_, Md) = best(lambda: maps["dense"].monodromy(theta), repeats)
-    block, (_, Mb) = best(lambda: maps["auto"].monodromy(theta), repeats)
+    block, (_, Mb) = best(lambda: maps["block"].monodromy(theta), repeats)
+    compiled, (_, Mc) = best(lambda: maps["compiled"].monodromy(theta), repeats)
     size = (n_links + 2) * (n_links + 1)
     used = "block" if size >= BANDED_FROM_SIZE else "dense (below BANDED_FROM_SIZE)"
     return (
-        f"| {n_links} | {size} | {used} | {period:.4f} | {dense:.3f} | {block:.3f} | "
-        f"{dense / block:.1f} | {np.max(np.abs(Md - Mb)):.1e} |"
+        f"| {n_links} | {size} | {used} | {period:.4f} | {dense:.3f} | {block:.3f} | {compiled:.3f} | "
+        f"{dense / block:.1f} | {block / compiled:.2f} | {np.max(np.abs(Md - Mb)):.1e} | "
+        f"{np.max(np.abs(Mc - Mb)):.1e} |"
+    )
+
+
+def orbit_row(n_links: int, repeats: int) -> str:
+    """``find_orbit`` from the straight start with compiled and with Python variational callbacks."""
+    params = FilamentParams(sperm_number=3.0, m0_fraction=0.05, polarity="opposite", n_links=n_links)
+    compiled_variational = gait._filament_variational
+
+    def solve(compiled: bool):
+        gait._filament_variational = compiled_variational if compiled else (lambda *args: None)
+        try:
+            return find_orbit(params)
+        finally:
+            gait._filament_variational = compiled_variational
+
+    for compiled in (True, False):
+        solve(compiled)  # warm-up
+    baseline, _ = best(lambda: simulate(params, periods=25), repeats)
+    python, slow = best(lambda: solve(False), repeats)
+    fast, quick = best(lambda: solve(True), repeats)
+    return (
+        f"| {n_links} | {baseline:.4f} | {python:.3f} ({python / baseline:.2f}) | "
+        f"{fast:.3f} ({fast / baseline:.2f}) | {python / fast:.2f} | {abs(quick.drift - slow.drift):.1e} |"
     )
 
 
@@ -60,11 +97,18 @@ def main() -> None:
     )
     print(f"# same polarity, Sp = 5, M0 = 0 (leading multiplier ~0.6), rtol = {ORBIT_OPTIONS.rtol:g}")
     print(
-        "| N | unknowns | default solver | one period, s | dense LU, s | block LU, s | dense / block | max diff |"
+        "| N | unknowns | default solver | one period, s | Python dense LU, s | Python block LU, s | "
+        "compiled, s | dense / block | Python / compiled | max diff dense-block | max diff compiled-Python |"
     )
-    print("|---|---|---|---|---|---|---|---|")
-    for n_links in (int(x) for x in args.links.split(",")):
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    sizes = [int(x) for x in args.links.split(",")]
+    for n_links in sizes:
         print(row(n_links, args.repeats), flush=True)
+    print("\n# find_orbit from the straight start, opposite polarity, M0 = 0.05, Sp = 3 (ratio to simulate)")
+    print("| N | simulate 25 periods, s | Python callbacks, s | compiled, s | Python / compiled | D difference |")
+    print("|---|---|---|---|---|---|")
+    for n_links in sizes:
+        print(orbit_row(n_links, args.repeats), flush=True)
 
 
 if __name__ == "__main__":

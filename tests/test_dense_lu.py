@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from magfil import FilamentModel, FilamentParams, native
-from magfil.dense_lu import lu_factor, lu_solve, lu_solve_blocks
+from magfil.dense_lu import lu_factor, lu_solve, lu_solve_blocks, lu_solve_many
 from magfil.model import HeavingEnd, batched, geometry, kernels, mobility
 from magfil.model.fields import OscillatingField, uniform_values
 
@@ -91,6 +91,23 @@ def test_block_solves_are_each_blocks_own_solve_bit_for_bit(n, blocks):
         lu_solve(a, n, piv, alone)
         assert np.array_equal(together[j * n : (j + 1) * n], alone)
     assert not np.array_equal(together, rhs)
+
+
+@pytest.mark.parametrize("n, blocks", [(1, 3), (6, 1), (12, 11), (22, 21), (41, 40)])
+def test_many_block_solves_equal_the_block_by_block_ones_bit_for_bit(n, blocks):
+    """lu_solve_many (the variational equation's Newton solves): the same subtractions and
+    divisions per entry as lu_solve_blocks, the loops turned, so the same bits."""
+    matrix = _pivoting(n, 11)
+    a = np.array(matrix.T, order="C").ravel()
+    piv = np.zeros(n, dtype=np.int32)
+    assert lu_factor(a, n, piv) == 0
+    rhs = np.random.default_rng(4).standard_normal(n * blocks)
+    by_block, many = rhs.copy(), rhs.copy()
+    lu_solve_blocks(a, n, piv, by_block, blocks)
+    lu_solve_many(a, n, piv, many, blocks)
+    assert np.array_equal(many, by_block)
+    assert n == 1 or np.any(piv != np.arange(n))  # row swaps were applied
+    np.testing.assert_allclose(matrix @ many.reshape(blocks, n).T, rhs.reshape(blocks, n).T, atol=1e-9)
 
 
 def test_zero_multipliers_and_singular_columns_follow_sundials():

@@ -28,6 +28,7 @@ vectorises the inner loops.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, uint64
 
 PANEL = 4
@@ -187,3 +188,44 @@ def lu_solve_blocks(a, n, piv, b, blocks):
     such as the Newton systems of a variational integration (``orbit.shooting.BlockNewton``)."""
     for j in range(blocks):
         lu_solve(a, n, piv, b[j * n : (j + 1) * n])
+
+
+@njit(boundscheck=False, cache=True)
+def lu_solve_many(a, n, piv, b, blocks):
+    """:func:`lu_solve_blocks`, bit for bit, with the loops turned: each row operation of the
+    substitutions is applied to all ``blocks`` right-hand sides in one pass over a transposed
+    copy, whose contiguous rows LLVM vectorises (a block at a time, the substitutions' short
+    inner loops and their dependence on the entry just computed do not). Per entry the same
+    subtractions and divisions in the same order as :func:`lu_solve`, so the same result; it
+    pays where there are many blocks (the variational equation's ``N + 1``)."""
+    x = np.empty((n, blocks))
+    for j in range(blocks):
+        for i in range(n):
+            x[i, j] = b[j * n + i]
+    for k in range(n):
+        pk = piv[k]
+        if pk != k:
+            for j in range(uint64(blocks)):
+                held = x[k, j]
+                x[k, j] = x[pk, j]
+                x[pk, j] = held
+    for k in range(n - 1):  # L y = P b, column by column
+        column, xk = a[k * n : (k + 1) * n], x[k]
+        for i in range(k + 1, n):
+            lik, xi = column[i], x[i]
+            for j in range(uint64(blocks)):
+                xi[j] = xi[j] - lik * xk[j]
+    for k in range(n - 1, 0, -1):  # U x = y, from the right
+        column, xk = a[k * n : (k + 1) * n], x[k]
+        ukk = column[k]
+        for j in range(uint64(blocks)):
+            xk[j] = xk[j] / ukk
+        for i in range(k):
+            uik, xi = column[i], x[i]
+            for j in range(uint64(blocks)):
+                xi[j] = xi[j] - uik * xk[j]
+    for j in range(uint64(blocks)):
+        x[0, j] = x[0, j] / a[0]
+    for j in range(blocks):
+        for i in range(n):
+            b[j * n + i] = x[i, j]

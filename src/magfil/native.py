@@ -369,7 +369,7 @@ def _variational_psolve_c(t, z, fz, r, out, gamma, delta, lr, user):
     if header[_V_KRYLOV] == 0.0:
         for i in range(m * blocks):
             zv[i] = rv[i]
-        dense_lu.lu_solve_blocks(lu, m, pivots, zv, blocks)
+        dense_lu.lu_solve_many(lu, m, pivots, zv, blocks)
     else:
         header[_V_KRYLOV] = 0.0
         c = 0.5 * (1.0 + gamma / header[_V_GAMMA])

@@ -30,7 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..dense_lu import lu_factor, lu_solve_blocks
+from ..dense_lu import lu_factor, lu_solve_many
 from ..errors import SolverError
 from ..integrate import integrate
 from ..params import SolverOptions
@@ -153,7 +153,7 @@ class BlockNewton:
 
     def solve_factored(self, r: np.ndarray, out: np.ndarray) -> None:
         out[:] = r
-        lu_solve_blocks(self._lu, self.size, self._piv, out, self.blocks)
+        lu_solve_many(self._lu, self.size, self._piv, out, self.blocks)
 
 
 @dataclass
