@@ -192,9 +192,9 @@ def block_solves() -> None:
         outs = [rhs.copy(), rhs.copy()]
         lu_solve_blocks(a, n, piv, outs[0], blocks)
         lu_solve_many(a, n, piv, outs[1], blocks)
-        work = rhs.copy()
-        t_blocks = best_of(lambda: lu_solve_blocks(a, n, piv, work, blocks), 2000)
-        t_many = best_of(lambda: lu_solve_many(a, n, piv, work, blocks), 2000)
+        args = (a, n, piv, rhs.copy(), blocks)
+        t_blocks = best_of(lambda args=args: lu_solve_blocks(*args), 2000)
+        t_many = best_of(lambda args=args: lu_solve_many(*args), 2000)
         same = np.array_equal(outs[0], outs[1])
         print(
             f"| {n_links} | {blocks} | {t_blocks * 1e6:.1f} | {t_many * 1e6:.1f} | {t_many / t_blocks:.2f} | {same} |"

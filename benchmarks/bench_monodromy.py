@@ -24,9 +24,8 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import platform  # noqa: E402
-
 import dataclasses  # noqa: E402
+import platform  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -105,7 +104,9 @@ def main() -> None:
     for n_links in sizes:
         print(row(n_links, args.repeats), flush=True)
     print("\n# find_orbit from the straight start, opposite polarity, M0 = 0.05, Sp = 3 (ratio to simulate)")
-    print("| N | simulate 25 periods, s | Python callbacks, s | compiled, s | Python / compiled | D difference |")
+    print(
+        "| N | simulate 25 periods, s | Python callbacks, s | compiled, s | Python / compiled | D difference |"
+    )
     print("|---|---|---|---|---|---|")
     for n_links in sizes:
         print(orbit_row(n_links, args.repeats), flush=True)

@@ -15,6 +15,12 @@ the seed's kind of field (:class:`~magfil.model.fields.OscillatingField`) and a 
 end, without a wall-time budget, below ``LAPACK_FROM_SIZE``. :func:`supported` says
 whether a model and options qualify; :func:`magfil.integrate.integrate` falls back to
 scikit-sundae otherwise, and whenever the libraries cannot be found.
+
+:func:`integrate_variational` does the same for the variational equation ``d(y, V)/dt = (f,
+J V)`` of the orbit code's monodromies and exact products (``orbit.shooting.PeriodMap``), with
+the Newton matrices :func:`magfil.integrate.integrate` would give CVODE: dense below
+``BANDED_FROM_SIZE`` unknowns, the GMRES conduit with one LU for every block from it
+(:func:`variational_supported`; docs/performance.md).
 """
 
 from __future__ import annotations

@@ -293,7 +293,9 @@ class PeriodMap:
         monodromy's time at N = 20: 0.22 s instead of 1.06 at N = 20, 0.32 s instead of 6.9
         at N = 30 (``benchmarks/bench_monodromy.py``, docs/performance.md). Below it the
         dense LU is as fast, and ``jac`` (the same matrix) serves it, ``linear_solver =
-        "dense"`` and the scipy engines.
+        "dense"`` and the scipy engines. Where the system has a compiled ``variational`` that
+        serves the options (the filament's seed pieces: ``magfil.native``), it runs the same
+        integration instead, 2.5-5x faster at N = 10-30.
         """
         sys_ = self.system
         m, k = sys_.size, directions.shape[1]
