@@ -14,7 +14,13 @@ block. The default now runs the same integration with compiled callbacks
 and ``find_orbit`` from the straight start (opposite polarity, M0 = 0.05, Sp = 3, the
 bench_orbit case) with each callback path, against the 25-period ``simulate``.
 
-Run: ``python benchmarks/bench_monodromy.py [--links 10,14,20,30] [--repeats 3]`` (~1 minute).
+With ``--branch SP_RANGE`` (e.g. ``1.5:6``), also a whole ``magfil continue --m0 0.05
+--polarity opposite --links 20`` over that range with each path, in this process: wall
+time, points, the bifurcations found, and D of the two branches compared at the same Sp
+(a spline through the Python branch; the points themselves sit at other Sp).
+
+Run: ``python benchmarks/bench_monodromy.py [--links 10,14,20,30] [--repeats 3] [--branch
+1.5:6]`` (~1 minute; ~3 more with ``--branch 1.5:6``).
 """
 
 from __future__ import annotations
@@ -86,10 +92,61 @@ def orbit_row(n_links: int, repeats: int) -> str:
     )
 
 
+def branch_rows(sp_range: str, n_links: int = 20) -> None:
+    """``magfil continue`` over ``sp_range`` with the compiled and with the Python variational callbacks."""
+    import contextlib
+    import io
+    import tempfile
+    import time
+
+    import xarray as xr
+    from scipy.interpolate import CubicSpline
+
+    from magfil.cli import main as cli
+
+    compiled_variational = gait._filament_variational
+    runs = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for name in ("compiled", "python"):
+            gait._filament_variational = compiled_variational if name == "compiled" else (lambda *args: None)
+            out, printed = f"{folder}/{name}.nc", io.StringIO()
+            argv = ["continue", "--m0", "0.05", "--polarity", "opposite", "--sp", sp_range]
+            start = time.perf_counter()
+            try:
+                with contextlib.redirect_stdout(printed), contextlib.redirect_stderr(io.StringIO()):
+                    cli([*argv, "--links", str(n_links), "--out", out])
+            except SystemExit:
+                pass
+            finally:
+                gait._filament_variational = compiled_variational
+            wall = time.perf_counter() - start
+            with xr.open_dataset(out) as branch:
+                runs[name] = (
+                    wall,
+                    branch.parameter.values.copy(),
+                    branch.D.values.copy(),
+                    printed.getvalue(),
+                )
+    (fast, p, D, text), (slow, q, E, _) = runs["compiled"], runs["python"]
+    inside = (p > q.min()) & (p < q.max())
+    order = np.argsort(q)
+    difference = np.abs(D[inside] - CubicSpline(q[order], E[order])(p[inside]))
+    print(f"\n# magfil continue --m0 0.05 --polarity opposite --sp {sp_range} --links {n_links}")
+    print("| path | wall, s | points | D difference at the same Sp, max / median |")
+    print("|---|---|---|---|")
+    print(f"| compiled | {fast:.1f} | {p.size} | {difference.max():.1e} / {np.median(difference):.1e} |")
+    print(f"| Python callbacks | {slow:.1f} | {q.size} | |")
+    print(f"Python / compiled: {slow / fast:.2f}")
+    print("\n".join(line for line in text.splitlines() if line.strip()))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--links", default="10,14,20,30", help="comma-separated N (default 10,14,20,30)")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--branch", default=None, help="an Sp range for a continued branch at N = 20, e.g. 1.5:6"
+    )
     args = parser.parse_args()
     print(
         f"# dense monodromy, {platform.processor() or platform.machine()}, python {platform.python_version()}"
@@ -110,6 +167,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for n_links in sizes:
         print(orbit_row(n_links, args.repeats), flush=True)
+    if args.branch:
+        branch_rows(args.branch)
 
 
 if __name__ == "__main__":

@@ -153,3 +153,47 @@ def test_compiled_variational_failure_is_a_solver_error():
     pmap = PeriodMap(system, ORBIT_OPTIONS.replace(max_steps=3))
     with pytest.raises(SolverError, match=r"CVODE stopped at t = .*too much work"):
         pmap.monodromy(0.1 * np.ones(16))
+
+
+def test_conduit_callbacks_solve_each_block_then_return_the_krylov_vector_over_c():
+    """The compiled conduit's contract (integrate._krylov_options): after a setup at gamma_s,
+    the first preconditioner solve is (I - gamma_s J)^-1 r block by block; after jtimes has
+    recorded v, the next returns v / c with c = 2 / (1 + gamma / gamma_s)."""
+    import ctypes
+
+    model = FilamentModel.from_params(FilamentParams(sperm_number=5.0, n_links=6))
+    m, blocks = 8, 3
+    params = native.variational_parameters(model, blocks)
+    c, vp, d, i = native._CALLS, ctypes.c_void_p, ctypes.c_double, ctypes.c_int
+    setup = ctypes.CFUNCTYPE(i, d, vp, vp, i, vp, d, vp)(native._variational_psetup_c.address)
+    solve = ctypes.CFUNCTYPE(i, d, vp, vp, vp, vp, d, d, i, vp)(native._variational_psolve_c.address)
+    jtimes = ctypes.CFUNCTYPE(i, vp, vp, d, vp, vp, vp, vp)(native._variational_jtimes_c.address)
+    ctx = vp()
+    assert c["ctx_create"](0, ctypes.byref(ctx)) == 0
+    vectors = [c["nv_new"](m * blocks, ctx) for _ in range(3)]
+    try:
+        z, r, out = (np.ctypeslib.as_array(c["nv_data"](v), shape=(m * blocks,)) for v in vectors)
+        rng = np.random.default_rng(2)
+        z[:] = 0.0
+        z[2:m] = 0.4 * rng.standard_normal(m - 2)
+        r[:] = rng.standard_normal(m * blocks)
+        t, gamma_s, gamma = 0.7, 0.05, 0.08
+        jcur = ctypes.c_int(0)
+        user = params.ctypes.data
+        assert setup(t, vectors[0], None, 0, ctypes.byref(jcur), gamma_s, user) == 0 and jcur.value == 1
+        assert solve(t, vectors[0], None, vectors[1], vectors[2], gamma, 0.0, 1, user) == 0
+        J = model.jacobian(t, z[:m])
+        for b in range(blocks):
+            expected = np.linalg.solve(np.eye(m) - gamma_s * J, r[b * m : (b + 1) * m])
+            np.testing.assert_allclose(out[b * m : (b + 1) * m], expected, rtol=1e-12, atol=1e-12)
+        krylov = r.copy()
+        assert jtimes(vectors[1], vectors[2], t, vectors[0], None, user, None) == 0
+        assert not out.any()  # jtimes leaves the product zero: it is never used
+        assert solve(t, vectors[0], None, vectors[2], vectors[2], gamma, 0.0, 1, user) == 0
+        np.testing.assert_allclose(out, krylov * 0.5 * (1.0 + gamma / gamma_s), rtol=1e-15)
+        # with jok the Jacobian of the last setup is kept and not counted again
+        assert setup(t, vectors[0], None, 1, ctypes.byref(jcur), gamma, user) == 0 and jcur.value == 0
+    finally:
+        for v in vectors:
+            c["nv_free"](v)
+        c["ctx_free"](ctypes.byref(ctx))

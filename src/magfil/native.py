@@ -594,6 +594,18 @@ def variational_supported(model, options, size: int) -> bool:
     return (_SPGMR is not None) if conduit else size < LAPACK_FROM_SIZE
 
 
+def variational_parameters(model, blocks: int) -> np.ndarray:
+    """The user data of the variational callbacks: :func:`parameters` and the layout of
+    ``_variational_parts`` (``blocks`` of ``N + 2``; room for the int32 pivots at the end)."""
+    m = model.n_links + 2
+    base = parameters(model)
+    params = np.zeros(base.size + _V0 + 2 * m * m + m * blocks + (m + 1) // 2 + 1)
+    params[: base.size] = base
+    params[0] = params.size
+    params[base.size + _V_BLOCKS] = blocks
+    return params
+
+
 def integrate_variational(model, z0, blocks: int, t_eval, options):
     """The variational equation ``d(y, V)/dt = (f, J V)`` of ``model`` from ``z0 = (y, V[:, 0],
     ..., V[:, blocks - 2])`` (``blocks`` of ``N + 2``), as ``orbit.shooting.PeriodMap`` has
@@ -609,11 +621,8 @@ def integrate_variational(model, z0, blocks: int, t_eval, options):
     size = z0.size
     if size != m * blocks:
         raise ValueError(f"z0 has {size} entries, not {blocks} blocks of {m}.")
-    base = parameters(model)
-    params = np.zeros(base.size + _V0 + 2 * m * m + m * blocks + (m + 1) // 2 + 1)
-    params[: base.size] = base
-    params[0] = params.size
-    params[base.size + _V_BLOCKS] = blocks
+    params = variational_parameters(model, blocks)
+    setups = _variational_base(params) + _V_SETUPS
     conduit = options.linear_solver == "auto" and size >= BANDED_FROM_SIZE
     c = _CALLS
 
@@ -633,7 +642,7 @@ def integrate_variational(model, z0, blocks: int, t_eval, options):
 
     def run(t):
         out = _run(params, _variational_rhs_c.address, gmres if conduit else dense, z0, t, options)
-        return out[:3] + ((int(params[base.size + _V_SETUPS]),) if conduit else (out[3],)) + out[4:]
+        return out[:3] + ((int(params[setups]),) if conduit else (out[3],)) + out[4:]
 
     return _result(z0, t_eval, run)
 
