@@ -105,6 +105,8 @@ def branch_rows(sp_range: str, n_links: int = 20) -> None:
     from magfil.cli import main as cli
 
     compiled_variational = gait._filament_variational
+    # warm-up: numba's compilation of the callbacks (a minute where its cache is stale) is not timed
+    find_orbit(FilamentParams(sperm_number=1.5, m0_fraction=0.05, polarity="opposite", n_links=n_links))
     runs = {}
     with tempfile.TemporaryDirectory() as folder:
         for name in ("compiled", "python"):
