@@ -696,7 +696,8 @@ def _run(params: np.ndarray, rhs_address: int, linear, y0, t_eval, options) -> t
     """CVODE (BDF, the options scikit-sundae sets) on the compiled right-hand side at
     ``rhs_address`` with user data ``params``; ``linear(ctx, mem, yy, owned)`` attaches the
     linear solver (what it creates goes into ``owned``, freed here) and returns its flags.
-    Returns :func:`solve`'s tuple; ``njev`` is ``params``' Jacobian counter where it has one."""
+    Returns :func:`solve`'s tuple, ``njev`` CVODE's count (which a matrix-free linear solver
+    leaves at 0: :func:`integrate_variational` then counts its own setups)."""
     c = _CALLS
     n = y0.size
     ctx, mem = _VP(), _VP()
