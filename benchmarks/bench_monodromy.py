@@ -30,6 +30,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import dataclasses  # noqa: E402
 import platform  # noqa: E402
 
@@ -69,17 +70,26 @@ def row(n_links: int, repeats: int) -> str:
     )
 
 
+@contextlib.contextmanager
+def variational_callbacks(compiled: bool):
+    """The filament's variational equation with compiled callbacks (the default) or, for the
+    baseline, with the Python ones (``gait._filament_variational`` declining every run)."""
+    default = gait._filament_variational
+    if not compiled:
+        gait._filament_variational = lambda *args: None
+    try:
+        yield
+    finally:
+        gait._filament_variational = default
+
+
 def orbit_row(n_links: int, repeats: int) -> str:
     """``find_orbit`` from the straight start with compiled and with Python variational callbacks."""
     params = FilamentParams(sperm_number=3.0, m0_fraction=0.05, polarity="opposite", n_links=n_links)
-    compiled_variational = gait._filament_variational
 
     def solve(compiled: bool):
-        gait._filament_variational = compiled_variational if compiled else (lambda *args: None)
-        try:
+        with variational_callbacks(compiled):
             return find_orbit(params)
-        finally:
-            gait._filament_variational = compiled_variational
 
     for compiled in (True, False):
         solve(compiled)  # warm-up
@@ -94,7 +104,6 @@ def orbit_row(n_links: int, repeats: int) -> str:
 
 def branch_rows(sp_range: str, n_links: int = 20) -> None:
     """``magfil continue`` over ``sp_range`` with the compiled and with the Python variational callbacks."""
-    import contextlib
     import io
     import tempfile
     import time
@@ -104,23 +113,23 @@ def branch_rows(sp_range: str, n_links: int = 20) -> None:
 
     from magfil.cli import main as cli
 
-    compiled_variational = gait._filament_variational
     # warm-up: numba's compilation of the callbacks (a minute where its cache is stale) is not timed
     find_orbit(FilamentParams(sperm_number=1.5, m0_fraction=0.05, polarity="opposite", n_links=n_links))
     runs = {}
     with tempfile.TemporaryDirectory() as folder:
         for name in ("compiled", "python"):
-            gait._filament_variational = compiled_variational if name == "compiled" else (lambda *args: None)
             out, printed = f"{folder}/{name}.nc", io.StringIO()
             argv = ["continue", "--m0", "0.05", "--polarity", "opposite", "--sp", sp_range]
             start = time.perf_counter()
             try:
-                with contextlib.redirect_stdout(printed), contextlib.redirect_stderr(io.StringIO()):
+                with (
+                    variational_callbacks(name == "compiled"),
+                    contextlib.redirect_stdout(printed),
+                    contextlib.redirect_stderr(io.StringIO()),
+                ):
                     cli([*argv, "--links", str(n_links), "--out", out])
             except SystemExit:
                 pass
-            finally:
-                gait._filament_variational = compiled_variational
             wall = time.perf_counter() - start
             with xr.open_dataset(out) as branch:
                 runs[name] = (

@@ -82,6 +82,13 @@ class IntegrationResult:
     method: str
 
 
+def newton_systems_used(options: SolverOptions, size: int) -> bool:
+    """Whether CVODE's Newton systems of ``size`` unknowns go to a caller's structured solver
+    (``integrate``'s ``newton``) rather than the dense LU: ``linear_solver = "banded"``, or
+    ``"auto"`` from ``BANDED_FROM_SIZE`` (also the compiled variational run's rule, ``magfil.native``)."""
+    return options.linear_solver == "banded" or (options.linear_solver == "auto" and size >= BANDED_FROM_SIZE)
+
+
 def integrate(
     rhs: Callable[[float, np.ndarray], np.ndarray],
     y0: np.ndarray,
@@ -126,9 +133,7 @@ def integrate(
             "linear_solver='banded' needs a model with the seed's pieces (RFT drag, a uniform field, "
             "point moments); use 'auto' or 'dense'."
         )
-    use_newton = newton is not None and (
-        options.linear_solver == "banded" or (options.linear_solver == "auto" and y0.size >= BANDED_FROM_SIZE)
-    )
+    use_newton = newton is not None and newton_systems_used(options, y0.size)
     if options.method == "cvode":
         out = _integrate_cvode(
             rhs, y0, t_eval, options, jac, guard, rhs_into, jac_into, newton if use_newton else None

@@ -139,21 +139,41 @@ def _field(p, t):
     return p[2] + s * p[4], p[3] + s * p[5]
 
 
+@njit(cache=True)
+def _work_end(p):
+    """Where the rhs' work array ends in the parameter block ``p`` (the variational layout follows)."""
+    return _P0 + 2 * int(p[11]) + kernels.rhs_work_size(int(p[1]))
+
+
+@njit(cache=True)
+def _state_rhs(p, t, y, out) -> bool:
+    """``out = f(t, y)`` of the model in ``p`` (:func:`kernels.seed_rhs_work`); False if not finite."""
+    k = int(p[11])
+    bx, by = _field(p, t)
+    links = p[_P0 : _P0 + k].astype(np.int64)
+    work = p[_P0 + 2 * k : _work_end(p)]
+    return kernels.seed_rhs_work(
+        y, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), out, work
+    )
+
+
+@njit(cache=True)
+def _state_jacobian(p, t, y, J):
+    """``J = df/dy`` of the model in ``p`` at ``(t, y)`` (:func:`kernels.seed_jacobian`)."""
+    k = int(p[11])
+    bx, by = _field(p, t)
+    links = p[_P0 : _P0 + k].astype(np.int64)
+    kernels.seed_jacobian(
+        y, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), J
+    )
+
+
 @cfunc(types.intc(types.double, types.voidptr, types.voidptr, types.voidptr), cache=True)
 def _rhs_c(t, y, ydot, user):
     size = int(carray(user, (1,), dtype=np.float64)[0])
     p = carray(user, (size,), dtype=np.float64)
     n = int(p[1])
-    k = int(p[11])
-    yv = _serial_data(y, n + 2)
-    out = _serial_data(ydot, n + 2)
-    bx, by = _field(p, t)
-    links = p[_P0 : _P0 + k].astype(np.int64)
-    work = p[_P0 + 2 * k :]
-    ok = kernels.seed_rhs_work(
-        yv, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), out, work
-    )
-    return 0 if ok else -1
+    return 0 if _state_rhs(p, t, _serial_data(y, n + 2), _serial_data(ydot, n + 2)) else -1
 
 
 _JAC_SIG = types.intc(
@@ -173,15 +193,9 @@ def _jac_c(t, y, fy, jac, user, tmp1, tmp2, tmp3):
     size = int(carray(user, (1,), dtype=np.float64)[0])
     p = carray(user, (size,), dtype=np.float64)
     n = int(p[1])
-    k = int(p[11])
-    yv = _serial_data(y, n + 2)
     cols = _serial_data(jac, (n + 2) * (n + 2)).reshape((n + 2, n + 2))  # cols[j, i] = J[i, j]
-    bx, by = _field(p, t)
-    links = p[_P0 : _P0 + k].astype(np.int64)
     J = np.empty((n + 2, n + 2))
-    kernels.seed_jacobian(
-        yv, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), J
-    )
+    _state_jacobian(p, t, _serial_data(y, n + 2), J)
     for i in range(n + 2):
         for j in range(n + 2):
             cols[j, i] = J[i, j]
@@ -232,13 +246,8 @@ def _ls_solve_c(ls, mat, x, b, tol):
 
 # The variational equation (orbit.shooting.PeriodMap._variational): the state z = (y, V[:, 0],
 # ..., V[:, B - 2]) of B blocks of size M, dz/dt = (f(t, y), J(t, y) V). Its user data is
-# the model's parameter block followed by the layout below, at _variational_base(p).
+# the model's parameter block followed by the layout below, from _work_end(p).
 _V_BLOCKS, _V_GAMMA, _V_KRYLOV, _V_SETUPS, _V0 = 0, 1, 2, 3, 4  # then J, LU, Krylov vector, pivots
-
-
-@njit(cache=True)
-def _variational_base(p):
-    return _P0 + 2 * int(p[11]) + kernels.rhs_work_size(int(p[1]))
 
 
 @njit(cache=True)
@@ -247,7 +256,7 @@ def _variational_parts(user):
     size = int(carray(user, (1,), dtype=np.float64)[0])
     p = carray(user, (size,), dtype=np.float64)
     m = int(p[1]) + 2
-    e = _variational_base(p)
+    e = _work_end(p)
     blocks = int(p[e + _V_BLOCKS])
     at = e + _V0
     J = p[at : at + m * m].reshape((m, m))
@@ -257,41 +266,13 @@ def _variational_parts(user):
     return p, m, blocks, p[e : e + _V0], J, lu, krylov, pivots
 
 
-@njit(cache=True)
-def _state_jacobian(p, t, y, J):
-    """``J = df/dy`` of the model at ``(t, y)`` (:func:`kernels.seed_jacobian`)."""
-    k = int(p[11])
-    bx, by = _field(p, t)
-    links = p[_P0 : _P0 + k].astype(np.int64)
-    kernels.seed_jacobian(
-        y, p[8], p[9], p[10], links, p[_P0 + k : _P0 + 2 * k], bx, by, False, np.zeros(2), J
-    )
-
-
 @cfunc(types.intc(types.double, types.voidptr, types.voidptr, types.voidptr), cache=True)
 def _variational_rhs_c(t, z, zdot, user):
     p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
     zv = _serial_data(z, m * blocks)
     out = _serial_data(zdot, m * blocks)
-    k = int(p[11])
-    bx, by = _field(p, t)
-    links = p[_P0 : _P0 + k].astype(np.int64)
     y = zv[:m]
-    ok = kernels.seed_rhs_work(
-        y,
-        p[8],
-        p[9],
-        p[10],
-        links,
-        p[_P0 + k : _P0 + 2 * k],
-        bx,
-        by,
-        False,
-        np.zeros(2),
-        out[:m],
-        p[_P0 + 2 * k : _variational_base(p)],
-    )
-    if not ok:
+    if not _state_rhs(p, t, y, out[:m]):
         return -1
     Jy = np.empty((m, m))
     _state_jacobian(p, t, y, Jy)
@@ -311,7 +292,7 @@ def _variational_rhs_c(t, z, zdot, user):
 @cfunc(_JAC_SIG, cache=True)
 def _variational_jac_c(t, z, fz, jac, user, tmp1, tmp2, tmp3):
     """The dense Newton matrix's Jacobian: ``diag(J, ..., J)`` (the coupling ``d(J V)/dy``
-    omitted, as the Python path does)."""
+    omitted, as the Python path does; CVODE counts these evaluations itself)."""
     p, m, blocks, header, J, lu, krylov, pivots = _variational_parts(user)
     size = m * blocks
     cols = _serial_data(jac, size * size).reshape((size, size))  # cols[j, i] = A[i, j]
@@ -322,7 +303,6 @@ def _variational_jac_c(t, z, fz, jac, user, tmp1, tmp2, tmp3):
         for i in range(m):
             for j in range(m):
                 cols[o + j, o + i] = J[i, j]
-    header[_V_SETUPS] += 1
     return 0
 
 
@@ -586,12 +566,11 @@ def parameters(model) -> np.ndarray:
 def variational_supported(model, options, size: int) -> bool:
     """Whether :func:`integrate_variational` can run the variational equation of ``model``
     with ``size`` unknowns as :func:`magfil.integrate.integrate` would (else use it)."""
-    from .integrate import BANDED_FROM_SIZE, LAPACK_FROM_SIZE
+    from .integrate import LAPACK_FROM_SIZE, newton_systems_used
 
     if not supported(model, options, model.n_links + 2) or options.linear_solver not in ("auto", "dense"):
         return False
-    conduit = options.linear_solver == "auto" and size >= BANDED_FROM_SIZE
-    return (_SPGMR is not None) if conduit else size < LAPACK_FROM_SIZE
+    return (_SPGMR is not None) if newton_systems_used(options, size) else size < LAPACK_FROM_SIZE
 
 
 def variational_parameters(model, blocks: int) -> np.ndarray:
@@ -613,7 +592,7 @@ def integrate_variational(model, z0, blocks: int, t_eval, options):
     ``BANDED_FROM_SIZE`` unknowns the dense Newton matrix ``diag(J, ..., J)``, from it the GMRES
     conduit of :func:`magfil.integrate._krylov_options` with ``orbit.shooting.BlockNewton``'s
     one LU for every block. For a model and options :func:`variational_supported` accepts."""
-    from .integrate import BANDED_FROM_SIZE
+    from .integrate import newton_systems_used
 
     z0 = np.asarray(z0, dtype=float)
     t_eval = np.asarray(t_eval, dtype=float)
@@ -622,8 +601,8 @@ def integrate_variational(model, z0, blocks: int, t_eval, options):
     if size != m * blocks:
         raise ValueError(f"z0 has {size} entries, not {blocks} blocks of {m}.")
     params = variational_parameters(model, blocks)
-    setups = _variational_base(params) + _V_SETUPS
-    conduit = options.linear_solver == "auto" and size >= BANDED_FROM_SIZE
+    setups = _work_end(params) + _V_SETUPS
+    conduit = newton_systems_used(options, size)
     c = _CALLS
 
     def dense(ctx, mem, yy, owned):
