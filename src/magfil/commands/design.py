@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from .orbit import add_criticality_options
+from .orbit import add_criticality_options, refuse_criticality_options
 
 EXIT_FAILED = 1
 # Flags that are design inputs (TOML keys with underscores); value types are text with units.
@@ -253,9 +253,8 @@ def _cmd_design(args) -> int:
         raise InputError("--explore draws the gaits' branches: it needs --gaits.")
     if args.criticality and not args.gaits:
         raise InputError("--criticality classifies the gaits' pitchforks: it needs --gaits.")
-    for flag, given in (("--check-spacing", args.check_spacing), ("--precise", args.precise)):
-        if given and not args.criticality:
-            raise InputError(f"{flag} is for --criticality; add --criticality to classify the pitchforks.")
+    if not args.criticality:
+        refuse_criticality_options(args, "--criticality", "classify the pitchforks")
     if args.solve is not None:
         if args.gaits:
             raise InputError("--gaits answers for a frequency range; it does not combine with --solve.")

@@ -266,13 +266,9 @@ def _cmd_orbit(args) -> int:
     params = _params(args, {"sperm_number": args.sp, "mason_number": args.mn, "m0_fraction": args.m0})
     if args.pitchfork is not None:
         return _pitchfork(args, params)
-    for flag, given in (
-        ("--pitchfork-in", args.pitchfork_in != "sp"),
-        ("--check-spacing", args.check_spacing),
-        ("--precise", args.precise),
-    ):
-        if given:
-            raise InputError(f"{flag} is for --pitchfork; add --pitchfork to locate and classify one.")
+    if args.pitchfork_in != "sp":
+        raise InputError("--pitchfork-in is for --pitchfork; add --pitchfork to locate and classify one.")
+    refuse_criticality_options(args, "--pitchfork", "locate and classify one")
     if args.slip or args.step_out is not None:  # --step-out follows the slipping gait
         return _slip(args, params)
     for flag, given in (("--points", args.points), ("--figure", args.figure)):
@@ -346,6 +342,13 @@ def add_criticality_options(parser, flag: str) -> None:
         "1e-12 at 1e-13 (at N = 100 the coefficient per squared amplitude then reproduces to ~1e-4, "
         "against 7e-4, for 1.3-1.5x the time; docs/bifurcations.md)",
     )
+
+
+def refuse_criticality_options(args, flag: str, purpose: str) -> None:
+    """Raise :class:`InputError` for :func:`add_criticality_options`' flags given without ``flag``."""
+    for option, given in (("--check-spacing", args.check_spacing), ("--precise", args.precise)):
+        if given:
+            raise InputError(f"{option} is for {flag}; add {flag} to {purpose}.")
 
 
 def _pitchfork(args, params) -> int:
@@ -621,9 +624,8 @@ def _cmd_continue(args) -> int:
     if len(ranged) != 1:
         raise InputError(f"exactly one of --sp, --m0, --mn must be a range a:b, got {len(ranged)} ranges.")
     flag, name, start, stop = ranged[0]
-    for flag_k, given in (("--check-spacing", args.check_spacing), ("--precise", args.precise)):
-        if given and not args.criticality:
-            raise InputError(f"{flag_k} is for --criticality; add --criticality to classify the pitchforks.")
+    if not args.criticality:
+        refuse_criticality_options(args, "--criticality", "classify the pitchforks")
     base = _params(args, values)
     # the far end must be a valid parameter too, with a gait to continue to (Mn > 0)
     require_orbit_field(base.replace(**{name: stop}), None)
